@@ -1,0 +1,71 @@
+//! `cobble info`: what a log holds.
+
+use std::fmt::Write;
+
+use crate::ingest::TrialRef;
+use crate::spectral::stats::moments;
+use crate::trial::Trial;
+
+/// Loads the trial and describes it: channels with units, positions, prefilters and moments,
+/// the sample rate, the duration and the metadata.
+pub fn run(trial: &TrialRef, fs_hz: Option<f64>) -> Result<String, super::Error> {
+    let t = trial.load(fs_hz)?;
+    Ok(describe(&t))
+}
+
+/// The text `cobble info` prints for a trial.
+pub fn describe(t: &Trial) -> String {
+    let mut s = String::new();
+    let m = &t.metadata;
+    let _ = writeln!(s, "trial      {}", m.name.as_deref().unwrap_or("-"));
+    let _ = writeln!(s, "source     {}", t.source.display());
+    let _ = writeln!(s, "samples    {} at {:.6} Hz", t.n_samples(), t.fs_hz);
+    let _ = writeln!(s, "duration   {:.3} s (t0 = {} s)", t.duration_s(), t.t0_s);
+    let opt = |v: Option<f64>, unit: &str| v.map_or("-".to_string(), |x| format!("{x} {unit}"));
+    let _ = writeln!(s, "craft      {}", m.craft.as_deref().unwrap_or("-"));
+    let _ = writeln!(
+        s,
+        "seal       {}",
+        m.seal_type
+            .map_or("-".to_string(), |x| format!("{x:?}").to_lowercase())
+    );
+    let _ = writeln!(s, "speed      {}", opt(m.speed_kn, "kn"));
+    let _ = writeln!(s, "heading    {}", opt(m.heading_deg, "deg"));
+    let _ = writeln!(s, "Hs (est.)  {}", opt(m.hs_m, "m"));
+    let _ = writeln!(
+        s,
+        "p0         {}",
+        m.p0_pa.map_or("-".to_string(), |p| format!(
+            "{p:.1} Pa ({:.1} mmWc)",
+            p / crate::units::PA_PER_MMWC
+        ))
+    );
+    let _ = writeln!(s, "date       {}", m.date.as_deref().unwrap_or("-"));
+    if let Some(n) = &m.notes {
+        let _ = writeln!(s, "notes      {n}");
+    }
+    for (k, v) in &m.extra {
+        let _ = writeln!(s, "{k:<10} {v}");
+    }
+    let _ = writeln!(
+        s,
+        "\n{:<12} {:>6} {:>6} {:>8} {:>14} {:>13} {:>13}",
+        "channel", "unit", "logged", "x [m]", "prefilter", "mean", "std"
+    );
+    for c in &t.channels {
+        let mo = moments(&c.samples);
+        let _ = writeln!(
+            s,
+            "{:<12} {:>6} {:>6} {:>8} {:>14} {:>13.6e} {:>13.6e}",
+            c.name,
+            c.unit(),
+            c.source_unit.symbol(),
+            c.x_m.map_or("-".into(), |x| format!("{x}")),
+            c.prefilter
+                .map_or("-".into(), |p| format!("{}th {} Hz", p.order, p.cutoff_hz)),
+            mo.mean,
+            mo.std
+        );
+    }
+    s
+}

@@ -1,0 +1,46 @@
+//! The commands behind the `cobble` binary, as library functions with plain option structs.
+//! `src/main.rs` only parses arguments into these structs and maps [`Error::exit_code`].
+//!
+//! Exit codes: 0 success, 2 bad input or usage, 1 internal error (3, for batches that went on
+//! past failures, is decided by the batch commands).
+
+pub mod info;
+pub mod spectra;
+
+use crate::atomic::WriteError;
+use crate::ingest::IngestError;
+use crate::prefilter::CorrectionRefused;
+use crate::spectral::SpectralError;
+
+/// Every error a command can end with. The message is one line.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A bad log or manifest.
+    #[error(transparent)]
+    Ingest(#[from] IngestError),
+    /// Spectral settings that do not fit the data.
+    #[error(transparent)]
+    Spectral(#[from] SpectralError),
+    /// A prefilter correction asked for where it is unsafe.
+    #[error(transparent)]
+    Prefilter(#[from] CorrectionRefused),
+    /// An argument that makes no sense.
+    #[error("{0}")]
+    Usage(String),
+    /// An output that could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// A bug: something cobble should have prevented.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl Error {
+    /// The process exit code for this error: 2 for bad input or usage, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Ingest(_) | Error::Spectral(_) | Error::Prefilter(_) | Error::Usage(_) => 2,
+            Error::Write(_) | Error::Internal(_) => 1,
+        }
+    }
+}

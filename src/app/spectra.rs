@@ -1,0 +1,290 @@
+//! `cobble spectra`: a trial's auto- and cross-spectra and coherence as a tidy table.
+
+use std::path::PathBuf;
+
+use num_complex::Complex64;
+
+use crate::ingest::TrialRef;
+use crate::prefilter::{correct_measured, correction_limit_hz, Butterworth};
+use crate::spectral::{self, stats, Average, Detrend, Pairs, Scaling, WelchConfig, Window};
+use crate::trial::{PrefilterSpec, Trial};
+
+use super::Error;
+
+/// Estimator settings without the sample rate (which comes from the trial).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimator {
+    /// Window.
+    pub window: Window,
+    /// Segment length [samples].
+    pub nperseg: usize,
+    /// Overlap [samples], default nperseg/2.
+    pub noverlap: Option<usize>,
+    /// FFT length, default nperseg.
+    pub nfft: Option<usize>,
+    /// Detrend.
+    pub detrend: Detrend,
+    /// Scaling.
+    pub scaling: Scaling,
+    /// Average.
+    pub average: Average,
+}
+
+impl Default for Estimator {
+    fn default() -> Self {
+        let c = WelchConfig::new(1.0);
+        Estimator {
+            window: c.window,
+            nperseg: c.nperseg,
+            noverlap: c.noverlap,
+            nfft: c.nfft,
+            detrend: c.detrend,
+            scaling: c.scaling,
+            average: c.average,
+        }
+    }
+}
+
+impl Estimator {
+    /// The Welch settings for a trial sampled at `fs_hz`.
+    pub fn config(&self, fs_hz: f64) -> WelchConfig {
+        WelchConfig {
+            fs_hz,
+            window: self.window,
+            nperseg: self.nperseg,
+            noverlap: self.noverlap,
+            nfft: self.nfft,
+            detrend: self.detrend,
+            scaling: self.scaling,
+            average: self.average,
+        }
+    }
+}
+
+/// What `cobble spectra` is asked to do.
+#[derive(Debug, Clone)]
+pub struct SpectraOptions {
+    /// The trial.
+    pub trial: TrialRef,
+    /// Sample rate for logs without a time column.
+    pub fs_hz: Option<f64>,
+    /// Channels to analyse (default: all).
+    pub channels: Option<Vec<String>>,
+    /// Channel pairs (x, y) (default: all pairs of the channels).
+    pub pairs: Option<Vec<(String, String)>>,
+    /// Welch settings.
+    pub estimator: Estimator,
+    /// Divide out each channel's prefilter (default spec: the thesis chain).
+    pub correct_prefilter: bool,
+    /// Highest frequency for the correction, as a fraction of Nyquist.
+    pub correction_fraction: f64,
+    /// Highest frequency written [Hz].
+    pub fmax_hz: Option<f64>,
+    /// Output table (.csv or .parquet).
+    pub out: PathBuf,
+}
+
+/// Statistics of one channel for the JSON summary.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ChannelSummary {
+    /// Name.
+    pub name: String,
+    /// SI unit of the samples.
+    pub unit: String,
+    /// Unit the log used.
+    pub logged_unit: String,
+    /// Sensor position [m].
+    pub x_m: Option<f64>,
+    /// Moments of the samples (SI).
+    pub moments: stats::Moments,
+    /// Peaks of the auto-spectrum, strongest first.
+    pub peaks: Vec<stats::Peak>,
+}
+
+/// The estimator as used, for provenance.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EstimatorCard {
+    /// Window name.
+    pub window: String,
+    /// Segment length.
+    pub nperseg: usize,
+    /// Overlap.
+    pub noverlap: usize,
+    /// FFT length.
+    pub nfft: usize,
+    /// Detrend.
+    pub detrend: String,
+    /// Scaling.
+    pub scaling: String,
+    /// Average.
+    pub average: String,
+    /// Bin spacing [Hz].
+    pub df_hz: f64,
+    /// Segments averaged.
+    pub n_segments: usize,
+    /// Equivalent degrees of freedom of auto-spectra.
+    pub edof: f64,
+    /// 95 % coherence significance level.
+    pub coherence_significance_95: f64,
+    /// Prefilter correction applied up to this frequency [Hz], if any.
+    pub prefilter_corrected_to_hz: Option<f64>,
+}
+
+/// What `cobble spectra --json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SpectraSummary {
+    /// Trial name.
+    pub trial: Option<String>,
+    /// Log file.
+    pub source: String,
+    /// Sample rate [Hz].
+    pub fs_hz: f64,
+    /// Duration [s].
+    pub duration_s: f64,
+    /// Estimator.
+    pub estimator: EstimatorCard,
+    /// Channels.
+    pub channels: Vec<ChannelSummary>,
+    /// Rows written.
+    pub rows: usize,
+    /// Output file.
+    pub out: String,
+}
+
+fn parse_pairs(trial: &Trial, pairs: &[(String, String)]) -> Result<Vec<(usize, usize)>, Error> {
+    pairs
+        .iter()
+        .map(|(x, y)| {
+            let idx = |n: &String| {
+                trial.channel_index(n).ok_or_else(|| {
+                    Error::Ingest(crate::ingest::IngestError::MissingChannel(
+                        crate::trial::MissingChannel {
+                            path: trial.source.clone(),
+                            channel: n.clone(),
+                            present: trial.channel_names().join(", "),
+                        },
+                    ))
+                })
+            };
+            Ok((idx(x)?, idx(y)?))
+        })
+        .collect()
+}
+
+/// Runs `cobble spectra`: reads the trial, estimates, writes the table, returns the summary.
+pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
+    let mut trial = opts.trial.load(opts.fs_hz)?;
+    // With --pairs and no --channels, analyse just the channels the pairs name.
+    let wanted: Option<Vec<String>> = opts.channels.clone().or_else(|| {
+        opts.pairs.as_ref().map(|p| {
+            let mut names: Vec<String> = Vec::new();
+            for n in p.iter().flat_map(|(a, b)| [a, b]) {
+                if !names.contains(n) {
+                    names.push(n.clone());
+                }
+            }
+            names
+        })
+    });
+    if let Some(ch) = &wanted {
+        trial = trial.select(ch).map_err(crate::ingest::IngestError::from)?;
+    }
+    let cfg = opts.estimator.config(trial.fs_hz);
+    let (pairs_sel, out_pairs) = match &opts.pairs {
+        None => (
+            Pairs::All,
+            spectral::pair_list(trial.channels.len(), &Pairs::All),
+        ),
+        Some(p) => {
+            let idx = parse_pairs(&trial, p)?;
+            let mut out: Vec<(usize, usize)> = Vec::new();
+            for &(a, b) in &idx {
+                for q in [(a, a), (b, b), (a, b)] {
+                    if !out.contains(&q) {
+                        out.push(q);
+                    }
+                }
+            }
+            let mut all = spectral::pair_list(trial.channels.len(), &Pairs::AutoOnly);
+            all.extend(idx.iter().copied().filter(|&(a, b)| a != b));
+            (Pairs::Some(all), out)
+        }
+    };
+    let mut spectra = spectral::estimate(&trial, &cfg, &pairs_sel)?;
+    let mut fmax = opts.fmax_hz;
+    let mut corrected_to = None;
+    if opts.correct_prefilter {
+        let limit = correction_limit_hz(trial.fs_hz, opts.correction_fraction);
+        let top = fmax.unwrap_or(limit);
+        let n_keep = spectra
+            .freqs_hz
+            .iter()
+            .filter(|&&f| f <= top * (1.0 + 1e-12))
+            .count();
+        let filters: Vec<Butterworth> = trial
+            .channels
+            .iter()
+            .map(|c| Butterworth::from_spec(c.prefilter.unwrap_or(PrefilterSpec::THESIS)))
+            .collect();
+        let f = spectra.freqs_hz[..n_keep].to_vec();
+        for (p, &(a, b)) in spectra.pairs.clone().iter().enumerate() {
+            let v: &mut Vec<Complex64> = &mut spectra.values[p];
+            v.truncate(n_keep);
+            correct_measured(
+                &f,
+                v,
+                Some(&filters[a]),
+                Some(&filters[b]),
+                trial.fs_hz,
+                opts.correction_fraction,
+            )?;
+        }
+        spectra.freqs_hz.truncate(n_keep);
+        fmax = Some(top);
+        corrected_to = Some(top);
+    }
+    let rows = crate::table::rows(&spectra, &out_pairs, fmax);
+    crate::table::write(&opts.out, &rows)?;
+
+    let f = &spectra.freqs_hz;
+    let channels = trial
+        .channels
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let psd = spectra.auto(i);
+            let n = f.iter().filter(|&&x| fmax.is_none_or(|m| x <= m)).count();
+            ChannelSummary {
+                name: c.name.clone(),
+                unit: c.unit().to_string(),
+                logged_unit: c.source_unit.symbol().to_string(),
+                x_m: c.x_m,
+                moments: stats::moments(&c.samples),
+                peaks: stats::peaks(&f[..n], &psd[..n], 0.01, 5),
+            }
+        })
+        .collect();
+    Ok(SpectraSummary {
+        trial: trial.metadata.name.clone(),
+        source: trial.source.display().to_string(),
+        fs_hz: trial.fs_hz,
+        duration_s: trial.duration_s(),
+        estimator: EstimatorCard {
+            window: cfg.window.name(),
+            nperseg: cfg.nperseg,
+            noverlap: cfg.noverlap(),
+            nfft: cfg.nfft(),
+            detrend: cfg.detrend.name().into(),
+            scaling: cfg.scaling.name().into(),
+            average: cfg.average.name().into(),
+            df_hz: cfg.df_hz(),
+            n_segments: spectra.n_segments,
+            edof: spectra.edof,
+            coherence_significance_95: spectra.coherence_significance(0.05),
+            prefilter_corrected_to_hz: corrected_to,
+        },
+        channels,
+        rows: rows.len(),
+        out: opts.out.display().to_string(),
+    })
+}

@@ -1,0 +1,424 @@
+//! The craft description (`cobble-craft/1` TOML), read strictly and checked for physical sense.
+//!
+//! Keys and meanings follow MODEL.md §15 and the reference crafts in `trials/crafts/`. An unknown
+//! key, a missing required value or a non-physical value is a one-line [`CraftError`] naming the
+//! file and the key. SI units throughout; x is measured from the cushion centre, positive forward.
+//!
+//! Fed by the file system; read by [`crate::sea`] (the sea state of the trial) and
+//! [`crate::model`].
+
+mod check;
+mod paths;
+
+pub use paths::{get_number, set_number};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// The one schema version cobble reads.
+pub const SCHEMA: &str = "cobble-craft/1";
+
+/// Errors reading or checking a craft file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CraftError {
+    /// The file could not be read.
+    #[error("{}: cannot read: {detail}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        detail: String,
+    },
+    /// TOML syntax, an unknown key, a missing key or a value of the wrong type.
+    #[error("{}: {detail}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The TOML reader's message (it names the key), on one line.
+        detail: String,
+    },
+    /// A value outside what is physically meaningful.
+    #[error("{}: {key} = {value}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The key path, e.g. `cushion.length`.
+        key: String,
+        /// The value found.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+}
+
+/// Physical constants of the environment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Environment {
+    /// Gravitational acceleration [m/s²].
+    pub g: f64,
+    /// Water density [kg/m³].
+    pub rho_water: f64,
+    /// Air density at atmospheric pressure [kg/m³].
+    pub rho_air_atm: f64,
+    /// Atmospheric pressure [Pa].
+    pub p_atm: f64,
+    /// Ratio of specific heats of air.
+    pub gamma_air: f64,
+    /// Speed of sound in the cushion [m/s]; when given, ρ0 = γ(p_a + p0)/c² (MODEL.md §3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_air: Option<f64>,
+}
+
+/// Spatial coupling of the acoustic modes (MODEL.md §6.6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModalCoupling {
+    /// Every mode coupled through the seals, fan and bag (default).
+    Full,
+    /// Steen-compatible: modal rows keep only their diagonal and the uniform/bag columns.
+    Diagonal,
+}
+
+/// The air cushion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cushion {
+    /// Cushion length L [m].
+    pub length: f64,
+    /// Cushion beam b [m].
+    pub beam: f64,
+    /// Mean air height h0 [m].
+    pub height: f64,
+    /// x_c: CG-frame coordinate of the cushion centre [m].
+    pub x_centre_from_cg: f64,
+    /// Mean excess cushion pressure p0 [Pa].
+    pub p0: f64,
+    /// Number of acoustic modes N.
+    pub n_modes: usize,
+    /// Extra modal damping ratio ξ^x added to every acoustic mode.
+    pub extra_modal_damping: f64,
+    /// Modal coupling.
+    pub modal_coupling: ModalCoupling,
+}
+
+/// Rigid-body mass properties.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mass {
+    /// Craft mass m [kg].
+    pub mass: f64,
+    /// Pitch moment of inertia about the CG, I55 [kg m²].
+    pub pitch_inertia: f64,
+}
+
+/// The sidehulls (strip model, MODEL.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sidehulls {
+    /// Number of hulls n.
+    pub count: u32,
+    /// Beam per hull B_s [m].
+    pub beam: f64,
+    /// Draft d [m].
+    pub draft: f64,
+    /// Aft end, cushion coordinates [m].
+    pub x_aft: f64,
+    /// Forward end, cushion coordinates [m].
+    pub x_fwd: f64,
+    /// C_a in a33 = C_a ρ_w B_s².
+    pub added_mass_coefficient: f64,
+    /// C55,extra [N m/rad].
+    pub c55_extra: f64,
+    /// Whether the sidehull wave excitation is included.
+    pub excitation: bool,
+}
+
+/// One lift fan (quasi-static, linearised).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fan {
+    /// Outlet position x_F [m].
+    pub x: f64,
+    /// Mean volume flow Q0 at p0 [m³/s].
+    pub q0: f64,
+    /// Fan-curve slope ∂Q/∂p [m³/(s Pa)], negative.
+    pub dq_dp: f64,
+}
+
+/// A seal's mean gap: a number [m] or solved from the mean-flow balance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MeanGap {
+    /// Given z_m [m] (positive = open).
+    Value(f64),
+    /// The string `"balance"`: solved by the `bow_gap` closure.
+    Keyword(String),
+}
+
+/// An end seal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seal {
+    /// Position [m]: +L/2 (bow) or −L/2 (stern).
+    pub x: f64,
+    /// Orifice coefficient c_n.
+    pub discharge_coefficient: f64,
+    /// Mean relative gap z_m [m], or `"balance"`.
+    pub mean_gap: MeanGap,
+    /// Leakage area not modulated by the relative motion A_const [m²].
+    pub constant_area: f64,
+}
+
+/// The two end seals.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seals {
+    /// Bow seal (FP).
+    pub bow: Seal,
+    /// Stern seal (AP), under the bag for a bag craft.
+    pub stern: Seal,
+}
+
+/// Mean-flow closure (MODEL.md §9.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Closure {
+    /// Solve the bow mean gap.
+    BowGap,
+    /// Solve the bow constant area.
+    BowConstantArea,
+    /// Everything given; report the imbalance.
+    None,
+    /// Not implemented (MODEL.md leaves it unspecified); rejected with a reason.
+    SteenMean,
+}
+
+/// The mean-flow section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeanFlow {
+    /// The closure.
+    pub closure: Closure,
+}
+
+/// The flexible bag aft seal (MODEL.md §10).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bag {
+    /// Bag face position, −L/2 [m].
+    pub x: f64,
+    /// A_ch = b h_c [m²].
+    pub face_area: f64,
+    /// V_b0 [m³].
+    pub volume: f64,
+    /// p_b0 [Pa].
+    pub mean_pressure: f64,
+    /// ∂V_b/∂p_b [m³/Pa].
+    pub dvb_dpb: f64,
+    /// ∂V_b/∂p_c [m³/Pa].
+    pub dvb_dpc: f64,
+    /// ∂V_c/∂p_c [m³/Pa].
+    pub dvc_dpc: f64,
+    /// ∂V_c/∂p_b [m³/Pa].
+    pub dvc_dpb: f64,
+    /// ∂h/∂p_c [m/Pa].
+    pub dh_dpc: f64,
+    /// ∂h/∂p_b [m/Pa].
+    pub dh_dpb: f64,
+    /// G_bf [m³/(s Pa)].
+    pub g_bag_fan: f64,
+    /// G_bl [m³/(s Pa)].
+    pub g_bag_leak: f64,
+    /// G_cb [m³/(s Pa)].
+    pub g_cushion_bag: f64,
+    /// A_bd: optional direct bag-pressure area on the wet deck [m²].
+    pub deck_area: f64,
+}
+
+/// Ride-control vent (MODEL.md §5.5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rcs {
+    /// Whether the vent is active (off: no bias area, no feedback).
+    pub enabled: bool,
+    /// Vent position x_R [m].
+    pub x: f64,
+    /// Bias area A_R0 [m²].
+    pub bias_area: f64,
+    /// c_n,R.
+    pub discharge_coefficient: f64,
+    /// Feedback gain: vent area opened per pascal of cushion pressure at the tap [m²/Pa]
+    /// (positive damps; MODEL.md's g_i with the opposite sign). 0 = no feedback.
+    #[serde(default)]
+    pub gain: f64,
+    /// Pressure tap of the feedback [m] (default: the vent position).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tap_x: Option<f64>,
+}
+
+/// Operating condition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Operation {
+    /// Speed [kn].
+    pub speed_kn: f64,
+    /// Heading [deg], 0 = head seas (the only one the model handles).
+    pub heading_deg: f64,
+}
+
+/// Sea spectrum family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpectrumKind {
+    /// Pierson–Moskowitz / ITTC two-parameter.
+    Pm,
+    /// JONSWAP.
+    Jonswap,
+}
+
+/// The sea state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeaState {
+    /// Spectrum family.
+    pub spectrum: SpectrumKind,
+    /// Significant wave height H_s [m].
+    pub hs: f64,
+    /// Peak period T_p [s].
+    pub tp: f64,
+    /// JONSWAP peak enhancement γ.
+    pub jonswap_gamma: f64,
+    /// cos^{2s} spreading exponent (0 = long-crested).
+    pub spreading_s: f64,
+}
+
+/// A default sensor position: a number x [m], or `"bag"` for the bag pressure tap.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SensorPos {
+    /// x [m].
+    At(f64),
+    /// The keyword `"bag"`.
+    Keyword(String),
+}
+
+/// Recording chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Prefilter {
+    /// Butterworth order.
+    pub order: u32,
+    /// Cutoff [Hz].
+    pub cutoff_hz: f64,
+    /// Sample rate of the recorder [Hz].
+    pub sample_rate_hz: f64,
+}
+
+/// Numerical settings of the describing-function iteration (MODEL.md §9.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    /// Lowest encounter frequency [Hz].
+    pub f_min_hz: f64,
+    /// Upper limit of the σ integrals [Hz].
+    pub f_max_hz: f64,
+    /// Grid step [Hz].
+    pub df_hz: f64,
+    /// Relative σ change that counts as converged.
+    pub df_tolerance: f64,
+    /// Under-relaxation λ.
+    pub relaxation: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+}
+
+/// A craft file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Craft {
+    /// Must be `cobble-craft/1`.
+    pub schema: String,
+    /// Craft name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// `panel` or `bag`.
+    pub seal_type: String,
+    /// Environment.
+    pub environment: Environment,
+    /// Cushion.
+    pub cushion: Cushion,
+    /// Mass.
+    pub mass: Mass,
+    /// Sidehulls.
+    pub sidehulls: Sidehulls,
+    /// Fans.
+    pub fans: Vec<Fan>,
+    /// Seals.
+    pub seals: Seals,
+    /// Mean-flow closure.
+    pub mean_flow: MeanFlow,
+    /// Bag (bag craft only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bag: Option<Bag>,
+    /// Ride control.
+    pub rcs: Rcs,
+    /// Operating condition.
+    pub operation: Operation,
+    /// Sea state.
+    pub sea: SeaState,
+    /// Default sensor positions.
+    pub sensors: BTreeMap<String, SensorPos>,
+    /// Recording chain.
+    pub prefilter: Prefilter,
+    /// Solver settings.
+    pub solver: Solver,
+}
+
+impl Craft {
+    /// Reads and checks a craft file.
+    pub fn load(path: &Path) -> Result<Craft, CraftError> {
+        let text = std::fs::read_to_string(path).map_err(|e| CraftError::Io {
+            path: path.to_path_buf(),
+            detail: e.to_string(),
+        })?;
+        Craft::parse(&text, path)
+    }
+
+    /// Parses and checks craft TOML; `path` names it in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Craft, CraftError> {
+        let craft: Craft = toml::from_str(text).map_err(|e| CraftError::Parse {
+            path: path.to_path_buf(),
+            detail: one_line(&e.to_string()),
+        })?;
+        check::check(&craft, path)?;
+        Ok(craft)
+    }
+
+    /// Checks the craft (after programmatic changes such as a fit's parameter update).
+    pub fn check(&self, path: &Path) -> Result<(), CraftError> {
+        check::check(self, path)
+    }
+
+    /// Whether this is a bag craft.
+    pub fn has_bag(&self) -> bool {
+        self.bag.is_some()
+    }
+
+    /// The craft as TOML text (what `fit` writes as `fitted.toml`).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a craft serialises")
+    }
+}
+
+/// A TOML error message on one line: `TOML parse error at line 3, column 1 | … unknown field`.
+fn one_line(msg: &str) -> String {
+    msg.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && *l != "|")
+        .collect::<Vec<_>>()
+        .join(" ")
+}

@@ -1,0 +1,45 @@
+//! Numeric craft parameters by key path (`bag.dvc_dpc`, `seals.bow.constant_area`,
+//! `fans.0.dq_dp`), as the fit names its free parameters.
+
+use super::Craft;
+
+fn walk<'a>(v: &'a mut toml::Value, path: &str) -> Option<&'a mut toml::Value> {
+    let mut cur = v;
+    for part in path.split('.') {
+        cur = match cur {
+            toml::Value::Table(t) => t.get_mut(part)?,
+            toml::Value::Array(a) => a.get_mut(part.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
+}
+
+/// The numeric value at `path`, or `None` if there is no number there.
+pub fn get_number(craft: &Craft, path: &str) -> Option<f64> {
+    let mut v = toml::Value::try_from(craft).ok()?;
+    match walk(&mut v, path)? {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// A copy of `craft` with the number at `path` set to `value`. `Err` names what is wrong: no
+/// such key, not a number there, or a value the craft checks reject.
+pub fn set_number(craft: &Craft, path: &str, value: f64) -> Result<Craft, String> {
+    let mut v = toml::Value::try_from(craft).map_err(|e| e.to_string())?;
+    let slot = walk(&mut v, path).ok_or_else(|| format!("no craft parameter '{path}'"))?;
+    match slot {
+        toml::Value::Float(_) => *slot = toml::Value::Float(value),
+        toml::Value::Integer(_) if value.fract() == 0.0 => {
+            *slot = toml::Value::Integer(value as i64)
+        }
+        toml::Value::String(s) if s == "balance" => *slot = toml::Value::Float(value),
+        _ => return Err(format!("craft parameter '{path}' is not a number")),
+    }
+    let out: Craft = v.try_into().map_err(|e: toml::de::Error| e.to_string())?;
+    out.check(std::path::Path::new("<craft>"))
+        .map_err(|e| e.to_string())?;
+    Ok(out)
+}

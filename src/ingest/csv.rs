@@ -1,0 +1,275 @@
+//! Delimited-text logs.
+//!
+//! A header row names the columns (`time_s`, `p_aft [mmWc]`, …); the delimiter is `,`, `;` or
+//! tab, whichever the header uses most. Lines starting with `#` are comments anywhere in the
+//! file; `# key: value` comments are metadata (see [`super::meta`]). Blank lines are skipped.
+
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+use super::error::{IngestError, Location};
+use super::table::{parse_unit, split_header, RawColumn, RawTable, RowLocations, TIME_COLUMNS};
+
+/// Picks the delimiter from the first non-comment line of `head`.
+fn sniff_delimiter(head: &str) -> u8 {
+    let line = head
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .unwrap_or("");
+    let count = |c: char| line.matches(c).count();
+    [(b',', count(',')), (b';', count(';')), (b'\t', count('\t'))]
+        .into_iter()
+        .max_by_key(|&(_, n)| n)
+        .map_or(b',', |(d, _)| d)
+}
+
+/// Parses a metadata comment `# key: value` (also `# key = value`).
+fn metadata_comment(text: &str) -> Option<(String, String)> {
+    let body = text.trim_start().strip_prefix('#')?.trim();
+    let (k, v) = body.split_once(':').or_else(|| body.split_once('='))?;
+    let k = k.trim();
+    (!k.is_empty() && !k.contains(' ')).then(|| (k.to_string(), v.trim().to_string()))
+}
+
+/// Reads a CSV log into a [`RawTable`].
+pub fn read(path: &Path) -> Result<RawTable, IngestError> {
+    let io = |e| IngestError::io(path, e);
+    let mut head = Vec::with_capacity(65536);
+    File::open(path)
+        .map_err(io)?
+        .take(65536)
+        .read_to_end(&mut head)
+        .map_err(io)?;
+    let delimiter = sniff_delimiter(&String::from_utf8_lossy(&head));
+    drop(head);
+
+    let file = File::open(path).map_err(io)?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .delimiter(delimiter)
+        .trim(csv::Trim::All)
+        .from_reader(BufReader::with_capacity(1 << 20, file));
+
+    let mut pairs = Vec::new();
+    let mut header: Option<Vec<String>> = None;
+    let mut time_idx = None;
+    let mut columns: Vec<RawColumn> = Vec::new();
+    let mut col_of_field: Vec<Option<usize>> = Vec::new();
+    let mut time = Vec::new();
+    let mut lines: Vec<u64> = Vec::new();
+    let mut contiguous = true;
+    let mut record = csv::ByteRecord::new();
+    let d = delimiter as char;
+    loop {
+        let more = reader
+            .read_byte_record(&mut record)
+            .map_err(|e| match e.kind() {
+                csv::ErrorKind::Io(_) => match e.into_kind() {
+                    csv::ErrorKind::Io(ioe) => IngestError::io(path, ioe),
+                    _ => unreachable!("kind checked above"),
+                },
+                _ => IngestError::BadHeader {
+                    path: path.to_path_buf(),
+                    location: Location::Line(e.position().map_or(0, |p| p.line())),
+                    detail: e.to_string(),
+                },
+            })?;
+        if !more {
+            break;
+        }
+        let line = record.position().map_or(0, |p| p.line());
+        let first = record.get(0).unwrap_or(b"");
+        if first.starts_with(b"#") {
+            let text = record
+                .iter()
+                .map(String::from_utf8_lossy)
+                .collect::<Vec<_>>()
+                .join(&d.to_string());
+            if let Some(kv) = metadata_comment(&text) {
+                pairs.push(kv);
+            }
+            if header.is_some() {
+                contiguous = false;
+            }
+            continue;
+        }
+        if record.len() == 1 && first.is_empty() {
+            continue;
+        }
+        let Some(h) = &header else {
+            let cells: Vec<String> = record
+                .iter()
+                .map(|c| String::from_utf8_lossy(c).into_owned())
+                .collect();
+            for (i, cell) in cells.iter().enumerate() {
+                let (name, unit) = split_header(cell);
+                if name.is_empty() {
+                    return Err(IngestError::BadHeader {
+                        path: path.to_path_buf(),
+                        location: Location::Line(line),
+                        detail: format!("column {} has no name", i + 1),
+                    });
+                }
+                if time_idx.is_none() && TIME_COLUMNS.contains(&name.as_str()) {
+                    if let Some(u) = &unit {
+                        if parse_unit(path, &name, u)? != crate::units::Unit::S {
+                            return Err(IngestError::BadHeader {
+                                path: path.to_path_buf(),
+                                location: Location::Line(line),
+                                detail: format!("time column '{name}' must be in s, found [{u}]"),
+                            });
+                        }
+                    }
+                    time_idx = Some(i);
+                    col_of_field.push(None);
+                    continue;
+                }
+                let unit = unit.map(|u| parse_unit(path, &name, &u)).transpose()?;
+                col_of_field.push(Some(columns.len()));
+                columns.push(RawColumn {
+                    name,
+                    unit,
+                    values: Vec::new(),
+                });
+            }
+            header = Some(cells);
+            continue;
+        };
+        if record.len() != h.len() {
+            return Err(IngestError::RaggedRow {
+                path: path.to_path_buf(),
+                location: Location::Line(line),
+                expected: h.len(),
+                found: record.len(),
+            });
+        }
+        if let Some(&last) = lines.last() {
+            if line != last + 1 {
+                contiguous = false;
+            }
+        }
+        lines.push(line);
+        for (i, cell) in record.iter().enumerate() {
+            let name =
+                || col_of_field[i].map_or_else(|| "time".to_string(), |c| columns[c].name.clone());
+            let v = std::str::from_utf8(cell)
+                .ok()
+                .and_then(|s| s.parse::<f64>().ok())
+                .ok_or_else(|| IngestError::BadNumber {
+                    path: path.to_path_buf(),
+                    location: Location::Line(line),
+                    channel: name(),
+                    found: String::from_utf8_lossy(cell).into_owned(),
+                })?;
+            if !v.is_finite() {
+                return Err(IngestError::NonFinite {
+                    path: path.to_path_buf(),
+                    location: Location::Line(line),
+                    channel: name(),
+                    value: v,
+                });
+            }
+            match col_of_field[i] {
+                Some(c) => columns[c].values.push(v),
+                None => time.push(v),
+            }
+        }
+    }
+    if header.is_none() {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+            what: "no header row".into(),
+        });
+    }
+    if lines.is_empty() {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+            what: "a header but no data rows".into(),
+        });
+    }
+    let rows = if contiguous {
+        RowLocations::Contiguous { first: lines[0] }
+    } else {
+        RowLocations::Lines(lines)
+    };
+    Ok(RawTable {
+        path: path.to_path_buf(),
+        time: time_idx.map(|_| time),
+        rows,
+        columns,
+        pairs,
+    })
+}
+
+/// Writes `trial` as a CSV log cobble reads back to the same [`crate::trial::Trial`]: metadata
+/// comments, positions and prefilters, a `time_s` column, and each channel in `units` (SI when a
+/// channel is not listed), with 17 significant digits so that nothing is lost.
+pub fn write(
+    trial: &crate::trial::Trial,
+    units: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    for (k, v) in super::meta::to_pairs(&trial.metadata) {
+        writeln!(out, "# {k}: {v}")?;
+    }
+    let xs: Vec<String> = trial
+        .channels
+        .iter()
+        .filter_map(|c| c.x_m.map(|x| format!("{}={}", c.name, x)))
+        .collect();
+    if !xs.is_empty() {
+        writeln!(out, "# x_m: {}", xs.join(", "))?;
+    }
+    for c in &trial.channels {
+        if let Some(p) = c.prefilter {
+            writeln!(
+                out,
+                "# {}.prefilter: order={}, cutoff_hz={}",
+                c.name, p.order, p.cutoff_hz
+            )?;
+        }
+    }
+    write!(out, "time_s")?;
+    let us: Vec<_> = trial.channels.iter().map(units).collect();
+    for (c, u) in trial.channels.iter().zip(&us) {
+        write!(out, ",{} [{}]", c.name, u.symbol())?;
+    }
+    writeln!(out)?;
+    let dt = 1.0 / trial.fs_hz;
+    for i in 0..trial.n_samples() {
+        write!(out, "{:.6}", trial.t0_s + i as f64 * dt)?;
+        for (c, u) in trial.channels.iter().zip(&us) {
+            write!(out, ",{:e}", c.samples[i] / u.to_si_factor())?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn delimiters_are_sniffed() {
+        assert_eq!(sniff_delimiter("# a: b\ntime_s;p_aft;p_fwd\n"), b';');
+        assert_eq!(sniff_delimiter("time_s\tp_aft\n"), b'\t');
+        assert_eq!(sniff_delimiter("time_s,p_aft\n"), b',');
+    }
+
+    #[test]
+    fn comments_carry_metadata() {
+        assert_eq!(
+            metadata_comment("# speed_kn: 45"),
+            Some(("speed_kn".into(), "45".into()))
+        );
+        assert_eq!(
+            metadata_comment("#notes: a: b"),
+            Some(("notes".into(), "a: b".into()))
+        );
+        assert_eq!(metadata_comment("# just a remark"), None);
+    }
+}

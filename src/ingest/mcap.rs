@@ -1,0 +1,345 @@
+//! MCAP logs with JSON-encoded messages (the `mcap` crate's sans-io linear reader).
+//!
+//! Two layouts, which may be mixed:
+//! - **samples topic** (e.g. `/trial/samples`): each message is `{"t": s, "<channel>": value, …}`
+//!   and carries every channel of that topic;
+//! - **sensor topics** `/sensors/<channel>`: each message is `{"t": s, "value": v}`.
+//!
+//! `t` is seconds; a message without it uses its log time. Metadata records named `trial` carry
+//! the trial metadata, a record named `channels` the keys `<channel>.unit`, `<channel>.x_m` and
+//! `<channel>.prefilter`; channel-record metadata `unit`/`units` also give a sensor's unit.
+//! Chunks may be zstd, lz4 or uncompressed. Chunk CRCs are checked *before* a chunk's messages
+//! are used, and any damage (a bad CRC, a failed decompression, a file cut short) is an error:
+//! a trial is never built from part of a file.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+use mcap::records::Record;
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+
+use super::error::{IngestError, Location};
+use super::table::{parse_unit, RawColumn, RawTable, RowLocations};
+use super::timebase::validate_time;
+
+/// The samples of one topic: its time stamps and its channels' values.
+struct Stream {
+    topic: String,
+    time: Vec<f64>,
+    /// For a sensor topic, one entry named after the sensor, read from `value`.
+    channels: Vec<(String, Vec<f64>)>,
+    sensor: Option<String>,
+    unit: Option<String>,
+}
+
+/// Reads an MCAP log into a [`RawTable`].
+pub fn read(path: &Path) -> Result<RawTable, IngestError> {
+    let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
+    let mut source = BufReader::with_capacity(1 << 20, file);
+    let options = LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut streams: BTreeMap<u16, Stream> = BTreeMap::new();
+    let mut skipped: BTreeMap<u16, String> = BTreeMap::new();
+    let mut pairs: Vec<(String, String)> = Vec::new();
+    let mut channel_pairs: Vec<(String, String)> = Vec::new();
+    let mut messages = 0usize;
+    let damaged = |messages: usize, detail: String| IngestError::Mcap {
+        path: path.to_path_buf(),
+        messages,
+        detail,
+    };
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|e| damaged(messages, e.to_string()))? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = loop {
+                    match source.read(reader.insert(need)) {
+                        Ok(n) => break n,
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        Err(e) => return Err(IngestError::io(path, e)),
+                    }
+                };
+                reader.notify_read(n);
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                let record = mcap::parse_record(opcode, data)
+                    .map_err(|e| damaged(messages, e.to_string()))?;
+                match record {
+                    Record::Channel(ch) => {
+                        if ch.message_encoding != "json" {
+                            skipped.insert(ch.id, ch.topic.clone());
+                            continue;
+                        }
+                        let sensor = ch.topic.strip_prefix("/sensors/").map(str::to_string);
+                        let unit = ch
+                            .metadata
+                            .get("unit")
+                            .or_else(|| ch.metadata.get("units"))
+                            .cloned();
+                        streams.entry(ch.id).or_insert(Stream {
+                            topic: ch.topic.clone(),
+                            time: Vec::new(),
+                            channels: sensor.iter().map(|s| (s.clone(), Vec::new())).collect(),
+                            sensor,
+                            unit,
+                        });
+                    }
+                    Record::Message { header, data } => {
+                        if skipped.contains_key(&header.channel_id) {
+                            continue;
+                        }
+                        let Some(stream) = streams.get_mut(&header.channel_id) else {
+                            return Err(damaged(
+                                messages,
+                                format!("message for unknown channel id {}", header.channel_id),
+                            ));
+                        };
+                        push_message(path, stream, header.log_time, &data)?;
+                        messages += 1;
+                    }
+                    Record::Metadata(m) => {
+                        let target = match m.name.as_str() {
+                            "trial" => &mut pairs,
+                            "channels" => &mut channel_pairs,
+                            _ => continue,
+                        };
+                        target.extend(m.metadata);
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    assemble(path, streams, pairs, channel_pairs)
+}
+
+/// Decodes one JSON message into `stream`.
+fn push_message(
+    path: &Path,
+    stream: &mut Stream,
+    log_time_ns: u64,
+    data: &[u8],
+) -> Result<(), IngestError> {
+    let index = stream.time.len();
+    let bad = |detail: String| IngestError::McapMessage {
+        path: path.to_path_buf(),
+        topic: stream.topic.clone(),
+        location: Location::Message(index),
+        detail,
+    };
+    let obj: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(data).map_err(|e| bad(format!("expected a JSON object: {e}")))?;
+    let t = match obj.get("t") {
+        Some(v) => v
+            .as_f64()
+            .ok_or_else(|| bad(format!("expected a number for 't', found {v}")))?,
+        None => log_time_ns as f64 * 1e-9,
+    };
+    let number = |key: &str, channel: &str| -> Result<f64, IngestError> {
+        match obj.get(key) {
+            None | Some(serde_json::Value::Null) => Err(IngestError::MissingValue {
+                path: path.to_path_buf(),
+                location: Location::Message(index),
+                channel: channel.to_string(),
+            }),
+            Some(v) => {
+                let x = v.as_f64().ok_or_else(|| IngestError::BadNumber {
+                    path: path.to_path_buf(),
+                    location: Location::Message(index),
+                    channel: channel.to_string(),
+                    found: v.to_string(),
+                })?;
+                if x.is_finite() {
+                    Ok(x)
+                } else {
+                    Err(IngestError::NonFinite {
+                        path: path.to_path_buf(),
+                        location: Location::Message(index),
+                        channel: channel.to_string(),
+                        value: x,
+                    })
+                }
+            }
+        }
+    };
+    if let Some(sensor) = &stream.sensor {
+        let v = number("value", sensor)?;
+        stream.channels[0].1.push(v);
+    } else {
+        if index == 0 {
+            stream.channels = obj
+                .keys()
+                .filter(|k| k.as_str() != "t")
+                .map(|k| (k.clone(), Vec::new()))
+                .collect();
+        } else if obj.len() != stream.channels.len() + usize::from(obj.contains_key("t")) {
+            let extra: Vec<&String> = obj
+                .keys()
+                .filter(|k| k.as_str() != "t" && !stream.channels.iter().any(|(n, _)| n == *k))
+                .collect();
+            if let Some(k) = extra.first() {
+                return Err(bad(format!(
+                    "channel '{k}' not in the first message; every message must carry the same channels"
+                )));
+            }
+        }
+        for (name, values) in stream.channels.iter_mut() {
+            values.push(number(name, name)?);
+        }
+    }
+    stream.time.push(t);
+    Ok(())
+}
+
+/// Checks that the streams share one time base and flattens them into a table.
+fn assemble(
+    path: &Path,
+    streams: BTreeMap<u16, Stream>,
+    mut pairs: Vec<(String, String)>,
+    channel_pairs: Vec<(String, String)>,
+) -> Result<RawTable, IngestError> {
+    let streams: Vec<Stream> = streams
+        .into_values()
+        .filter(|s| !s.time.is_empty())
+        .collect();
+    if streams.is_empty() {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+            what: "no JSON messages".into(),
+        });
+    }
+    let mut reference: Option<(usize, f64, f64)> = None;
+    let mut columns = Vec::new();
+    let mut time = None;
+    for s in streams {
+        let tb = validate_time(path, &s.time, &|i| Location::Message(i)).map_err(|e| match e {
+            IngestError::NonMonotonicTime { .. }
+            | IngestError::NonUniform { .. }
+            | IngestError::Gap { .. } => IngestError::McapMessage {
+                path: path.to_path_buf(),
+                topic: s.topic.clone(),
+                location: Location::Message(0),
+                detail: e.to_string(),
+            },
+            other => other,
+        })?;
+        let name = s.channels.first().map(|c| c.0.clone()).unwrap_or_default();
+        match reference {
+            None => reference = Some((s.time.len(), tb.t0_s, tb.fs_hz)),
+            Some((n, t0, fs)) => {
+                if s.time.len() != n {
+                    return Err(IngestError::LengthMismatch {
+                        path: path.to_path_buf(),
+                        channel: name,
+                        found: s.time.len(),
+                        expected: n,
+                    });
+                }
+                if (tb.t0_s - t0).abs() > 0.5 / fs || (tb.fs_hz - fs).abs() > 1e-6 * fs {
+                    return Err(IngestError::TimeBaseMismatch {
+                        path: path.to_path_buf(),
+                        channel: name,
+                        t0: tb.t0_s,
+                        fs_hz: tb.fs_hz,
+                        t0_ref: t0,
+                        fs_ref: fs,
+                    });
+                }
+            }
+        }
+        let unit = match (&s.sensor, &s.unit) {
+            (Some(sensor), Some(u)) => Some(parse_unit(path, sensor, u)?),
+            _ => None,
+        };
+        if time.is_none() {
+            time = Some(s.time);
+        }
+        for (name, values) in s.channels {
+            columns.push(RawColumn { name, unit, values });
+        }
+    }
+    pairs.extend(channel_pairs);
+    Ok(RawTable {
+        path: path.to_path_buf(),
+        time,
+        rows: RowLocations::Samples,
+        columns,
+        pairs,
+    })
+}
+
+/// Writes `trial` as an MCAP log that [`read`] turns back into the same trial: zstd chunks, one
+/// `/trial/samples` topic with `{"t", <channel>…}` messages (values in `units`), a `trial`
+/// metadata record and a `channels` record with units, positions and prefilters.
+pub fn write(
+    trial: &crate::trial::Trial,
+    units: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
+    out: impl std::io::Write + std::io::Seek,
+) -> Result<(), mcap::McapError> {
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .library(concat!("cobble ", env!("CARGO_PKG_VERSION")))
+        .create(out)?;
+    let props: serde_json::Map<String, serde_json::Value> = std::iter::once("t")
+        .chain(trial.channels.iter().map(|c| c.name.as_str()))
+        .map(|k| (k.to_string(), serde_json::json!({"type": "number"})))
+        .collect();
+    let schema = serde_json::json!({"type": "object", "properties": props}).to_string();
+    let sid = w.add_schema("cobble.TrialSamples", "jsonschema", schema.as_bytes())?;
+    let cid = w.add_channel(sid, "/trial/samples", "json", &BTreeMap::new())?;
+    let us: Vec<_> = trial.channels.iter().map(units).collect();
+    let dt = 1.0 / trial.fs_hz;
+    let mut buf = String::new();
+    for i in 0..trial.n_samples() {
+        let t = trial.t0_s + i as f64 * dt;
+        buf.clear();
+        buf.push_str(&format!("{{\"t\":{t}"));
+        for (c, u) in trial.channels.iter().zip(&us) {
+            buf.push_str(&format!(
+                ",\"{}\":{:e}",
+                c.name,
+                c.samples[i] / u.to_si_factor()
+            ));
+        }
+        buf.push('}');
+        let ns = (t.max(0.0) * 1e9).round() as u64;
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: cid,
+                sequence: i as u32,
+                log_time: ns,
+                publish_time: ns,
+            },
+            buf.as_bytes(),
+        )?;
+    }
+    let meta: BTreeMap<String, String> =
+        super::meta::to_pairs(&trial.metadata).into_iter().collect();
+    w.write_metadata(&mcap::records::Metadata {
+        name: "trial".into(),
+        metadata: meta,
+    })?;
+    let mut ch = BTreeMap::new();
+    for (c, u) in trial.channels.iter().zip(&us) {
+        ch.insert(format!("{}.unit", c.name), u.symbol().to_string());
+        if let Some(x) = c.x_m {
+            ch.insert(format!("{}.x_m", c.name), x.to_string());
+        }
+        if let Some(p) = c.prefilter {
+            ch.insert(
+                format!("{}.prefilter", c.name),
+                format!("order={}, cutoff_hz={}", p.order, p.cutoff_hz),
+            );
+        }
+    }
+    w.write_metadata(&mcap::records::Metadata {
+        name: "channels".into(),
+        metadata: ch,
+    })?;
+    w.finish()?;
+    Ok(())
+}

@@ -1,0 +1,220 @@
+//! Trial logs in: CSV, Parquet and MCAP readers, the trial manifest, and validation.
+//!
+//! Every reader turns its file into a [`RawTable`] (named numeric columns, an optional time
+//! column, key-value metadata, each value already checked for being a finite number at a known
+//! location). [`RawTable::into_trial`] then does what is common: the time base (uniform, no gaps,
+//! monotonic), the units (header brackets, manifest, file metadata, defaults by name) and the
+//! metadata. Errors are [`IngestError`]: one line each, naming the file, the line or sample, the
+//! channel and what was expected.
+//!
+//! Fed by the file system; feeds [`crate::trial::Trial`] to `spectral` and everything after it.
+
+mod csv;
+mod error;
+pub mod manifest;
+mod mcap;
+mod meta;
+mod parquet;
+mod table;
+mod timebase;
+
+pub use error::{IngestError, Location};
+pub use manifest::{Manifest, ManifestEntry};
+pub use meta::ChannelInfo;
+pub use table::{
+    parse_unit, split_header as split_header_cell, RawColumn, RawTable, RowLocations, TIME_COLUMNS,
+};
+pub use timebase::{validate_time, TimeBase};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::trial::{Metadata, Trial};
+
+/// How to read a log. Plain data with `Default`; set what you need.
+#[derive(Debug, Clone, Default)]
+pub struct IngestOptions {
+    /// Sample rate [Hz] to assume when the log has no time column. Ignored when it has one.
+    pub fs_hz: Option<f64>,
+    /// Units, positions and prefilters per channel (from a manifest). An explicit unit here and
+    /// a different one in the log's own header is an error, never a silent choice.
+    pub channels: BTreeMap<String, ChannelInfo>,
+    /// Metadata that overrides the log's own (from a manifest).
+    pub metadata: Option<Metadata>,
+    /// Trial-wide prefilter for channels that give none (from a manifest).
+    pub prefilter: Option<crate::trial::PrefilterSpec>,
+}
+
+/// The log formats cobble reads, chosen by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Delimited text (`.csv`, `.tsv`, `.txt`).
+    Csv,
+    /// Apache Parquet (`.parquet`, `.pq`).
+    Parquet,
+    /// MCAP with JSON messages (`.mcap`).
+    Mcap,
+}
+
+impl Format {
+    /// The format of `path` from its extension.
+    pub fn of(path: &Path) -> Result<Format, IngestError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("csv" | "tsv" | "txt") => Ok(Format::Csv),
+            Some("parquet" | "pq") => Ok(Format::Parquet),
+            Some("mcap") => Ok(Format::Mcap),
+            _ => Err(IngestError::UnsupportedFormat {
+                path: path.to_path_buf(),
+            }),
+        }
+    }
+}
+
+/// Reads the log at `path` into a validated [`Trial`].
+///
+/// # Errors
+/// Any [`IngestError`]: unreadable or empty file, missing time column, a cell that is not a
+/// finite number, duplicated channels, an unknown unit, time that is not monotonic, uniform or
+/// gap-free, a truncated or corrupt MCAP.
+pub fn read_trial(path: &Path, options: &IngestOptions) -> Result<Trial, IngestError> {
+    let raw = read_raw(path)?;
+    raw.into_trial(options)
+}
+
+/// Reads the log at `path` into a [`RawTable`] without assembling a trial.
+pub fn read_raw(path: &Path) -> Result<RawTable, IngestError> {
+    match Format::of(path)? {
+        Format::Csv => csv::read(path),
+        Format::Parquet => parquet::read(path),
+        Format::Mcap => mcap::read(path),
+    }
+}
+
+/// Writes `trial` to `path` in the format its extension names, atomically, so that
+/// [`read_trial`] gives the same trial back (to rounding of the unit conversion). `unit_of`
+/// chooses the unit each channel is written in (see [`si_units`], [`thesis_units`]).
+pub fn write_trial(
+    trial: &Trial,
+    path: &Path,
+    unit_of: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
+) -> Result<(), crate::atomic::WriteError> {
+    use crate::atomic::write_atomic;
+    let format = Format::of(path).map_err(|e| crate::atomic::WriteError {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
+    })?;
+    match format {
+        Format::Csv => write_atomic(path, |w| csv::write(trial, unit_of, w)),
+        Format::Parquet => write_atomic(path, |w| parquet::write(trial, unit_of, w)),
+        Format::Mcap => write_atomic(path, |w| {
+            use std::io::Write;
+            let mut buf = std::io::Cursor::new(Vec::new());
+            mcap::write(trial, unit_of, &mut buf).map_err(|e| e.to_string())?;
+            w.write_all(buf.get_ref()).map_err(|e| e.to_string())
+        }),
+    }
+}
+
+/// Every channel in its SI unit.
+pub fn si_units(c: &crate::trial::Channel) -> crate::units::Unit {
+    use crate::units::{Quantity, Unit};
+    match c.quantity {
+        Quantity::Pressure => Unit::Pa,
+        Quantity::Acceleration => Unit::MPerS2,
+        Quantity::Length => Unit::M,
+        Quantity::Angle => Unit::Rad,
+        Quantity::Time => Unit::S,
+        Quantity::Dimensionless => Unit::One,
+    }
+}
+
+/// Pressures in mmWc, as the thesis plots them; everything else SI.
+pub fn thesis_units(c: &crate::trial::Channel) -> crate::units::Unit {
+    match c.quantity {
+        crate::units::Quantity::Pressure => crate::units::Unit::MmWc,
+        _ => si_units(c),
+    }
+}
+
+/// What a command was given as its trial: a log file, or an entry of a manifest
+/// (`trials/trials.toml#bag_45kn`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrialRef {
+    /// A log file.
+    File(PathBuf),
+    /// An entry of a trial manifest.
+    Entry {
+        /// The manifest file.
+        manifest: PathBuf,
+        /// The entry's name.
+        name: String,
+    },
+}
+
+impl TrialRef {
+    /// Parses `PATH` or `MANIFEST.toml#NAME`. A `.toml` path without `#NAME` is a manifest
+    /// with exactly one entry, or an error listing the entries.
+    pub fn parse(text: &str) -> TrialRef {
+        match text.rsplit_once('#') {
+            Some((m, name)) if m.ends_with(".toml") && !name.is_empty() => TrialRef::Entry {
+                manifest: PathBuf::from(m),
+                name: name.to_string(),
+            },
+            _ => TrialRef::File(PathBuf::from(text)),
+        }
+    }
+
+    /// Loads the trial this reference names. `fs_hz` is the sample rate for logs without a time
+    /// column (`--fs`).
+    pub fn load(&self, fs_hz: Option<f64>) -> Result<Trial, IngestError> {
+        match self {
+            TrialRef::File(p) if p.extension().and_then(|e| e.to_str()) == Some("toml") => {
+                let m = Manifest::load(p)?;
+                let entry = m.single_entry()?;
+                m.load_trial(&entry.name, fs_hz)
+            }
+            TrialRef::File(p) => read_trial(
+                p,
+                &IngestOptions {
+                    fs_hz,
+                    ..Default::default()
+                },
+            ),
+            TrialRef::Entry { manifest, name } => Manifest::load(manifest)?.load_trial(name, fs_hz),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trial_refs() {
+        assert_eq!(
+            TrialRef::parse("trials/trials.toml#bag_45kn"),
+            TrialRef::Entry {
+                manifest: "trials/trials.toml".into(),
+                name: "bag_45kn".into()
+            }
+        );
+        assert_eq!(
+            TrialRef::parse("logs/a#b.csv"),
+            TrialRef::File("logs/a#b.csv".into())
+        );
+        assert_eq!(TrialRef::parse("x.csv"), TrialRef::File("x.csv".into()));
+    }
+
+    #[test]
+    fn formats_by_extension() {
+        assert_eq!(Format::of(Path::new("a.CSV")).unwrap(), Format::Csv);
+        assert_eq!(Format::of(Path::new("a.parquet")).unwrap(), Format::Parquet);
+        assert_eq!(Format::of(Path::new("a.mcap")).unwrap(), Format::Mcap);
+        let e = Format::of(Path::new("a.xlsx")).unwrap_err();
+        assert!(e.to_string().contains("a.xlsx"), "{e}");
+    }
+}

@@ -1,0 +1,222 @@
+//! Parquet logs (arrow-rs `parquet`).
+//!
+//! Columns are named as in CSV headers (`time_s`, `p_aft [mmWc]`); any integer or float column
+//! type is accepted; nulls are errors naming the sample. The file's key-value metadata is the
+//! trial metadata ([`super::meta`]). Read batch by batch into vectors reserved from the row
+//! count, so memory is the samples plus one batch.
+
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow_array::{cast::AsArray, types, Array, ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+
+use super::error::{IngestError, Location};
+use super::table::{parse_unit, split_header, RawColumn, RawTable, RowLocations, TIME_COLUMNS};
+
+fn corrupt(path: &Path, e: impl std::fmt::Display) -> IngestError {
+    IngestError::Parquet {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
+    }
+}
+
+/// Appends the values of `array` to `out` as f64, rejecting nulls and non-finite values.
+fn extend_f64(
+    path: &Path,
+    name: &str,
+    array: &ArrayRef,
+    offset: usize,
+    out: &mut Vec<f64>,
+) -> Result<(), IngestError> {
+    if let Some(i) = (0..array.len()).find(|&i| array.is_null(i)) {
+        return Err(IngestError::MissingValue {
+            path: path.to_path_buf(),
+            location: Location::Sample(offset + i),
+            channel: name.into(),
+        });
+    }
+    let start = out.len();
+    macro_rules! ext {
+        ($t:ty) => {
+            out.extend(
+                array
+                    .as_primitive::<$t>()
+                    .values()
+                    .iter()
+                    .map(|&v| v as f64),
+            )
+        };
+    }
+    match array.data_type() {
+        DataType::Float64 => {
+            out.extend_from_slice(array.as_primitive::<types::Float64Type>().values())
+        }
+        DataType::Float32 => ext!(types::Float32Type),
+        DataType::Int64 => ext!(types::Int64Type),
+        DataType::Int32 => ext!(types::Int32Type),
+        DataType::Int16 => ext!(types::Int16Type),
+        DataType::Int8 => ext!(types::Int8Type),
+        DataType::UInt64 => ext!(types::UInt64Type),
+        DataType::UInt32 => ext!(types::UInt32Type),
+        DataType::UInt16 => ext!(types::UInt16Type),
+        DataType::UInt8 => ext!(types::UInt8Type),
+        other => {
+            return Err(IngestError::NotNumeric {
+                path: path.to_path_buf(),
+                channel: name.into(),
+                found: other.to_string(),
+            })
+        }
+    }
+    if let Some(i) = out[start..].iter().position(|v| !v.is_finite()) {
+        return Err(IngestError::NonFinite {
+            path: path.to_path_buf(),
+            location: Location::Sample(offset + i),
+            channel: name.into(),
+            value: out[start + i],
+        });
+    }
+    Ok(())
+}
+
+/// Reads a Parquet log into a [`RawTable`].
+pub fn read(path: &Path) -> Result<RawTable, IngestError> {
+    let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| corrupt(path, e))?;
+    let meta = builder.metadata().file_metadata();
+    let n_rows = usize::try_from(meta.num_rows()).unwrap_or(0);
+    let pairs: Vec<(String, String)> = meta
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .filter(|k| k.key != "ARROW:schema" && k.key != "pandas")
+                .filter_map(|k| k.value.clone().map(|v| (k.key.clone(), v)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let schema = builder.schema().clone();
+    let mut time_idx = None;
+    let mut columns = Vec::new();
+    let mut target: Vec<Option<usize>> = Vec::new();
+    for (i, field) in schema.fields().iter().enumerate() {
+        let (name, unit) = split_header(field.name());
+        if name.starts_with("__index_level") {
+            target.push(None);
+            continue;
+        }
+        let unit = unit
+            .or_else(|| field.metadata().get("unit").cloned())
+            .map(|u| parse_unit(path, &name, &u))
+            .transpose()?;
+        if time_idx.is_none() && TIME_COLUMNS.contains(&name.as_str()) {
+            time_idx = Some(i);
+            target.push(None);
+            continue;
+        }
+        target.push(Some(columns.len()));
+        columns.push(RawColumn {
+            name,
+            unit,
+            values: Vec::with_capacity(n_rows),
+        });
+    }
+    let mut time = Vec::with_capacity(if time_idx.is_some() { n_rows } else { 0 });
+    let reader = builder
+        .with_batch_size(65536)
+        .build()
+        .map_err(|e| corrupt(path, e))?;
+    let mut offset = 0;
+    for batch in reader {
+        let batch = batch.map_err(|e| corrupt(path, e))?;
+        for (i, array) in batch.columns().iter().enumerate() {
+            match (target[i], Some(i) == time_idx) {
+                (Some(c), _) => {
+                    let col = &mut columns[c];
+                    extend_f64(path, &col.name, array, offset, &mut col.values)?
+                }
+                (None, true) => extend_f64(path, "time", array, offset, &mut time)?,
+                (None, false) => {}
+            }
+        }
+        offset += batch.num_rows();
+    }
+    if offset == 0 {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+            what: "no rows".into(),
+        });
+    }
+    Ok(RawTable {
+        path: path.to_path_buf(),
+        time: time_idx.map(|_| time),
+        rows: RowLocations::Samples,
+        columns,
+        pairs,
+    })
+}
+
+/// Writes `trial` as a zstd-compressed Parquet log that [`read`] turns back into the same trial:
+/// a `time_s` column, one Float64 column per channel named `name [unit]` in `units`, and the
+/// metadata, positions and prefilters as key-value metadata.
+pub fn write(
+    trial: &crate::trial::Trial,
+    units: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
+    out: impl std::io::Write + Send,
+) -> Result<(), parquet::errors::ParquetError> {
+    let us: Vec<_> = trial.channels.iter().map(units).collect();
+    let mut fields = vec![Field::new("time_s", DataType::Float64, false)];
+    for (c, u) in trial.channels.iter().zip(&us) {
+        fields.push(Field::new(
+            format!("{} [{}]", c.name, u.symbol()),
+            DataType::Float64,
+            false,
+        ));
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let mut kv: Vec<KeyValue> = super::meta::to_pairs(&trial.metadata)
+        .into_iter()
+        .map(|(k, v)| KeyValue::new(k, v))
+        .collect();
+    for c in &trial.channels {
+        if let Some(x) = c.x_m {
+            kv.push(KeyValue::new(format!("{}.x_m", c.name), x.to_string()));
+        }
+        if let Some(p) = c.prefilter {
+            kv.push(KeyValue::new(
+                format!("{}.prefilter", c.name),
+                format!("order={}, cutoff_hz={}", p.order, p.cutoff_hz),
+            ));
+        }
+    }
+    let props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(9)?))
+        .set_key_value_metadata(Some(kv))
+        .build();
+    let mut writer = ArrowWriter::try_new(out, schema.clone(), Some(props))?;
+    let n = trial.n_samples();
+    let block = 65536;
+    let dt = 1.0 / trial.fs_hz;
+    for start in (0..n).step_by(block) {
+        let end = (start + block).min(n);
+        let mut arrays: Vec<ArrayRef> =
+            vec![Arc::new(arrow_array::Float64Array::from_iter_values(
+                (start..end).map(|i| trial.t0_s + i as f64 * dt),
+            ))];
+        for (c, u) in trial.channels.iter().zip(&us) {
+            let f = u.to_si_factor();
+            arrays.push(Arc::new(arrow_array::Float64Array::from_iter_values(
+                c.samples[start..end].iter().map(|v| v / f),
+            )));
+        }
+        writer.write(&RecordBatch::try_new(schema.clone(), arrays)?)?;
+    }
+    writer.close()?;
+    Ok(())
+}

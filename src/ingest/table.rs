@@ -1,0 +1,327 @@
+//! The format-independent middle of ingest: raw numeric columns to a validated [`Trial`].
+
+use std::collections::HashSet;
+use std::path::PathBuf;
+
+use super::error::{IngestError, Location};
+use super::meta::{parse_pairs, ChannelInfo};
+use super::timebase::{validate_time, TimeBase};
+use super::IngestOptions;
+use crate::trial::{Channel, Metadata, Trial};
+use crate::units::{default_unit_for, Quantity, Unit};
+
+/// One numeric column as read, before unit conversion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawColumn {
+    /// Channel name (header text without the unit bracket).
+    pub name: String,
+    /// Unit declared next to the name in the log (`p_aft [mmWc]`), if any.
+    pub unit: Option<Unit>,
+    /// Values in the declared unit. Readers have already rejected non-numbers and NaN/Inf.
+    pub values: Vec<f64>,
+}
+
+/// How to name the location of row `i` in error messages.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RowLocations {
+    /// Text rows on consecutive lines starting at `first` (1-based).
+    Contiguous {
+        /// Line of row 0.
+        first: u64,
+    },
+    /// Text rows on the given lines (comments or blank lines in between).
+    Lines(Vec<u64>),
+    /// Sample indices (binary formats).
+    Samples,
+}
+
+impl RowLocations {
+    /// The location of row `i`.
+    pub fn of(&self, i: usize) -> Location {
+        match self {
+            RowLocations::Contiguous { first } => Location::Line(first + i as u64),
+            RowLocations::Lines(l) => Location::Line(l[i]),
+            RowLocations::Samples => Location::Sample(i),
+        }
+    }
+}
+
+/// Everything a reader found in a log, not yet validated as a trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawTable {
+    /// The log file.
+    pub path: PathBuf,
+    /// Time column [s], if the log has one.
+    pub time: Option<Vec<f64>>,
+    /// How to name rows in errors.
+    pub rows: RowLocations,
+    /// Channel columns.
+    pub columns: Vec<RawColumn>,
+    /// Key-value metadata in file order.
+    pub pairs: Vec<(String, String)>,
+}
+
+/// Names accepted for the time column, in order of preference.
+pub const TIME_COLUMNS: [&str; 3] = ["time_s", "t", "time"];
+
+/// Splits a header cell `name [unit]` into the name and the unit text.
+pub fn split_header(cell: &str) -> (String, Option<String>) {
+    let cell = cell.trim();
+    if let (Some(open), true) = (cell.rfind('['), cell.ends_with(']')) {
+        let name = cell[..open].trim().to_string();
+        let unit = cell[open + 1..cell.len() - 1].trim().to_string();
+        (name, Some(unit))
+    } else {
+        (cell.to_string(), None)
+    }
+}
+
+/// Resolves a header unit text for `channel`, as an [`IngestError::UnknownUnit`] if unknown.
+pub fn parse_unit(path: &std::path::Path, channel: &str, text: &str) -> Result<Unit, IngestError> {
+    Unit::parse(text).ok_or_else(|| IngestError::UnknownUnit {
+        path: path.to_path_buf(),
+        channel: channel.to_string(),
+        unit: text.to_string(),
+    })
+}
+
+fn merge_metadata(base: &mut Metadata, over: &Metadata) {
+    macro_rules! take {
+        ($($f:ident),*) => { $( if over.$f.is_some() { base.$f = over.$f.clone(); } )* };
+    }
+    take!(
+        name,
+        craft,
+        seal_type,
+        speed_kn,
+        heading_deg,
+        hs_m,
+        p0_pa,
+        date,
+        notes
+    );
+    for (k, v) in &over.extra {
+        base.extra.insert(k.clone(), v.clone());
+    }
+}
+
+impl RawTable {
+    /// Validates the table and converts it to a [`Trial`] in SI units.
+    pub fn into_trial(self, options: &IngestOptions) -> Result<Trial, IngestError> {
+        let RawTable {
+            path,
+            time,
+            rows,
+            columns,
+            pairs,
+        } = self;
+        let parsed = parse_pairs(&path, pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+        if columns.is_empty() {
+            return Err(IngestError::Empty {
+                path,
+                what: "no channel columns".into(),
+            });
+        }
+        let mut seen = HashSet::new();
+        for c in &columns {
+            if !seen.insert(c.name.as_str()) {
+                return Err(IngestError::DuplicateChannel {
+                    path,
+                    channel: c.name.clone(),
+                });
+            }
+        }
+        let n = columns[0].values.len();
+        if n == 0 {
+            return Err(IngestError::Empty {
+                path,
+                what: "no samples".into(),
+            });
+        }
+        for c in &columns {
+            if c.values.len() != n {
+                return Err(IngestError::LengthMismatch {
+                    path,
+                    channel: c.name.clone(),
+                    found: c.values.len(),
+                    expected: n,
+                });
+            }
+        }
+        let tb = match (&time, options.fs_hz.or(parsed.fs_hz)) {
+            (Some(t), _) => validate_time(&path, t, &|i| rows.of(i))?,
+            (None, Some(fs)) => {
+                if !(fs.is_finite() && fs > 0.0) {
+                    return Err(IngestError::BadSampleRate { path, fs_hz: fs });
+                }
+                TimeBase {
+                    fs_hz: fs,
+                    t0_s: 0.0,
+                }
+            }
+            (None, None) => {
+                return Err(IngestError::NoTimeColumn {
+                    columns: columns
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    path,
+                })
+            }
+        };
+        drop(time);
+
+        let empty = ChannelInfo::default();
+        let mut channels = Vec::with_capacity(columns.len());
+        for col in columns {
+            let from_manifest = options.channels.get(&col.name).unwrap_or(&empty);
+            let from_file = parsed.channels.get(&col.name).unwrap_or(&empty);
+            let in_log = col.unit.or(from_file.unit);
+            if let (Some(a), Some(b)) = (in_log, from_manifest.unit) {
+                if a != b {
+                    return Err(IngestError::UnitConflict {
+                        path,
+                        channel: col.name,
+                        in_log: a.to_string(),
+                        in_manifest: b.to_string(),
+                    });
+                }
+            }
+            let unit = in_log
+                .or(from_manifest.unit)
+                .or_else(|| default_unit_for(&col.name))
+                .unwrap_or(Unit::One);
+            let quantity: Quantity = unit.quantity();
+            let factor = unit.to_si_factor();
+            let mut samples = col.values;
+            if factor != 1.0 {
+                samples.iter_mut().for_each(|v| *v *= factor);
+            }
+            channels.push(Channel {
+                x_m: from_manifest.x_m.or(from_file.x_m),
+                prefilter: from_manifest
+                    .prefilter
+                    .or(options.prefilter)
+                    .or(from_file.prefilter)
+                    .or(parsed.prefilter),
+                name: col.name,
+                quantity,
+                source_unit: unit,
+                samples,
+            });
+        }
+        // Positions and prefilters may name channels the log lacks: that is a manifest shared
+        // by logs with different channel sets, not an error.
+
+        let mut metadata = parsed.metadata;
+        if let Some(over) = &options.metadata {
+            merge_metadata(&mut metadata, over);
+        }
+        if metadata.name.is_none() {
+            metadata.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        Ok(Trial {
+            source: path,
+            fs_hz: tb.fs_hz,
+            t0_s: tb.t0_s,
+            channels,
+            metadata,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(cols: Vec<RawColumn>, time: Option<Vec<f64>>) -> RawTable {
+        RawTable {
+            path: "t.csv".into(),
+            time,
+            rows: RowLocations::Contiguous { first: 2 },
+            columns: cols,
+            pairs: vec![],
+        }
+    }
+
+    fn col(name: &str, unit: Option<Unit>, v: &[f64]) -> RawColumn {
+        RawColumn {
+            name: name.into(),
+            unit,
+            values: v.to_vec(),
+        }
+    }
+
+    #[test]
+    fn header_cells() {
+        assert_eq!(
+            split_header(" p_aft [mmWc] "),
+            ("p_aft".into(), Some("mmWc".into()))
+        );
+        assert_eq!(split_header("acc_bow"), ("acc_bow".into(), None));
+    }
+
+    #[test]
+    fn units_convert_and_defaults_apply() {
+        let t = table(
+            vec![
+                col("p_aft", Some(Unit::MmWc), &[1.0, 2.0]),
+                col("acc_bow", Some(Unit::G), &[1.0, 0.0]),
+                col("p_fwd", None, &[3.0, 4.0]),
+                col("rpm", None, &[1.0, 1.0]),
+            ],
+            Some(vec![0.0, 0.01]),
+        )
+        .into_trial(&IngestOptions::default())
+        .unwrap();
+        assert_eq!(t.channels[0].samples, vec![9.80665, 19.6133]);
+        assert_eq!(t.channels[0].unit(), "Pa");
+        assert_eq!(t.channels[1].samples[0], 9.80665);
+        assert_eq!(t.channels[2].source_unit, Unit::Pa);
+        assert_eq!(t.channels[3].quantity, Quantity::Dimensionless);
+        assert!((t.fs_hz - 100.0).abs() < 1e-9);
+        assert_eq!(t.metadata.name.as_deref(), Some("t"));
+    }
+
+    #[test]
+    fn manifest_unit_conflict_is_an_error() {
+        let mut opts = IngestOptions::default();
+        opts.channels.insert(
+            "p_aft".into(),
+            ChannelInfo {
+                unit: Some(Unit::Pa),
+                ..Default::default()
+            },
+        );
+        let e = table(
+            vec![col("p_aft", Some(Unit::MmWc), &[1.0, 2.0])],
+            Some(vec![0.0, 0.01]),
+        )
+        .into_trial(&opts)
+        .unwrap_err();
+        assert!(matches!(e, IngestError::UnitConflict { .. }), "{e}");
+    }
+
+    #[test]
+    fn duplicates_and_missing_time() {
+        let e = table(
+            vec![col("a", None, &[1.0, 2.0]), col("a", None, &[1.0, 2.0])],
+            Some(vec![0.0, 0.01]),
+        )
+        .into_trial(&IngestOptions::default())
+        .unwrap_err();
+        assert_eq!(e.to_string(), "t.csv: channel 'a' appears twice");
+        let e = table(vec![col("a", None, &[1.0, 2.0])], None)
+            .into_trial(&IngestOptions::default())
+            .unwrap_err();
+        assert!(matches!(e, IngestError::NoTimeColumn { .. }), "{e}");
+        let ok = table(vec![col("a", None, &[1.0, 2.0])], None)
+            .into_trial(&IngestOptions {
+                fs_hz: Some(50.0),
+                ..Default::default()
+            })
+            .unwrap();
+        assert_eq!(ok.fs_hz, 50.0);
+    }
+}

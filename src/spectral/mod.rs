@@ -1,0 +1,98 @@
+//! Spectral engine: [`WelchConfig`] → [`Welch`] accumulator → [`CrossSpectra`].
+//!
+//! Fed by [`crate::trial`]; read by the tidy table, the figures, the fit and the report.
+//!
+//! # Conventions (those of scipy.signal.welch / csd / coherence)
+//! - Segments of `nperseg` samples step by `nperseg − noverlap`; only full segments are used
+//!   (scipy's `welch` with its default `boundary=None, padded=False`).
+//! - Each segment is detrended (`constant` by default), multiplied by the periodic window
+//!   (`get_window(..., fftbins=True)`), zero-padded to `nfft`, and transformed by one real FFT.
+//! - Cross spectrum **`Pxy = conj(X)·Y`**: phase arg Pxy > 0 means y leads x.
+//! - Scaling `density`: × 1/(fs Σw²) [unit²/Hz]; `spectrum`: × 1/(Σw)² [unit²].
+//! - One-sided: every bin doubled except DC and, for even `nfft`, Nyquist.
+//! - Average `mean`, or `median` of the real and imaginary parts, divided by the median bias
+//!   1 + Σ(1/(2i+1) − 1/(2i)) (scipy's `_median_bias`).
+//! - Coherence γ² = |Pxy|²/(Pxx·Pyy) from the same averaged matrix: each channel is transformed
+//!   once per segment, however many pairs it is in (scipy transforms it again for every call).
+
+mod ci;
+mod config;
+mod detrend;
+mod result;
+pub mod stats;
+mod welch;
+mod window;
+
+pub use ci::{chi2_interval_factors, coherence_significance, welch_edof};
+pub use config::{Average, Scaling, WelchConfig};
+pub use detrend::Detrend;
+pub use result::{ChannelId, CrossSpectra};
+pub use welch::{median_bias, pair_list, Pairs, Welch};
+pub use window::Window;
+
+use crate::trial::Trial;
+
+/// Errors of the spectral engine.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpectralError {
+    /// Inconsistent settings.
+    #[error("spectral settings: {detail}")]
+    Config {
+        /// What is wrong.
+        detail: String,
+    },
+    /// A chunk that does not fit the accumulator.
+    #[error("spectral input: {detail}")]
+    Chunk {
+        /// What is wrong.
+        detail: String,
+    },
+    /// Fewer samples than one segment.
+    #[error(
+        "{samples} samples is shorter than one segment of nperseg = {nperseg}; lower --nperseg"
+    )]
+    TooShort {
+        /// Samples fed.
+        samples: usize,
+        /// Segment length.
+        nperseg: usize,
+    },
+}
+
+/// Estimates the spectra of `trial` for the given pairs (channel indices of the trial). The
+/// trial is fed to the accumulator in blocks, as a streaming reader would.
+pub fn estimate(
+    trial: &Trial,
+    config: &WelchConfig,
+    pairs: &Pairs,
+) -> Result<CrossSpectra, SpectralError> {
+    let ids = trial
+        .channels
+        .iter()
+        .map(|c| ChannelId {
+            name: c.name.clone(),
+            quantity: c.quantity,
+        })
+        .collect();
+    let mut w = Welch::new(config.clone(), ids, pairs)?;
+    let n = trial.n_samples();
+    if n < config.nperseg {
+        return Err(SpectralError::TooShort {
+            samples: n,
+            nperseg: config.nperseg,
+        });
+    }
+    const CHUNK: usize = 1 << 16;
+    let mut start = 0;
+    while start < n {
+        let end = (start + CHUNK).min(n);
+        let chunk: Vec<&[f64]> = trial
+            .channels
+            .iter()
+            .map(|c| &c.samples[start..end])
+            .collect();
+        w.push(&chunk)?;
+        start = end;
+    }
+    w.finish()
+}

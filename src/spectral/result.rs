@@ -1,0 +1,127 @@
+//! The finished estimate: the cross-spectral matrix and the quantities derived from it.
+//! `auto`, `cross`, `coherence` and `h1` are thin views over the one matrix.
+
+use num_complex::Complex64;
+
+use super::WelchConfig;
+use crate::units::Quantity;
+
+/// A channel as the spectral engine knows it: a name and a quantity (for units).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ChannelId {
+    /// Channel name.
+    pub name: String,
+    /// Physical quantity (SI unit of the samples).
+    pub quantity: Quantity,
+}
+
+/// Auto- and cross-spectra of a set of channels, one-sided, `Pxy = conj(X)·Y`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossSpectra {
+    /// Bin frequencies [Hz].
+    pub freqs_hz: Vec<f64>,
+    /// The channels, indexed by the pairs.
+    pub channels: Vec<ChannelId>,
+    /// Estimated (x, y) pairs; every channel's auto pair (i, i) is among them.
+    pub pairs: Vec<(usize, usize)>,
+    /// `values[p][k]`: S_xy of pair p at bin k [unit_x·unit_y/Hz for density scaling].
+    pub values: Vec<Vec<Complex64>>,
+    /// Number of averaged segments K.
+    pub n_segments: usize,
+    /// Equivalent degrees of freedom ν of each auto-spectral estimate (Welch 1967).
+    pub edof: f64,
+    /// The settings used.
+    pub config: WelchConfig,
+}
+
+impl CrossSpectra {
+    /// Index of channel `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.channels.iter().position(|c| c.name == name)
+    }
+
+    /// S_xy for channel indices (x, y): the stored pair, or the conjugate of (y, x).
+    pub fn cross(&self, x: usize, y: usize) -> Option<Vec<Complex64>> {
+        if let Some(p) = self.pairs.iter().position(|&q| q == (x, y)) {
+            return Some(self.values[p].clone());
+        }
+        let p = self.pairs.iter().position(|&q| q == (y, x))?;
+        Some(self.values[p].iter().map(|v| v.conj()).collect())
+    }
+
+    /// S_xx of channel `i` (real).
+    ///
+    /// # Panics
+    /// If `i` is not a channel index.
+    pub fn auto(&self, i: usize) -> Vec<f64> {
+        let p = self
+            .pairs
+            .iter()
+            .position(|&q| q == (i, i))
+            .expect("every channel has its auto pair");
+        self.values[p].iter().map(|v| v.re).collect()
+    }
+
+    /// Coherence γ²_xy = |S_xy|² / (S_xx S_yy) ∈ [0, 1] (0 where either auto-spectrum is 0).
+    pub fn coherence(&self, x: usize, y: usize) -> Option<Vec<f64>> {
+        let sxy = self.cross(x, y)?;
+        let (sxx, syy) = (self.auto(x), self.auto(y));
+        Some(
+            sxy.iter()
+                .zip(sxx.iter().zip(&syy))
+                .map(|(s, (a, b))| {
+                    let d = a * b;
+                    if d > 0.0 {
+                        (s.norm_sqr() / d).min(1.0)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// Transfer function estimate H1 = S_xy / S_xx (y per unit x).
+    pub fn h1(&self, x: usize, y: usize) -> Option<Vec<Complex64>> {
+        let sxy = self.cross(x, y)?;
+        let sxx = self.auto(x);
+        Some(
+            sxy.iter()
+                .zip(&sxx)
+                .map(|(s, &a)| {
+                    if a > 0.0 {
+                        s / a
+                    } else {
+                        Complex64::new(f64::NAN, f64::NAN)
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// Effective number of independent averages n_d = ν/2.
+    pub fn n_effective(&self) -> f64 {
+        self.edof / 2.0
+    }
+
+    /// Coherence below which an estimate is not significant at level `alpha` (0.05 for 95 %):
+    /// 1 − α^{1/(n_d − 1)} with n_d the effective number of averages.
+    pub fn coherence_significance(&self, alpha: f64) -> f64 {
+        super::ci::coherence_significance(self.n_effective(), alpha)
+    }
+
+    /// χ² confidence interval (lower, upper factors) of the auto-spectra at `level` (0.95):
+    /// S·ν/χ²_{ν,1−α/2} … S·ν/χ²_{ν,α/2}. Multiply an estimate by the factors.
+    pub fn psd_interval_factors(&self, level: f64) -> (f64, f64) {
+        super::ci::chi2_interval_factors(self.edof, level)
+    }
+
+    /// The unit of pair (x, y)'s values, e.g. `Pa^2/Hz`.
+    pub fn unit(&self, x: usize, y: usize) -> String {
+        crate::units::spectrum_unit(
+            self.channels[x].quantity,
+            self.channels[y].quantity,
+            self.config.scaling == super::Scaling::Density,
+        )
+    }
+}

@@ -1,0 +1,156 @@
+//! Segment windows, as scipy.signal.get_window makes them for spectral analysis (periodic:
+//! the symmetric window of length N + 1 with its last sample dropped, `fftbins=True`).
+
+use std::f64::consts::PI;
+
+/// A window family.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Window {
+    /// Hann (raised cosine), scipy's default.
+    Hann,
+    /// Hamming, 0.54 − 0.46 cos.
+    Hamming,
+    /// Blackman, 0.42 − 0.5 cos + 0.08 cos 2.
+    Blackman,
+    /// Rectangular.
+    Boxcar,
+    /// Tukey (tapered cosine) with taper fraction α ∈ [0, 1]; α = 0 is boxcar, α = 1 Hann.
+    Tukey(f64),
+}
+
+impl Window {
+    /// Parses `hann`, `hamming`, `blackman`, `boxcar` (`rect`), `tukey` (α = 0.5, scipy's
+    /// default) or `tukey:0.25`.
+    pub fn parse(text: &str) -> Option<Window> {
+        let t = text.trim().to_ascii_lowercase();
+        Some(match t.as_str() {
+            "hann" | "hanning" => Window::Hann,
+            "hamming" => Window::Hamming,
+            "blackman" => Window::Blackman,
+            "boxcar" | "rect" | "rectangular" | "ones" => Window::Boxcar,
+            "tukey" => Window::Tukey(0.5),
+            _ => {
+                let a: f64 = t
+                    .strip_prefix("tukey:")
+                    .or_else(|| t.strip_prefix("tukey="))?
+                    .parse()
+                    .ok()?;
+                if !(0.0..=1.0).contains(&a) {
+                    return None;
+                }
+                Window::Tukey(a)
+            }
+        })
+    }
+
+    /// The name as cobble writes it (`tukey:0.5`).
+    pub fn name(&self) -> String {
+        match self {
+            Window::Hann => "hann".into(),
+            Window::Hamming => "hamming".into(),
+            Window::Blackman => "blackman".into(),
+            Window::Boxcar => "boxcar".into(),
+            Window::Tukey(a) => format!("tukey:{a}"),
+        }
+    }
+
+    /// The periodic window of length `n`.
+    pub fn periodic(&self, n: usize) -> Vec<f64> {
+        let mut w = self.symmetric(n + 1);
+        w.truncate(n);
+        w
+    }
+
+    /// The symmetric window of length `m` (as scipy with `sym=True`).
+    pub fn symmetric(&self, m: usize) -> Vec<f64> {
+        if m == 1 {
+            return vec![1.0];
+        }
+        let denom = (m - 1) as f64;
+        let cosine = |a: &[f64]| -> Vec<f64> {
+            (0..m)
+                .map(|i| {
+                    let x = 2.0 * PI * i as f64 / denom;
+                    a.iter()
+                        .enumerate()
+                        .map(|(k, &ak)| if k % 2 == 0 { ak } else { -ak } * (k as f64 * x).cos())
+                        .sum()
+                })
+                .collect()
+        };
+        match *self {
+            Window::Hann => cosine(&[0.5, 0.5]),
+            Window::Hamming => cosine(&[0.54, 0.46]),
+            Window::Blackman => cosine(&[0.42, 0.50, 0.08]),
+            Window::Boxcar => vec![1.0; m],
+            Window::Tukey(alpha) => {
+                if alpha <= 0.0 {
+                    return vec![1.0; m];
+                }
+                if alpha >= 1.0 {
+                    return Window::Hann.symmetric(m);
+                }
+                let width = (alpha * denom / 2.0).floor() as usize;
+                (0..m)
+                    .map(|i| {
+                        let n = i as f64;
+                        if i <= width {
+                            0.5 * (1.0 + (PI * (-1.0 + 2.0 * n / alpha / denom)).cos())
+                        } else if i < m - width - 1 {
+                            1.0
+                        } else {
+                            0.5 * (1.0
+                                + (PI * (-2.0 / alpha + 1.0 + 2.0 * n / alpha / denom)).cos())
+                        }
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn hann_is_periodic() {
+        let w = Window::Hann.periodic(4);
+        let want = [0.0, 0.5, 1.0, 0.5];
+        for (a, b) in w.iter().zip(want) {
+            assert_relative_eq!(*a, b, epsilon = 1e-15);
+        }
+    }
+
+    #[test]
+    fn tukey_limits() {
+        assert_eq!(Window::Tukey(0.0).periodic(8), vec![1.0; 8]);
+        let a = Window::Tukey(1.0).periodic(9);
+        let b = Window::Hann.periodic(9);
+        for (x, y) in a.iter().zip(&b) {
+            assert_relative_eq!(*x, *y, epsilon = 1e-15);
+        }
+        let t = Window::Tukey(0.5).symmetric(11);
+        for i in 0..11 {
+            assert_relative_eq!(t[i], t[10 - i], epsilon = 1e-15);
+        }
+        assert_eq!(t[5], 1.0);
+    }
+
+    #[test]
+    fn names_parse_back() {
+        for w in [
+            Window::Hann,
+            Window::Hamming,
+            Window::Blackman,
+            Window::Boxcar,
+            Window::Tukey(0.25),
+        ] {
+            assert_eq!(Window::parse(&w.name()), Some(w));
+        }
+        assert_eq!(Window::parse("tukey"), Some(Window::Tukey(0.5)));
+        assert_eq!(Window::parse("tukey:2"), None);
+        assert_eq!(Window::parse("kaiser"), None);
+    }
+}

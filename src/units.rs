@@ -1,0 +1,265 @@
+//! Physical units at the edges of cobble.
+//!
+//! Inside the library every sample is SI: pascal for pressure, m/s² for acceleration, metre for
+//! length, radian for angle, second for time. Readers convert from the units a log declares
+//! ([`Unit::parse`]); writers name the SI unit ([`Quantity::si_symbol`]). The plotting and report
+//! stages convert back to the units the thesis uses (mmWc) only for display.
+
+use std::fmt;
+
+/// 1 mm of water column in pascal (conventional standard gravity, 1000 kg/m³).
+pub const PA_PER_MMWC: f64 = 9.806_65;
+/// Standard gravity in m/s², the unit `g` of accelerometer logs.
+pub const STANDARD_GRAVITY: f64 = 9.806_65;
+
+/// The physical quantity a channel carries. Decides the SI unit it is stored in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    /// Pressure, stored in Pa.
+    Pressure,
+    /// Acceleration, stored in m/s².
+    Acceleration,
+    /// Length or displacement (wave elevation), stored in m.
+    Length,
+    /// Angle (panel angle), stored in rad.
+    Angle,
+    /// Time, stored in s.
+    Time,
+    /// A dimensionless or unknown quantity, stored as given.
+    Dimensionless,
+}
+
+impl Quantity {
+    /// The SI symbol the quantity is stored in, ASCII only so that it survives CSV tools.
+    pub fn si_symbol(self) -> &'static str {
+        match self {
+            Quantity::Pressure => "Pa",
+            Quantity::Acceleration => "m/s^2",
+            Quantity::Length => "m",
+            Quantity::Angle => "rad",
+            Quantity::Time => "s",
+            Quantity::Dimensionless => "1",
+        }
+    }
+
+    /// The symbol as a factor in a product: compound symbols get parentheses (`(m/s^2)`).
+    pub fn factor_symbol(self) -> String {
+        let s = self.si_symbol();
+        if s.contains('/') {
+            format!("({s})")
+        } else {
+            s.to_string()
+        }
+    }
+}
+
+/// A unit accepted in trial logs. Each maps to one [`Quantity`] and a factor to SI.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unit {
+    /// Pascal.
+    Pa,
+    /// Kilopascal, 1000 Pa.
+    KPa,
+    /// Millibar, 100 Pa.
+    MBar,
+    /// Millimetre of water column, 9.80665 Pa.
+    MmWc,
+    /// m/s².
+    MPerS2,
+    /// Standard gravity, 9.80665 m/s².
+    G,
+    /// Metre.
+    M,
+    /// Millimetre.
+    Mm,
+    /// Radian.
+    Rad,
+    /// Degree, π/180 rad.
+    Deg,
+    /// Second.
+    S,
+    /// Dimensionless.
+    One,
+}
+
+impl Unit {
+    /// Every accepted unit, for error messages.
+    pub const ALL: [Unit; 12] = [
+        Unit::Pa,
+        Unit::KPa,
+        Unit::MBar,
+        Unit::MmWc,
+        Unit::MPerS2,
+        Unit::G,
+        Unit::M,
+        Unit::Mm,
+        Unit::Rad,
+        Unit::Deg,
+        Unit::S,
+        Unit::One,
+    ];
+
+    /// Parses a unit as written in a header bracket or a metadata record. Case-insensitive for
+    /// the pressure-of-water units (`mmWc`, `mmH2O`), exact otherwise; `m/s2`, `m/s^2`, `m/s²`
+    /// are all m/s². Returns `None` for anything else.
+    pub fn parse(text: &str) -> Option<Unit> {
+        let t = text.trim();
+        let lower = t.to_ascii_lowercase();
+        Some(match lower.as_str() {
+            "pa" => Unit::Pa,
+            "kpa" => Unit::KPa,
+            "mbar" | "hpa" => Unit::MBar,
+            "mmwc" | "mmh2o" | "mm wc" | "mmwg" => Unit::MmWc,
+            "m/s^2" | "m/s2" | "m/s²" | "m s^-2" | "m/s/s" => Unit::MPerS2,
+            "g" => Unit::G,
+            "m" => Unit::M,
+            "mm" => Unit::Mm,
+            "rad" => Unit::Rad,
+            "deg" | "°" | "degree" | "degrees" => Unit::Deg,
+            "s" => Unit::S,
+            "1" | "-" | "" => Unit::One,
+            _ => return None,
+        })
+    }
+
+    /// The quantity this unit measures.
+    pub fn quantity(self) -> Quantity {
+        match self {
+            Unit::Pa | Unit::KPa | Unit::MBar | Unit::MmWc => Quantity::Pressure,
+            Unit::MPerS2 | Unit::G => Quantity::Acceleration,
+            Unit::M | Unit::Mm => Quantity::Length,
+            Unit::Rad | Unit::Deg => Quantity::Angle,
+            Unit::S => Quantity::Time,
+            Unit::One => Quantity::Dimensionless,
+        }
+    }
+
+    /// Multiply a value in this unit by this factor to get SI.
+    pub fn to_si_factor(self) -> f64 {
+        match self {
+            Unit::Pa => 1.0,
+            Unit::KPa => 1000.0,
+            Unit::MBar => 100.0,
+            Unit::MmWc => PA_PER_MMWC,
+            Unit::MPerS2 => 1.0,
+            Unit::G => STANDARD_GRAVITY,
+            Unit::M => 1.0,
+            Unit::Mm => 1e-3,
+            Unit::Rad => 1.0,
+            Unit::Deg => std::f64::consts::PI / 180.0,
+            Unit::S => 1.0,
+            Unit::One => 1.0,
+        }
+    }
+
+    /// The canonical spelling, as cobble writes it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::Pa => "Pa",
+            Unit::KPa => "kPa",
+            Unit::MBar => "mbar",
+            Unit::MmWc => "mmWc",
+            Unit::MPerS2 => "m/s^2",
+            Unit::G => "g",
+            Unit::M => "m",
+            Unit::Mm => "mm",
+            Unit::Rad => "rad",
+            Unit::Deg => "deg",
+            Unit::S => "s",
+            Unit::One => "1",
+        }
+    }
+
+    /// A comma-separated list of the accepted spellings, for error messages.
+    pub fn accepted_list() -> String {
+        Unit::ALL
+            .iter()
+            .map(|u| u.symbol())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl fmt::Display for Unit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.symbol())
+    }
+}
+
+/// The unit a standard channel name implies when the log does not say
+/// (`acc_*` → m/s², `p_*` → Pa, `panel_angle` → rad, `wave` → m). `None` for other names:
+/// such channels are kept dimensionless unless the log gives a unit.
+pub fn default_unit_for(channel: &str) -> Option<Unit> {
+    if channel.starts_with("acc_") {
+        Some(Unit::MPerS2)
+    } else if channel.starts_with("p_") {
+        Some(Unit::Pa)
+    } else if channel == "panel_angle" {
+        Some(Unit::Rad)
+    } else if channel == "wave" {
+        Some(Unit::M)
+    } else {
+        None
+    }
+}
+
+/// The unit of a one-sided (cross-)spectrum of channels with quantities `x` and `y`,
+/// e.g. `Pa^2/Hz` or `Pa*(m/s^2)/Hz`; `density` selects per-Hz (density) or power (spectrum)
+/// scaling.
+pub fn spectrum_unit(x: Quantity, y: Quantity, density: bool) -> String {
+    let base = if x == y {
+        format!("{}^2", x.factor_symbol())
+    } else {
+        format!("{}*{}", x.factor_symbol(), y.factor_symbol())
+    };
+    if density {
+        format!("{base}/Hz")
+    } else {
+        base
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conversions_to_si() {
+        assert_eq!(Unit::parse("mmWc").unwrap().to_si_factor(), 9.80665);
+        assert_eq!(Unit::parse("MMWC"), Some(Unit::MmWc));
+        assert_eq!(Unit::parse("kPa").unwrap().to_si_factor(), 1000.0);
+        assert_eq!(Unit::parse("mbar").unwrap().to_si_factor(), 100.0);
+        assert_eq!(Unit::parse("g").unwrap().to_si_factor(), 9.80665);
+        assert!((Unit::parse("deg").unwrap().to_si_factor() - 0.017453292519943295).abs() < 1e-18);
+        assert_eq!(Unit::parse("m/s²"), Some(Unit::MPerS2));
+        assert_eq!(Unit::parse("furlong"), None);
+    }
+
+    #[test]
+    fn every_symbol_parses_back_to_itself() {
+        for u in Unit::ALL {
+            assert_eq!(Unit::parse(u.symbol()), Some(u), "{u}");
+        }
+    }
+
+    #[test]
+    fn defaults_by_name() {
+        assert_eq!(default_unit_for("acc_bow"), Some(Unit::MPerS2));
+        assert_eq!(default_unit_for("p_bag"), Some(Unit::Pa));
+        assert_eq!(default_unit_for("panel_angle"), Some(Unit::Rad));
+        assert_eq!(default_unit_for("wave"), Some(Unit::M));
+        assert_eq!(default_unit_for("rpm"), None);
+    }
+
+    #[test]
+    fn spectrum_units() {
+        use Quantity::*;
+        assert_eq!(spectrum_unit(Pressure, Pressure, true), "Pa^2/Hz");
+        assert_eq!(
+            spectrum_unit(Acceleration, Acceleration, true),
+            "(m/s^2)^2/Hz"
+        );
+        assert_eq!(spectrum_unit(Pressure, Acceleration, false), "Pa*(m/s^2)");
+    }
+}

@@ -1,0 +1,95 @@
+//! Craft files: the reference crafts load; unknown keys, missing keys and non-physical values
+//! are one-line errors naming the file and the key.
+
+use cobble::craft::{get_number, set_number, Craft, CraftError};
+use std::path::{Path, PathBuf};
+
+fn crafts() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("trials/crafts")
+}
+
+fn reference(name: &str) -> String {
+    std::fs::read_to_string(crafts().join(name)).unwrap()
+}
+
+#[test]
+fn reference_crafts_load_and_stay_in_step_with_model_md() {
+    let panel = Craft::load(&crafts().join("ses35_panel.toml")).unwrap();
+    let bag = Craft::load(&crafts().join("ses35_bag.toml")).unwrap();
+    assert!(!panel.has_bag() && bag.has_bag());
+    assert_eq!(panel.cushion.length, 28.0);
+    assert_eq!(bag.bag.as_ref().unwrap().dvc_dpc, 7.109e-4);
+    // The project's copies are the shared reference files, byte for byte, when those are present.
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/model");
+    for f in ["ses35_panel.toml", "ses35_bag.toml"] {
+        if let Ok(s) = std::fs::read_to_string(shared.join(f)) {
+            assert_eq!(s, reference(f), "{f} differs from ../shared/model");
+        }
+    }
+}
+
+fn parse(text: &str) -> Result<Craft, CraftError> {
+    Craft::parse(text, Path::new("craft.toml"))
+}
+
+#[test]
+fn unknown_and_missing_keys_are_named() {
+    let text = reference("ses35_panel.toml").replace("beam = 8.0 ", "beam = 8.0\nbeem = 8.0 ");
+    let e = parse(&text).unwrap_err().to_string();
+    assert!(
+        e.starts_with("craft.toml: ") && e.contains("beem") && !e.contains('\n'),
+        "{e}"
+    );
+    let text = reference("ses35_panel.toml").replace("length = 28.0 ", "");
+    let e = parse(&text).unwrap_err().to_string();
+    assert!(e.contains("missing field `length`"), "{e}");
+}
+
+#[test]
+fn non_physical_values_are_rejected_with_the_reason() {
+    let base = reference("ses35_bag.toml");
+    for (from, to, key) in [
+        ("length = 28.0 ", "length = -28.0 ", "cushion.length"),
+        ("mass = 140000.0 ", "mass = 0.0 ", "mass.mass"),
+        ("p0 = 4609.1255 ", "p0 = -1.0 ", "cushion.p0"),
+        (
+            "[seals.stern]            # leakage under the bag\nx = -14.0",
+            "[seals.stern]\nx = -12.0",
+            "seals.stern.x",
+        ),
+        ("face_area = 13.68", "face_area = 0.0", "bag.face_area"),
+        ("p_fwd = 12.0", "p_fwd = 15.0", "sensors.p_fwd"),
+        (
+            "closure = \"bow_gap\"",
+            "closure = \"none\"",
+            "seals.bow.mean_gap",
+        ),
+        (
+            "closure = \"bow_gap\"",
+            "closure = \"steen_mean\"",
+            "seals.bow.mean_gap",
+        ),
+        ("dq_dp = -1.427603e-2", "dq_dp = 1.4e-2", "fans.0.dq_dp"),
+    ] {
+        assert!(base.contains(from), "{from}");
+        let e = parse(&base.replacen(from, to, 1)).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, CraftError::Invalid { .. }), "{msg}");
+        assert!(msg.contains(key), "{key}: {msg}");
+    }
+}
+
+#[test]
+fn parameters_by_key_path() {
+    let bag = parse(&reference("ses35_bag.toml")).unwrap();
+    assert_eq!(get_number(&bag, "bag.dvc_dpc"), Some(7.109e-4));
+    assert_eq!(get_number(&bag, "fans.0.q0"), Some(150.0));
+    let b2 = set_number(&bag, "mass.pitch_inertia", 5e6).unwrap();
+    assert_eq!(b2.mass.pitch_inertia, 5e6);
+    assert!(set_number(&bag, "bag.nope", 1.0)
+        .unwrap_err()
+        .contains("no craft parameter"));
+    assert!(set_number(&bag, "cushion.length", -1.0).is_err());
+    let round = parse(&b2.to_toml()).unwrap();
+    assert_eq!(round, b2);
+}
