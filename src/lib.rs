@@ -19,6 +19,7 @@ pub mod app;
 pub mod atomic;
 pub mod craft;
 pub mod ingest;
+pub mod model;
 pub mod prefilter;
 pub mod sea;
 pub mod spectral;

@@ -1,0 +1,141 @@
+//! Outputs (MODEL.md §11): transfer functions per unit wave amplitude on a frequency grid, for
+//! any channel of a trial's channel map, and the response auto- and cross-spectra.
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use super::consts::{AP, FP};
+use super::lu::Solver;
+use super::system::{Frozen, Linearisation, Model, Wave};
+use super::ModelError;
+
+type C = Complex64;
+
+/// A model output.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Output {
+    /// Cushion excess pressure at x [Pa/m].
+    Pressure {
+        /// Position from the cushion centre [m].
+        x: f64,
+    },
+    /// Bag excess pressure [Pa/m].
+    BagPressure,
+    /// Vertical acceleration at x, positive up [m/s² per m].
+    Acceleration {
+        /// Position from the cushion centre [m].
+        x: f64,
+    },
+    /// Incident wave elevation at x [m/m].
+    Wave {
+        /// Position [m].
+        x: f64,
+    },
+    /// Heave of the CG η3 [m/m].
+    Heave,
+    /// Pitch η5, bow down [rad/m].
+    Pitch,
+    /// Relative gap at a seal (0 = stern/AP, 1 = bow/FP) [m/m].
+    Gap(usize),
+}
+
+impl Output {
+    /// The SI quantity of the output.
+    pub fn quantity(&self) -> crate::units::Quantity {
+        use crate::units::Quantity::*;
+        match self {
+            Output::Pressure { .. } | Output::BagPressure => Pressure,
+            Output::Acceleration { .. } => Acceleration,
+            Output::Wave { .. } | Output::Heave | Output::Gap(_) => Length,
+            Output::Pitch => Angle,
+        }
+    }
+}
+
+/// The system state on a frequency grid.
+#[derive(Debug, Clone)]
+pub struct Rao {
+    /// Encounter frequencies [Hz].
+    pub f_hz: Vec<f64>,
+    /// The wave at each frequency.
+    pub waves: Vec<Wave>,
+    /// The state x per frequency (per metre of wave amplitude).
+    pub states: Vec<Vec<C>>,
+}
+
+impl Model {
+    /// The value of `out` for state `x` at `wave`.
+    pub fn output(&self, out: &Output, x: &[C], wave: &Wave) -> C {
+        let k = &self.k;
+        let motion = |xp: f64| x[0] - (xp + k.x_c) * x[1];
+        match *out {
+            Output::Pressure { x: xp } => (0..=k.n_modes).map(|j| x[2 + j] * k.r(j, xp)).sum::<C>() * k.p0,
+            Output::BagPressure => self.i_bag().map_or(C::new(0.0, 0.0), |ib| x[ib] * k.p0),
+            Output::Acceleration { x: xp } => motion(xp) * (-wave.we * wave.we),
+            Output::Wave { x: xp } => C::from_polar(1.0, wave.k * xp),
+            Output::Heave => x[0],
+            Output::Pitch => x[1],
+            Output::Gap(e) => {
+                let xe = k.x_seal[e];
+                let mut z = motion(xe) - C::from_polar(1.0, wave.k * xe);
+                if let (true, Some(bag), Some(ib)) = (e == AP, &k.bag, self.i_bag()) {
+                    let p_aft: C = (0..=k.n_modes).map(|j| x[2 + j]).sum::<C>() * k.p0;
+                    z += x[ib] * (bag.dh_dpb * k.p0) + p_aft * bag.dh_dpc;
+                }
+                z
+            }
+        }
+    }
+
+    /// Solves the system on `f_hz` (parallel over frequencies).
+    pub fn rao(&self, lin: &Linearisation, f_hz: &[f64]) -> Result<Rao, ModelError> {
+        let fz = self.freeze(lin);
+        self.rao_frozen(&fz, f_hz)
+    }
+
+    /// [`Model::rao`] for an already frozen linearisation.
+    pub fn rao_frozen(&self, fz: &Frozen, f_hz: &[f64]) -> Result<Rao, ModelError> {
+        let n = self.n_unknowns();
+        let solved: Result<Vec<(Wave, Vec<C>)>, ModelError> = f_hz
+            .par_iter()
+            .map_init(
+                || Solver::new(n),
+                |sol, &f| {
+                    let w = self.solve_at(fz, f, sol)?;
+                    Ok((w, sol.b.clone()))
+                },
+            )
+            .collect();
+        let (waves, states) = solved?.into_iter().unzip();
+        Ok(Rao {
+            f_hz: f_hz.to_vec(),
+            waves,
+            states,
+        })
+    }
+
+    /// The transfer function of `out` on the grid of `rao`.
+    pub fn transfer(&self, rao: &Rao, out: &Output) -> Vec<C> {
+        rao.states
+            .iter()
+            .zip(&rao.waves)
+            .map(|(x, w)| self.output(out, x, w))
+            .collect()
+    }
+
+    /// σ_e² = ∫|H_z,e|² S^{(f)} df_e on the grid of `rao` (trapezoid), for AP and FP [m²].
+    pub fn gap_variances(&self, rao: &Rao) -> [f64; 2] {
+        let s: Vec<f64> = rao.f_hz.iter().map(|&f| self.k.encounter.s_fe(&self.k.sea, f)).collect();
+        let mut out = [0.0; 2];
+        for e in [AP, FP] {
+            let h = self.transfer(rao, &Output::Gap(e));
+            out[e] = trapezoid(&rao.f_hz, &h.iter().zip(&s).map(|(h, s)| h.norm_sqr() * s).collect::<Vec<_>>());
+        }
+        out
+    }
+}
+
+/// Trapezoid rule of `y` over `x`.
+pub fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
+    x.windows(2).zip(y.windows(2)).map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1])).sum()
+}

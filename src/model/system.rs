@@ -1,0 +1,212 @@
+//! The linear system per frequency (MODEL.md §8), assembled in *polynomial row form*.
+//!
+//! Unknowns `x = [η3, η5, μ_0, μ_1 … μ_N, (μ_b)]`. The heave and pitch rows are as §8.2; every
+//! projected-continuity row j is §8.2's row multiplied by s = iω (row scaling changes no
+//! solution, §18.11), which turns K1,j(iω + ω_j²/(iω)) into K1,j(s² + ω_j²) and makes every
+//! cushion entry a polynomial of degree ≤ 2 in s with real coefficients. The same assembly
+//! serves the frequency response (s = iω, sidehull coefficients at ω) and the eigenvalue
+//! analysis (sidehull coefficients frozen, entries read off as s²M + sC + K, §14).
+//! The bag row (m³/s) is first order in s.
+
+use num_complex::Complex64;
+
+use super::consts::{Consts, AP, FP};
+use super::hydro::{Coeffs, Hulls};
+use super::lu::Solver;
+
+type C = Complex64;
+
+/// The describing-function state the system is linearised about (MODEL.md §9.2, step 8).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Linearisation {
+    /// rms relative gap σ_e (AP, FP) [m].
+    pub sigma: [f64; 2],
+    /// Mean relative gap z_m,e [m].
+    pub z_m: [f64; 2],
+    /// Describing-function gain N_R,e.
+    pub n_r: [f64; 2],
+    /// Mean leakage area Ā_e [m²].
+    pub a_bar: [f64; 2],
+    /// A_const,e in force (the `bow_constant_area` closure solves FP) [m²].
+    pub a_const: [f64; 2],
+    /// Iterations taken.
+    pub iterations: usize,
+    /// σ after each iteration (AP, FP) [m].
+    pub history: Vec<[f64; 2]>,
+    /// Mean mass balance inflow − outflow [kg/s] (0 for the solving closures).
+    pub imbalance_kg_s: f64,
+}
+
+/// The wave met at one encounter frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wave {
+    /// Wave number k [1/m].
+    pub k: f64,
+    /// Wave frequency ω0 [rad/s].
+    pub w0: f64,
+    /// Encounter frequency ω_e [rad/s].
+    pub we: f64,
+}
+
+/// The frequency-independent part of the matrix for one linearisation.
+#[derive(Debug, Clone)]
+pub struct Frozen {
+    /// n_e = ρ_a K2,e b N_R,e [kg/(m s)].
+    pub n_e: [f64; 2],
+    /// G_jk [kg/s], (N+1)², row-major.
+    pub g: Vec<f64>,
+    /// RCS feedback r_j(x_R) ρ_a K2,R gain p0 r_k(x_tap) [kg/s], (N+1)², row-major.
+    pub rcs: Vec<f64>,
+}
+
+/// A craft at an operating condition: the equations, without I/O.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Derived constants.
+    pub k: Consts,
+    /// Sidehulls and rigid-body mass.
+    pub hulls: Hulls,
+}
+
+impl Model {
+    /// Number of unknowns, 3 + N (+1 with a bag).
+    pub fn n_unknowns(&self) -> usize {
+        3 + self.k.n_modes + usize::from(self.k.bag.is_some())
+    }
+
+    /// Index of μ_j.
+    pub fn i_mu(&self, j: usize) -> usize {
+        2 + j
+    }
+
+    /// Index of μ_b (bag craft only).
+    pub fn i_bag(&self) -> Option<usize> {
+        self.k.bag.as_ref().map(|_| 3 + self.k.n_modes)
+    }
+
+    /// The wave at encounter frequency `f_hz`.
+    pub fn wave(&self, f_hz: f64) -> Wave {
+        let we = 2.0 * std::f64::consts::PI * f_hz;
+        let w0 = self.k.encounter.omega_0(we);
+        Wave {
+            k: w0 * w0 / self.k.encounter.g,
+            w0,
+            we,
+        }
+    }
+
+    /// The frozen matrix part for `lin`.
+    pub fn freeze(&self, lin: &Linearisation) -> Frozen {
+        let k = &self.k;
+        let m = k.n_modes + 1;
+        let mut g = vec![0.0; m * m];
+        let mut rcs = vec![0.0; m * m];
+        let rj: Vec<[f64; 2]> = (0..m).map(|j| [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])]).collect();
+        let (a_r0, x_r, gain, x_tap) = k.rcs;
+        for j in 0..m {
+            for l in 0..m {
+                let mut v = 0.0;
+                for e in [AP, FP] {
+                    v += 0.5 * k.rho_a * k.k2[e] * lin.a_bar[e] * rj[j][e] * rj[l][e];
+                }
+                v += 0.5 * k.rho_a * k.k2_r * a_r0 * k.r(j, x_r) * k.r(l, x_r);
+                for &(xf, _, dq) in &k.fans {
+                    v -= k.rho0 * k.p0 * dq * k.r(j, xf) * k.r(l, xf);
+                }
+                g[j * m + l] = v;
+                rcs[j * m + l] = k.r(j, x_r) * k.rho_a * k.k2_r * gain * k.p0 * k.r(l, x_tap);
+            }
+        }
+        Frozen {
+            n_e: [
+                k.rho_a * k.k2[AP] * k.b * lin.n_r[AP],
+                k.rho_a * k.k2[FP] * k.b * lin.n_r[FP],
+            ],
+            g,
+            rcs,
+        }
+    }
+
+    /// Fills `sol.a`, `sol.b` with the system at s, sidehull coefficients `hy`, and the wave
+    /// forcing of `wave` (`None`: no wave forcing, b = 0).
+    pub fn assemble(&self, fz: &Frozen, s: C, hy: &Coeffs, wave: Option<(Wave, C, C)>, sol: &mut Solver) {
+        let k = &self.k;
+        let n = self.n_unknowns();
+        debug_assert_eq!(sol.n(), n);
+        sol.clear();
+        let s2 = s * s;
+        let h = &self.hulls;
+        let (p0, b, l, xc) = (k.p0, k.b, k.l, k.x_c);
+        let ib = self.i_bag();
+        // Heave and pitch rows.
+        *sol.at(0, 0) = s2 * (h.mass + hy.a[0][0]) + s * hy.b[0][0] + hy.c[0][0];
+        *sol.at(0, 1) = s2 * hy.a[0][1] + s * hy.b[0][1] + hy.c[0][1];
+        *sol.at(0, 2) = C::new(-k.a_c * p0, 0.0);
+        *sol.at(1, 0) = s2 * hy.a[1][0] + s * hy.b[1][0] + hy.c[1][0];
+        *sol.at(1, 1) = s2 * (h.inertia + hy.a[1][1]) + s * hy.b[1][1] + hy.c[1][1];
+        *sol.at(1, 2) = C::new(xc * k.a_c * p0, 0.0);
+        for j in 1..=k.n_modes {
+            *sol.at(1, 2 + j) = C::new(b * p0 * k.i_j(j), 0.0);
+        }
+        if let (Some(ib), Some(bag)) = (ib, &k.bag) {
+            *sol.at(0, ib) = C::new(-bag.deck_area * p0, 0.0);
+            *sol.at(1, ib) = C::new(bag.deck_xg * bag.deck_area * p0, 0.0);
+        }
+        // Continuity rows, multiplied by s.
+        let m = k.n_modes + 1;
+        let nap = fz.n_e[AP];
+        for j in 0..m {
+            let r = 2 + j;
+            let rj = [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])];
+            let xi = if j == 0 { 0.0 } else { k.xi_extra };
+            for c in 0..m {
+                let mut v = s * (fz.g[j * m + c] + fz.rcs[j * m + c]);
+                if c == j {
+                    v += k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);
+                }
+                if let Some(bag) = &k.bag {
+                    // r_j^A = r_c^A = 1 at the stern.
+                    v += s * (nap * bag.dh_dpc * p0 + k.rho0 * p0 * (s * bag.dvc_dpc + bag.g_cb));
+                }
+                if k.diagonal && j >= 1 && c >= 1 && c != j {
+                    v = C::new(0.0, 0.0);
+                }
+                *sol.at(r, 2 + c) = v;
+            }
+            let heave_gain = fz.n_e[AP] * rj[AP] + fz.n_e[FP] * rj[FP];
+            let pitch_gain = fz.n_e[AP] * (k.x_seal[AP] + xc) * rj[AP] + fz.n_e[FP] * (k.x_seal[FP] + xc) * rj[FP];
+            let (vol3, vol5) = if j == 0 { (l, l * xc) } else { (0.0, k.i_j(j)) };
+            *sol.at(r, 0) = s2 * (k.rho0 * b * vol3) + s * heave_gain;
+            *sol.at(r, 1) = -s2 * (k.rho0 * b * vol5) - s * pitch_gain;
+            if let (Some(ib), Some(bag)) = (ib, &k.bag) {
+                *sol.at(r, ib) = s * (nap * bag.dh_dpb * p0 + k.rho0 * p0 * (s * bag.dvc_dpb - bag.g_cb));
+            }
+            if let Some((w, _, _)) = wave {
+                let seal = fz.n_e[AP] * rj[AP] * C::from_polar(1.0, w.k * k.x_seal[AP])
+                    + fz.n_e[FP] * rj[FP] * C::from_polar(1.0, w.k * k.x_seal[FP]);
+                sol.b[r] = s * (s * k.rho0 * b * k.j_j(j, w.k) + seal);
+            }
+        }
+        if let (Some(ib), Some(bag)) = (ib, &k.bag) {
+            *sol.at(ib, ib) = p0 * (s * (bag.c_b + bag.dvb_dpb) + bag.g_tot);
+            for c in 0..m {
+                *sol.at(ib, 2 + c) = p0 * (s * bag.dvb_dpc - bag.g_cb);
+            }
+        }
+        if let Some((_, f3, f5)) = wave {
+            sol.b[0] = f3;
+            sol.b[1] = f5;
+        }
+    }
+
+    /// Assembles and solves the wave-forced system at encounter frequency `f_hz`; the state
+    /// (per metre of wave amplitude) is left in `sol.b`.
+    pub fn solve_at(&self, fz: &Frozen, f_hz: f64, sol: &mut Solver) -> Result<Wave, super::ModelError> {
+        let wave = self.wave(f_hz);
+        let hy = self.hulls.coeffs(wave.we, self.k.encounter.u_mps);
+        let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k);
+        self.assemble(fz, C::new(0.0, wave.we), &hy, Some((wave, f3, f5)), sol);
+        sol.solve().map_err(|e| super::ModelError::Singular { f_hz, column: e.column })?;
+        Ok(wave)
+    }
+}
