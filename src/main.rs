@@ -6,7 +6,9 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
+use cobble::app::simulate::{ConditionArgs, SimulateOptions};
 use cobble::app::{self, spectra::Estimator, Error};
+use cobble::craft::SpectrumKind;
 use cobble::ingest::TrialRef;
 use cobble::spectral::{Average, Detrend, Scaling, Window};
 
@@ -42,6 +44,89 @@ enum Command {
     /// x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit (auto-spectra are the rows with
     /// x = y). Pxy = conj(X)·Y, as scipy.signal.csd. CSV or Parquet by the extension of --out.
     Spectra(SpectraArgs),
+    /// Model spectra (or transfer functions) of a craft, in the same tidy table as `spectra`.
+    ///
+    /// Converges the seal-leakage describing functions for the sea state, then writes
+    /// S_xy = conj(H_x)·H_y·S_wave for every channel pair with each channel's prefilter applied
+    /// (x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit; model coherence is 1).
+    /// Channels: those of --trial (names, positions, prefilters), else the craft's [sensors].
+    Simulate(SimulateArgs),
+    /// Resonances of the coupled linear system and the converged describing-function state.
+    Modes {
+        /// Craft file (cobble-craft/1 TOML).
+        #[arg(long, value_name = "CRAFT.toml")]
+        craft: PathBuf,
+        #[command(flatten)]
+        condition: ConditionFlags,
+        /// Highest damped frequency listed.
+        #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+        fmax: f64,
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Args)]
+struct ConditionFlags {
+    /// Speed (default: the craft file's [operation]).
+    #[arg(long, value_name = "KN")]
+    speed_kn: Option<f64>,
+    /// Significant wave height (default: the craft file's [sea]); 0 for calm water.
+    #[arg(long, value_name = "M")]
+    hs: Option<f64>,
+    /// Peak period (default: the craft file's [sea]).
+    #[arg(long, value_name = "S")]
+    tp: Option<f64>,
+    /// Sea spectrum: pm (Pierson–Moskowitz/ITTC) or jonswap.
+    #[arg(long, value_parser = parse_spectrum)]
+    spectrum: Option<SpectrumKind>,
+}
+
+impl ConditionFlags {
+    fn into_args(self) -> ConditionArgs {
+        ConditionArgs {
+            speed_kn: self.speed_kn,
+            hs: self.hs,
+            tp: self.tp,
+            spectrum: self.spectrum,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+struct SimulateArgs {
+    /// Craft file (cobble-craft/1 TOML).
+    #[arg(long, value_name = "CRAFT.toml")]
+    craft: PathBuf,
+    /// Take channels, positions and prefilters from this trial (log or MANIFEST.toml#NAME).
+    #[arg(long, value_name = "TRIAL", visible_alias = "channels-from")]
+    trial: Option<String>,
+    #[command(flatten)]
+    condition: ConditionFlags,
+    /// Lowest encounter frequency.
+    #[arg(long, value_name = "HZ", default_value_t = 0.1)]
+    fmin: f64,
+    /// Highest encounter frequency.
+    #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+    fmax: f64,
+    /// Frequency step.
+    #[arg(long, value_name = "HZ", default_value_t = 0.01)]
+    df: f64,
+    /// Write transfer functions per metre of wave (channel,freq_hz,re,im,abs,deg,unit).
+    #[arg(long)]
+    rao: bool,
+    /// Output table, .csv or .parquet.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+}
+
+fn parse_spectrum(s: &str) -> Result<SpectrumKind, String> {
+    match s.to_ascii_lowercase().as_str() {
+        "pm" | "ittc" | "pierson-moskowitz" => Ok(SpectrumKind::Pm),
+        "jonswap" => Ok(SpectrumKind::Jonswap),
+        _ => Err(format!("expected pm or jonswap, found '{s}'")),
+    }
 }
 
 #[derive(Debug, Args)]
@@ -153,6 +238,39 @@ fn run(cli: Cli) -> Result<(), Error> {
                 println!("{text}");
             } else {
                 eprintln!("wrote {} rows to {}", summary.rows, summary.out);
+            }
+        }
+        Command::Simulate(a) => {
+            let opts = SimulateOptions {
+                craft: a.craft,
+                channels_from: a.trial.as_deref().map(TrialRef::parse),
+                condition: a.condition.into_args(),
+                grid: (a.fmin, a.fmax, a.df),
+                rao: a.rao,
+                out: a.out.clone(),
+            };
+            let (lin, rows) = app::simulate::run(&opts)?;
+            eprintln!(
+                "wrote {rows} rows to {}; describing functions converged in {} iterations (sigma stern {:.4} m, bow {:.4} m)",
+                a.out.display(),
+                lin.iterations,
+                lin.sigma[0],
+                lin.sigma[1]
+            );
+        }
+        Command::Modes {
+            craft,
+            condition,
+            fmax,
+            json,
+        } => {
+            let (text, roots) = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
+            if json {
+                let t = serde_json::to_string_pretty(&roots)
+                    .map_err(|e| Error::Internal(e.to_string()))?;
+                println!("{t}");
+            } else {
+                print!("{text}");
             }
         }
     }

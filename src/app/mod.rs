@@ -5,6 +5,7 @@
 //! past failures, is decided by the batch commands).
 
 pub mod info;
+pub mod simulate;
 pub mod spectra;
 
 use crate::atomic::WriteError;
@@ -24,6 +25,12 @@ pub enum Error {
     /// A prefilter correction asked for where it is unsafe.
     #[error(transparent)]
     Prefilter(#[from] CorrectionRefused),
+    /// A bad craft file.
+    #[error(transparent)]
+    Craft(#[from] crate::craft::CraftError),
+    /// The model cannot be evaluated for this input.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
     /// An argument that makes no sense.
     #[error("{0}")]
     Usage(String),
@@ -39,7 +46,13 @@ impl Error {
     /// The process exit code for this error: 2 for bad input or usage, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Ingest(_) | Error::Spectral(_) | Error::Prefilter(_) | Error::Usage(_) => 2,
+            Error::Ingest(_)
+            | Error::Spectral(_)
+            | Error::Prefilter(_)
+            | Error::Usage(_)
+            | Error::Craft(_) => 2,
+            Error::Model(crate::model::ModelError::Singular { .. }) => 1,
+            Error::Model(_) => 2,
             Error::Write(_) | Error::Internal(_) => 1,
         }
     }

@@ -184,8 +184,14 @@ impl Consts {
             ],
             k2_r: r.discharge_coefficient * k2f,
             x_seal: [-l / 2.0, l / 2.0],
-            a_const: [craft.seals.stern.constant_area, craft.seals.bow.constant_area],
-            z_m_given: [gap(&craft.seals.stern.mean_gap), gap(&craft.seals.bow.mean_gap)],
+            a_const: [
+                craft.seals.stern.constant_area,
+                craft.seals.bow.constant_area,
+            ],
+            z_m_given: [
+                gap(&craft.seals.stern.mean_gap),
+                gap(&craft.seals.bow.mean_gap),
+            ],
             n_modes: cu.n_modes,
             omega_j: (0..=cu.n_modes).map(|j| j as f64 * PI * c / l).collect(),
             fans: craft.fans.iter().map(|f| (f.x, f.q0, f.dq_dp)).collect(),
@@ -273,7 +279,12 @@ impl Consts {
 mod tests {
     use super::*;
 
-    fn integrate(f: impl Fn(f64) -> num_complex::Complex64, a: f64, b: f64, n: usize) -> num_complex::Complex64 {
+    fn integrate(
+        f: impl Fn(f64) -> num_complex::Complex64,
+        a: f64,
+        b: f64,
+        n: usize,
+    ) -> num_complex::Complex64 {
         let h = (b - a) / n as f64;
         let mut s = f(a) + f(b);
         for i in 1..n {
@@ -311,7 +322,11 @@ mod tests {
             assert!((ij.re - c.i_j(j)).abs() < 1e-9 * c.l * c.l, "I_{j}");
             for k in [1e-9, 0.05, 0.3, j as f64 * PI / c.l, 1.7] {
                 let num = integrate(|x| C::from_polar(c.r(j, x), k * x), -h, h, 20000);
-                assert!((num - c.j_j(j, k)).norm() < 1e-8 * c.l, "J_{j}({k}): {num} vs {}", c.j_j(j, k));
+                assert!(
+                    (num - c.j_j(j, k)).norm() < 1e-8 * c.l,
+                    "J_{j}({k}): {num} vs {}",
+                    c.j_j(j, k)
+                );
             }
         }
     }

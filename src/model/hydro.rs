@@ -96,7 +96,10 @@ impl Hulls {
                 [b33, -b2 * m1 + u * a33],
                 [-b2 * m1 - u * a33, b2 * m2 + u * u / w2 * b33],
             ],
-            c: [[rgb * m0, -rgb * m1], [-rgb * m1, rgb * m2 + self.c55_extra]],
+            c: [
+                [rgb * m0, -rgb * m1],
+                [-rgb * m1, rgb * m2 + self.c55_extra],
+            ],
         }
     }
 
@@ -119,8 +122,10 @@ impl Hulls {
             (
                 Complex64::new(x2 - x1, k * (x2 * x2 - x1 * x1) / 2.0)
                     - k * k * (x2.powi(3) - x1.powi(3)) / 6.0,
-                Complex64::new((x2 * x2 - x1 * x1) / 2.0, k * (x2.powi(3) - x1.powi(3)) / 3.0)
-                    - k * k * (x2.powi(4) - x1.powi(4)) / 8.0,
+                Complex64::new(
+                    (x2 * x2 - x1 * x1) / 2.0,
+                    k * (x2.powi(3) - x1.powi(3)) / 3.0,
+                ) - k * k * (x2.powi(4) - x1.powi(4)) / 8.0,
             )
         } else {
             let e = |x: f64| Complex64::from_polar(1.0, k * x);
@@ -156,7 +161,8 @@ mod tests {
         let (ka, kb) = (2.0e-6, 2.0e-5);
         let (f3a, f5a) = h.excitation(1.0, 0.9, ka);
         let (f3b, f5b) = h.excitation(1.0, 0.9, kb);
-        assert!((f3a - f3b).norm() < 1e-6 * f3a.norm());
+        // e^{-kd} alone changes F3 by (kb - ka) d = 1.4e-5 between the two.
+        assert!((f3a - f3b).norm() < 3e-5 * f3a.norm());
         assert!((f5a / ka - f5b / kb).norm() < 1e-3 * (f5a / ka).norm());
     }
 }

@@ -14,7 +14,9 @@ use crate::craft::Solver as Settings;
 /// The describing-function grid of `settings`: f_min, f_min + Δf, … ≤ f_max [Hz].
 pub fn df_grid(settings: &Settings) -> Vec<f64> {
     let n = ((settings.f_max_hz - settings.f_min_hz) / settings.df_hz + 1e-9).floor() as usize;
-    (0..=n).map(|i| settings.f_min_hz + i as f64 * settings.df_hz).collect()
+    (0..=n)
+        .map(|i| settings.f_min_hz + i as f64 * settings.df_hz)
+        .collect()
 }
 
 impl Model {
@@ -23,7 +25,11 @@ impl Model {
     /// # Errors
     /// [`ModelError::MeanFlow`] if the mean-flow closure has no solution, and
     /// [`ModelError::NotConverged`] (with the σ history) if the tolerance is not reached.
-    pub fn linearise(&self, settings: &Settings, start: Option<&Linearisation>) -> Result<Linearisation, ModelError> {
+    pub fn linearise(
+        &self,
+        settings: &Settings,
+        start: Option<&Linearisation>,
+    ) -> Result<Linearisation, ModelError> {
         let k = &self.k;
         let hs = k.sea.hs;
         if hs == 0.0 {

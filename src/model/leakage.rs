@@ -72,13 +72,23 @@ mod tests {
     #[test]
     fn describing_functions_against_monte_carlo() {
         let z = samples(400_000);
-        for (zm, s) in [(0.3, 0.1), (-0.1, 0.05), (0.0, 0.2), (0.03, 0.09), (-0.2, 0.3)] {
+        for (zm, s) in [
+            (0.3, 0.1),
+            (-0.1, 0.05),
+            (0.0, 0.2),
+            (0.03, 0.09),
+            (-0.2, 0.3),
+        ] {
             let n = z.len() as f64;
             let mean: f64 = z.iter().map(|g| (zm + s * g).max(0.0)).sum::<f64>() / n;
             // Booton: N_R = E[z̃ max(0, z)] / σ²
-            let gain_mc: f64 = z.iter().map(|g| s * g * (zm + s * g).max(0.0)).sum::<f64>() / n / (s * s);
+            let gain_mc: f64 =
+                z.iter().map(|g| s * g * (zm + s * g).max(0.0)).sum::<f64>() / n / (s * s);
             assert!((mean - mean_opening(zm, s)).abs() < 2e-3 * s, "E: {zm} {s}");
-            assert!((gain_mc - gain(zm, s)).abs() < 5e-3, "N_R: {zm} {s}: {gain_mc}");
+            assert!(
+                (gain_mc - gain(zm, s)).abs() < 5e-3,
+                "N_R: {zm} {s}: {gain_mc}"
+            );
         }
     }
 

@@ -41,8 +41,12 @@ impl Solver {
 
     /// Sets every entry of `a` and `b` to zero.
     pub fn clear(&mut self) {
-        self.a.iter_mut().for_each(|v| *v = Complex64::new(0.0, 0.0));
-        self.b.iter_mut().for_each(|v| *v = Complex64::new(0.0, 0.0));
+        self.a
+            .iter_mut()
+            .for_each(|v| *v = Complex64::new(0.0, 0.0));
+        self.b
+            .iter_mut()
+            .for_each(|v| *v = Complex64::new(0.0, 0.0));
     }
 
     /// Entry (r, c) of the matrix.
@@ -59,7 +63,9 @@ impl Solver {
         // Row equilibration.
         for r in 0..n {
             let row = &mut a[r * n..(r + 1) * n];
-            let m = row.iter().fold(0.0f64, |m, v| m.max(v.re.abs().max(v.im.abs())));
+            let m = row
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.re.abs().max(v.im.abs())));
             if m > 0.0 {
                 let s = 1.0 / m;
                 row.iter_mut().for_each(|v| *v *= s);
@@ -121,12 +127,17 @@ mod tests {
     fn solves_a_badly_scaled_system() {
         let n = 5;
         let mut s = Solver::new(n);
-        let x: Vec<Complex64> = (0..n).map(|i| Complex64::new(i as f64 - 2.0, 0.5 * i as f64)).collect();
+        let x: Vec<Complex64> = (0..n)
+            .map(|i| Complex64::new(i as f64 - 2.0, 0.5 * i as f64))
+            .collect();
         let mut orig = vec![Complex64::new(0.0, 0.0); n * n];
         for r in 0..n {
             let scale = 10f64.powi(3 * r as i32 - 6);
             for c in 0..n {
-                let v = Complex64::new(((r * 7 + c * 3) % 5) as f64 + if r == c { 4.0 } else { 0.0 }, (r as f64 - c as f64) * 0.3) * scale;
+                let v = Complex64::new(
+                    ((r * 7 + c * 3) % 5) as f64 + if r == c { 4.0 } else { 0.0 },
+                    (r as f64 - c as f64) * 0.3,
+                ) * scale;
                 orig[r * n + c] = v;
             }
         }

@@ -13,7 +13,10 @@ use crate::craft::Closure;
 
 /// The linearisation at rms gaps `sigma` (AP, FP), with the mean state from the closure.
 pub fn close(k: &Consts, closure: Closure, sigma: [f64; 2]) -> Result<Linearisation, ModelError> {
-    let q_cb0 = k.bag.as_ref().map_or(0.0, |b| 2.0 * b.g_cb * (k.p0 - b.p_b0));
+    let q_cb0 = k
+        .bag
+        .as_ref()
+        .map_or(0.0, |b| 2.0 * b.g_cb * (k.p0 - b.p_b0));
     let z_ap = k.z_m_given[AP].expect("stern gap is a number (checked)");
     let a_ap = mean_area(k.a_const[AP], k.b, z_ap, sigma[AP]);
     let inflow = k.fan_mass_flow();
@@ -46,7 +49,11 @@ pub fn close(k: &Consts, closure: Closure, sigma: [f64; 2]) -> Result<Linearisat
         Closure::None | Closure::SteenMean => {
             let z = k.z_m_given[FP].expect("numeric bow gap (checked)");
             let a_fp = mean_area(k.a_const[FP], k.b, z, sigma[FP]);
-            (z, k.a_const[FP], inflow - other_out - k.rho_a * k.k2[FP] * a_fp)
+            (
+                z,
+                k.a_const[FP],
+                inflow - other_out - k.rho_a * k.k2[FP] * a_fp,
+            )
         }
     };
     let a_const = [k.a_const[AP], a_const_fp];

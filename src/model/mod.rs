@@ -8,6 +8,7 @@
 //! [`spectra`], resonances in [`modes`]. Pure functions of craft, condition and frequency: no
 //! I/O here. Fed by `craft` and `sea`; read by `synth`, `fit`, `plot`, `report`.
 
+pub mod channels;
 pub mod consts;
 pub mod hydro;
 mod iterate;

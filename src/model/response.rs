@@ -69,7 +69,9 @@ impl Model {
         let k = &self.k;
         let motion = |xp: f64| x[0] - (xp + k.x_c) * x[1];
         match *out {
-            Output::Pressure { x: xp } => (0..=k.n_modes).map(|j| x[2 + j] * k.r(j, xp)).sum::<C>() * k.p0,
+            Output::Pressure { x: xp } => {
+                (0..=k.n_modes).map(|j| x[2 + j] * k.r(j, xp)).sum::<C>() * k.p0
+            }
             Output::BagPressure => self.i_bag().map_or(C::new(0.0, 0.0), |ib| x[ib] * k.p0),
             Output::Acceleration { x: xp } => motion(xp) * (-wave.we * wave.we),
             Output::Wave { x: xp } => C::from_polar(1.0, wave.k * xp),
@@ -125,11 +127,21 @@ impl Model {
 
     /// σ_e² = ∫|H_z,e|² S^{(f)} df_e on the grid of `rao` (trapezoid), for AP and FP [m²].
     pub fn gap_variances(&self, rao: &Rao) -> [f64; 2] {
-        let s: Vec<f64> = rao.f_hz.iter().map(|&f| self.k.encounter.s_fe(&self.k.sea, f)).collect();
+        let s: Vec<f64> = rao
+            .f_hz
+            .iter()
+            .map(|&f| self.k.encounter.s_fe(&self.k.sea, f))
+            .collect();
         let mut out = [0.0; 2];
         for e in [AP, FP] {
             let h = self.transfer(rao, &Output::Gap(e));
-            out[e] = trapezoid(&rao.f_hz, &h.iter().zip(&s).map(|(h, s)| h.norm_sqr() * s).collect::<Vec<_>>());
+            out[e] = trapezoid(
+                &rao.f_hz,
+                &h.iter()
+                    .zip(&s)
+                    .map(|(h, s)| h.norm_sqr() * s)
+                    .collect::<Vec<_>>(),
+            );
         }
         out
     }
@@ -137,5 +149,8 @@ impl Model {
 
 /// Trapezoid rule of `y` over `x`.
 pub fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
-    x.windows(2).zip(y.windows(2)).map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1])).sum()
+    x.windows(2)
+        .zip(y.windows(2))
+        .map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1]))
+        .sum()
 }

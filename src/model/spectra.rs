@@ -32,7 +32,9 @@ impl Model {
         rao.f_hz
             .iter()
             .zip(hx.iter().zip(hy))
-            .map(|(&f, (a, b))| a.conj() * b * self.k.encounter.s_fe(&self.k.sea, f) * cross_gain(fx, fy, f))
+            .map(|(&f, (a, b))| {
+                a.conj() * b * self.k.encounter.s_fe(&self.k.sea, f) * cross_gain(fx, fy, f)
+            })
             .collect()
     }
 }

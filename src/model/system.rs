@@ -101,7 +101,9 @@ impl Model {
         let m = k.n_modes + 1;
         let mut g = vec![0.0; m * m];
         let mut rcs = vec![0.0; m * m];
-        let rj: Vec<[f64; 2]> = (0..m).map(|j| [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])]).collect();
+        let rj: Vec<[f64; 2]> = (0..m)
+            .map(|j| [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])])
+            .collect();
         let (a_r0, x_r, gain, x_tap) = k.rcs;
         for j in 0..m {
             for l in 0..m {
@@ -129,7 +131,14 @@ impl Model {
 
     /// Fills `sol.a`, `sol.b` with the system at s, sidehull coefficients `hy`, and the wave
     /// forcing of `wave` (`None`: no wave forcing, b = 0).
-    pub fn assemble(&self, fz: &Frozen, s: C, hy: &Coeffs, wave: Option<(Wave, C, C)>, sol: &mut Solver) {
+    pub fn assemble(
+        &self,
+        fz: &Frozen,
+        s: C,
+        hy: &Coeffs,
+        wave: Option<(Wave, C, C)>,
+        sol: &mut Solver,
+    ) {
         let k = &self.k;
         let n = self.n_unknowns();
         debug_assert_eq!(sol.n(), n);
@@ -162,7 +171,8 @@ impl Model {
             for c in 0..m {
                 let mut v = s * (fz.g[j * m + c] + fz.rcs[j * m + c]);
                 if c == j {
-                    v += k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);
+                    v +=
+                        k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);
                 }
                 if let Some(bag) = &k.bag {
                     // r_j^A = r_c^A = 1 at the stern.
@@ -174,12 +184,14 @@ impl Model {
                 *sol.at(r, 2 + c) = v;
             }
             let heave_gain = fz.n_e[AP] * rj[AP] + fz.n_e[FP] * rj[FP];
-            let pitch_gain = fz.n_e[AP] * (k.x_seal[AP] + xc) * rj[AP] + fz.n_e[FP] * (k.x_seal[FP] + xc) * rj[FP];
+            let pitch_gain = fz.n_e[AP] * (k.x_seal[AP] + xc) * rj[AP]
+                + fz.n_e[FP] * (k.x_seal[FP] + xc) * rj[FP];
             let (vol3, vol5) = if j == 0 { (l, l * xc) } else { (0.0, k.i_j(j)) };
             *sol.at(r, 0) = s2 * (k.rho0 * b * vol3) + s * heave_gain;
             *sol.at(r, 1) = -s2 * (k.rho0 * b * vol5) - s * pitch_gain;
             if let (Some(ib), Some(bag)) = (ib, &k.bag) {
-                *sol.at(r, ib) = s * (nap * bag.dh_dpb * p0 + k.rho0 * p0 * (s * bag.dvc_dpb - bag.g_cb));
+                *sol.at(r, ib) =
+                    s * (nap * bag.dh_dpb * p0 + k.rho0 * p0 * (s * bag.dvc_dpb - bag.g_cb));
             }
             if let Some((w, _, _)) = wave {
                 let seal = fz.n_e[AP] * rj[AP] * C::from_polar(1.0, w.k * k.x_seal[AP])
@@ -201,12 +213,20 @@ impl Model {
 
     /// Assembles and solves the wave-forced system at encounter frequency `f_hz`; the state
     /// (per metre of wave amplitude) is left in `sol.b`.
-    pub fn solve_at(&self, fz: &Frozen, f_hz: f64, sol: &mut Solver) -> Result<Wave, super::ModelError> {
+    pub fn solve_at(
+        &self,
+        fz: &Frozen,
+        f_hz: f64,
+        sol: &mut Solver,
+    ) -> Result<Wave, super::ModelError> {
         let wave = self.wave(f_hz);
         let hy = self.hulls.coeffs(wave.we, self.k.encounter.u_mps);
         let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k);
         self.assemble(fz, C::new(0.0, wave.we), &hy, Some((wave, f3, f5)), sol);
-        sol.solve().map_err(|e| super::ModelError::Singular { f_hz, column: e.column })?;
+        sol.solve().map_err(|e| super::ModelError::Singular {
+            f_hz,
+            column: e.column,
+        })?;
         Ok(wave)
     }
 }

@@ -1,0 +1,297 @@
+//! `cobble simulate` and `cobble modes`: the model's spectra, transfer functions and resonances.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use crate::craft::{Craft, SpectrumKind};
+use crate::ingest::TrialRef;
+use crate::model::channels::{craft_channels, map_channels, ChannelSpec};
+use crate::model::modes::{resonances, Root, F_REF_HZ};
+use crate::model::spectra::ModelChannel;
+use crate::model::{mean_flow, Condition, Linearisation, Model};
+use crate::sea::{Spectrum, MPS_PER_KNOT};
+use crate::table::SpectraRow;
+
+use super::Error;
+
+/// Operating-condition overrides of the craft file's own (`--speed-kn`, `--hs`, `--tp`,
+/// `--spectrum`).
+#[derive(Debug, Clone, Default)]
+pub struct ConditionArgs {
+    /// Speed [kn].
+    pub speed_kn: Option<f64>,
+    /// H_s [m].
+    pub hs: Option<f64>,
+    /// T_p [s].
+    pub tp: Option<f64>,
+    /// Spectrum family.
+    pub spectrum: Option<SpectrumKind>,
+}
+
+impl ConditionArgs {
+    /// The condition: the craft's, with the overrides applied.
+    pub fn condition(&self, craft: &Craft) -> Result<Condition, Error> {
+        let speed = self.speed_kn.unwrap_or(craft.operation.speed_kn);
+        let hs = self.hs.unwrap_or(craft.sea.hs);
+        let tp = self.tp.unwrap_or(craft.sea.tp);
+        if !(speed.is_finite() && speed >= 0.0) {
+            return Err(Error::Usage(format!(
+                "--speed-kn {speed}: expected a speed ≥ 0"
+            )));
+        }
+        if !(hs.is_finite() && hs >= 0.0 && tp.is_finite() && tp > 0.0) {
+            return Err(Error::Usage(format!(
+                "--hs {hs} --tp {tp}: expected Hs ≥ 0 m and Tp > 0 s"
+            )));
+        }
+        let sea = match self.spectrum.unwrap_or(craft.sea.spectrum) {
+            SpectrumKind::Pm => Spectrum::pm(hs, tp),
+            SpectrumKind::Jonswap => Spectrum::jonswap(hs, tp, craft.sea.jonswap_gamma),
+        };
+        Ok(Condition {
+            u_mps: speed * MPS_PER_KNOT,
+            sea,
+        })
+    }
+}
+
+/// What `cobble simulate` is asked to do.
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    /// Craft file.
+    pub craft: PathBuf,
+    /// Trial (log or manifest entry) whose channels, positions and prefilters to model.
+    pub channels_from: Option<TrialRef>,
+    /// Condition overrides.
+    pub condition: ConditionArgs,
+    /// Frequency grid [Hz]: fmin, fmax, step.
+    pub grid: (f64, f64, f64),
+    /// Write transfer functions instead of spectra.
+    pub rao: bool,
+    /// Output table (.csv or .parquet).
+    pub out: PathBuf,
+}
+
+/// The model channels for a craft and an optional trial.
+pub fn model_channels(craft: &Craft, trial: Option<&TrialRef>) -> Result<Vec<ModelChannel>, Error> {
+    let specs = match trial {
+        None => craft_channels(craft),
+        Some(t) => t
+            .load(None)?
+            .channels
+            .iter()
+            .map(|c| ChannelSpec {
+                name: c.name.clone(),
+                x_m: c.x_m,
+                prefilter: c.prefilter,
+            })
+            .collect(),
+    };
+    Ok(map_channels(craft, &specs)?)
+}
+
+/// The frequency grid fmin, fmin + df, … ≤ fmax.
+pub fn grid(fmin: f64, fmax: f64, df: f64) -> Result<Vec<f64>, Error> {
+    if !(fmin > 0.0 && fmax > fmin && df > 0.0 && fmin.is_finite() && fmax.is_finite()) {
+        return Err(Error::Usage(format!(
+            "frequency grid --fmin {fmin} --fmax {fmax} --df {df}: expected 0 < fmin < fmax and df > 0 (the model needs f > 0)"
+        )));
+    }
+    let n = ((fmax - fmin) / df + 1e-9).floor() as usize;
+    if n > 10_000_000 {
+        return Err(Error::Usage(format!("{n} frequencies: raise --df")));
+    }
+    Ok((0..=n).map(|i| fmin + i as f64 * df).collect())
+}
+
+/// A converged model: the craft at the condition with its describing functions.
+pub fn converge(craft: &Craft, cond: &ConditionArgs) -> Result<(Model, Linearisation), Error> {
+    let model = Model::new(craft, &cond.condition(craft)?);
+    let lin = model.linearise(&craft.solver, None)?;
+    Ok((model, lin))
+}
+
+/// Runs `cobble simulate`; returns the describing-function state for the summary.
+pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
+    let craft = Craft::load(&opts.craft)?;
+    let channels = model_channels(&craft, opts.channels_from.as_ref())?;
+    let f = grid(opts.grid.0, opts.grid.1, opts.grid.2)?;
+    let (model, lin) = converge(&craft, &opts.condition)?;
+    let rao = model.rao(&lin, &f)?;
+    let h: Vec<_> = channels
+        .iter()
+        .map(|c| model.transfer(&rao, &c.output))
+        .collect();
+    let mut rows = Vec::new();
+    if opts.rao {
+        let rows: Vec<RaoRow> = channels
+            .iter()
+            .zip(&h)
+            .flat_map(|(c, h)| {
+                let unit = format!("{}/m", c.output.quantity().factor_symbol());
+                f.iter().zip(h).map(move |(&f, v)| RaoRow {
+                    channel: c.name.clone(),
+                    freq_hz: f,
+                    re: v.re,
+                    im: v.im,
+                    abs: v.norm(),
+                    deg: v.arg().to_degrees(),
+                    unit: unit.clone(),
+                })
+            })
+            .collect();
+        write_rao(&opts.out, &rows)?;
+        return Ok((lin, rows.len()));
+    }
+    let n = channels.len();
+    let pairs = crate::spectral::pair_list(n, &crate::spectral::Pairs::All);
+    for (x, y) in pairs {
+        let (cx, cy) = (&channels[x], &channels[y]);
+        let s = model.cross_spectrum(
+            &rao,
+            &h[x],
+            &h[y],
+            cx.prefilter.as_ref(),
+            cy.prefilter.as_ref(),
+        );
+        let unit = crate::units::spectrum_unit(cx.output.quantity(), cy.output.quantity(), true);
+        for (i, v) in s.iter().enumerate() {
+            // The model is single-input: coherence 1 wherever there is energy.
+            let coh = if v.norm() > 0.0 { 1.0 } else { 0.0 };
+            rows.push(SpectraRow::new(&cx.name, &cy.name, f[i], *v, coh, &unit));
+        }
+    }
+    crate::table::write(&opts.out, &rows)?;
+    Ok((lin, rows.len()))
+}
+
+/// One row of `--rao` output.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RaoRow {
+    /// Channel.
+    pub channel: String,
+    /// Encounter frequency [Hz].
+    pub freq_hz: f64,
+    /// Re H.
+    pub re: f64,
+    /// Im H.
+    pub im: f64,
+    /// |H|.
+    pub abs: f64,
+    /// arg H [deg].
+    pub deg: f64,
+    /// Unit of H (per metre of wave amplitude).
+    pub unit: String,
+}
+
+fn write_rao(path: &std::path::Path, rows: &[RaoRow]) -> Result<(), Error> {
+    crate::atomic::write_atomic(path, |w| {
+        use std::io::Write;
+        writeln!(w, "channel,freq_hz,re,im,abs,deg,unit")?;
+        for r in rows {
+            writeln!(
+                w,
+                "{},{},{:e},{:e},{:e},{},{}",
+                r.channel, r.freq_hz, r.re, r.im, r.abs, r.deg, r.unit
+            )?;
+        }
+        Ok::<(), std::io::Error>(())
+    })?;
+    Ok(())
+}
+
+/// The describing-function state as text lines.
+pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "describing functions ({} iterations, tolerance reached):",
+        lin.iterations
+    );
+    let _ = writeln!(
+        s,
+        "  seal   sigma [m]  bias z_m [m]  gain N_R  mean area [m2]  rms leakage [m2]"
+    );
+    for (e, name) in [(0, "stern"), (1, "bow")] {
+        let _ = writeln!(
+            s,
+            "  {name:<5} {:>10.5} {:>13.5} {:>9.4} {:>15.5} {:>17.5}",
+            lin.sigma[e],
+            lin.z_m[e],
+            lin.n_r[e],
+            lin.a_bar[e],
+            model.k.b * lin.n_r[e] * lin.sigma[e]
+        );
+    }
+    let xi = mean_flow::modal_damping(&model.k, lin);
+    let _ = writeln!(
+        s,
+        "  K3 = {:.2} kg/s; modal damping xi_1..3 = {:.3}, {:.3}, {:.3}",
+        mean_flow::k3(&model.k, lin),
+        xi[0],
+        xi.get(1).copied().unwrap_or(f64::NAN),
+        xi.get(2).copied().unwrap_or(f64::NAN)
+    );
+    if lin.imbalance_kg_s != 0.0 {
+        let _ = writeln!(
+            s,
+            "  mean-flow imbalance (closure none): {:.3} kg/s",
+            lin.imbalance_kg_s
+        );
+    }
+    if let Some(b) = &model.k.bag {
+        let _ = writeln!(
+            s,
+            "  bag: K_s = {:.1} kPa/m, K_b = {:.1} kPa/m, beta_inf = {:.3}",
+            b.k_s() / 1e3,
+            b.k_b() / 1e3,
+            b.beta_inf()
+        );
+    }
+    s
+}
+
+/// What `cobble modes` prints.
+pub fn modes(
+    craft_path: &std::path::Path,
+    cond: &ConditionArgs,
+    fmax_hz: f64,
+) -> Result<(String, Vec<Root>), Error> {
+    let craft = Craft::load(craft_path)?;
+    let (model, lin) = converge(&craft, cond)?;
+    let roots = resonances(&model, &model.freeze(&lin), fmax_hz);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {:.1} kn, Hs {} m, Tp {} s; sidehull coefficients frozen at {F_REF_HZ} Hz (MODEL.md §14)",
+        craft.name,
+        model.k.encounter.u_mps / MPS_PER_KNOT,
+        model.k.sea.hs,
+        model.k.sea.tp
+    );
+    let _ = writeln!(
+        s,
+        "  f_d [Hz]  f_n [Hz]   zeta   dominant (share)       next (share)"
+    );
+    for r in &roots {
+        let _ = writeln!(
+            s,
+            "  {:>8.3}  {:>8.3}  {:>6.3}   {:<10} ({:>4.2})      {:<10} ({:>4.2}){}{}",
+            r.f_d_hz,
+            r.f_n_hz,
+            r.zeta,
+            r.dominant,
+            r.share,
+            r.second.0,
+            r.second.1,
+            if r.is_unstable() { "  UNSTABLE" } else { "" },
+            if r.f_d_hz < 1.0 {
+                "  (below 1 Hz: frozen sidehull coefficients are approximate)"
+            } else {
+                ""
+            }
+        );
+    }
+    s.push_str(&describe_state(&model, &lin));
+    Ok((s, roots))
+}

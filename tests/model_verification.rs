@@ -1,0 +1,380 @@
+//! The verification tests of MODEL.md §18, one test each.
+
+use cobble::craft::{set_number, Craft};
+use cobble::model::lu::Solver;
+use cobble::model::modes::{eigenvalues, F_REF_HZ};
+use cobble::model::{mean_flow, Condition, Linearisation, Model, Output, AP, FP};
+use num_complex::Complex64 as C;
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+fn craft(name: &str) -> Craft {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("trials/crafts/{name}.toml"));
+    Craft::load(&p).unwrap()
+}
+
+fn with(c: &Craft, changes: &[(&str, f64)]) -> Craft {
+    changes.iter().fold(c.clone(), |c, (k, v)| {
+        set_number(&c, k, *v).unwrap_or_else(|e| panic!("{k}: {e}"))
+    })
+}
+
+/// A linearisation with no leakage at all (N_R = 0, Ā = 0).
+fn lossless() -> Linearisation {
+    Linearisation {
+        sigma: [0.0; 2],
+        z_m: [0.0; 2],
+        n_r: [0.0; 2],
+        a_bar: [0.0; 2],
+        a_const: [0.0; 2],
+        iterations: 0,
+        history: vec![],
+        imbalance_kg_s: 0.0,
+    }
+}
+
+fn converged(name: &str) -> (Craft, Model, Linearisation) {
+    let c = craft(name);
+    let m = Model::new(&c, &Condition::of_craft(&c));
+    let lin = m.linearise(&c.solver, None).unwrap();
+    (c, m, lin)
+}
+
+/// Eigenfrequencies (damped, Hz) of the positive-frequency roots, sorted.
+fn root_freqs(m: &Model, lin: &Linearisation) -> Vec<f64> {
+    let mut f: Vec<f64> = eigenvalues(m, &m.freeze(lin), F_REF_HZ)
+        .into_iter()
+        .filter(|s| s.im > 1e-6)
+        .map(|s| s.im / (2.0 * PI))
+        .collect();
+    f.sort_by(f64::total_cmp);
+    f
+}
+
+fn nearest(v: &[f64], x: f64) -> f64 {
+    *v.iter()
+        .min_by(|a, b| (*a - x).abs().total_cmp(&(*b - x).abs()))
+        .unwrap()
+}
+
+/// §18.1: with the hull contouring the wave and no pressure, every continuity row balances to
+/// O(k²L²).
+#[test]
+fn r18_1_follow_the_wave_invariance() {
+    for name in ["ses35_panel", "ses35_bag"] {
+        let (c, m, lin) = converged(name);
+        let c = with(&c, &[("cushion.x_centre_from_cg", 1.3)]); // a non-zero x_c exercises the pitch terms
+        let m2 = Model::new(&c, &Condition::of_craft(&c));
+        let _ = m;
+        let fz = m2.freeze(&lin);
+        let n = m2.n_unknowns();
+        let mut sol = Solver::new(n);
+        let mut last = f64::INFINITY;
+        for k in [3e-4f64, 3e-5, 3e-6] {
+            let w0 = (9.81 * k).sqrt();
+            let we = m2.k.encounter.omega_e(w0);
+            let wave = cobble::model::Wave { k, w0, we };
+            let hy = m2.hulls.coeffs(we, m2.k.encounter.u_mps);
+            m2.assemble(
+                &fz,
+                C::new(0.0, we),
+                &hy,
+                Some((wave, C::new(0.0, 0.0), C::new(0.0, 0.0))),
+                &mut sol,
+            );
+            let mut x = vec![C::new(0.0, 0.0); n];
+            x[0] = C::new(1.0, -k * m2.k.x_c);
+            x[1] = C::new(0.0, -k);
+            let mut worst: f64 = 0.0;
+            for r in 2..n {
+                let ax: C = (0..n).map(|cc| sol.a[r * n + cc] * x[cc]).sum();
+                let f = sol.b[r];
+                let scale = f.norm().max(
+                    (0..n)
+                        .map(|cc| (sol.a[r * n + cc] * x[cc]).norm())
+                        .fold(0.0, f64::max),
+                );
+                if scale > 0.0 {
+                    worst = worst.max((ax - f).norm() / scale);
+                }
+            }
+            let kl2 = (k * m2.k.l).powi(2);
+            assert!(
+                worst < 5.0 * kl2,
+                "{name} k={k}: residual {worst:e} vs (kL)² {kl2:e}"
+            );
+            assert!(worst < last, "{name}: residual must shrink with k");
+            last = worst;
+        }
+    }
+}
+
+/// §18.2: a rigid, lossless cushion driven by a mass source at the bow end resonates at
+/// j c/(2L).
+#[test]
+fn r18_2_rigid_lossless_modes() {
+    let c = with(
+        &craft("ses35_panel"),
+        &[
+            ("mass.mass", 1e15),
+            ("mass.pitch_inertia", 1e18),
+            ("fans.0.dq_dp", 0.0),
+        ],
+    );
+    let m = Model::new(&c, &Condition::of_craft(&c));
+    let fz = m.freeze(&lossless());
+    let n = m.n_unknowns();
+    let mut sol = Solver::new(n);
+    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, m.k.encounter.u_mps);
+    let df = 0.002;
+    let grid: Vec<f64> = (1..=10_000).map(|i| i as f64 * df).collect();
+    let bow: Vec<f64> = grid
+        .iter()
+        .map(|&f| {
+            let s = C::new(0.0, 2.0 * PI * f);
+            m.assemble(&fz, s, &hy, None, &mut sol);
+            for j in 0..=m.k.n_modes {
+                sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0); // row form: × s
+            }
+            sol.solve().unwrap();
+            m.output(&Output::Pressure { x: m.k.l / 2.0 }, &sol.b, &m.wave(f))
+                .norm()
+        })
+        .collect();
+    let peaks: Vec<f64> = (1..bow.len() - 1)
+        .filter(|&i| bow[i] > bow[i - 1] && bow[i] > bow[i + 1])
+        .map(|i| grid[i])
+        .collect();
+    for j in 1..=3 {
+        let want = j as f64 * m.k.c / (2.0 * m.k.l);
+        let got = nearest(&peaks, want);
+        assert!((got - want).abs() <= df, "mode {j}: peak {got} vs {want}");
+    }
+}
+
+/// §18.3: pitch excites only odd modes; heave excites no acoustic mode by volume.
+#[test]
+fn r18_3_parity() {
+    let base = with(&craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
+    for (clamp, drive, odd_only) in [
+        ("mass.mass", 1usize, true),
+        ("mass.pitch_inertia", 0, false),
+    ] {
+        let c = with(&base, &[(clamp, 1e18)]);
+        let m = Model::new(&c, &Condition::of_craft(&c));
+        let fz = m.freeze(&lossless());
+        let mut sol = Solver::new(m.n_unknowns());
+        let f = 4.3;
+        let s = C::new(0.0, 2.0 * PI * f);
+        let hy = m.hulls.coeffs(2.0 * PI * f, m.k.encounter.u_mps);
+        m.assemble(&fz, s, &hy, None, &mut sol);
+        sol.b[drive] = C::new(1e6, 0.0);
+        sol.solve().unwrap();
+        let mu = |j: usize| sol.b[2 + j].norm();
+        let big = (1..=m.k.n_modes).map(mu).fold(0.0, f64::max).max(mu(0));
+        assert!(big > 0.0);
+        for j in 1..=m.k.n_modes {
+            let responds = mu(j) > 1e-10 * big;
+            if odd_only {
+                assert_eq!(
+                    responds,
+                    j % 2 == 1,
+                    "pitch drive, mode {j}: {}",
+                    mu(j) / big
+                );
+            } else {
+                assert!(!responds, "heave drive, mode {j}: {}", mu(j) / big);
+            }
+        }
+    }
+}
+
+/// §18.4: the bag oracle. Hull clamped, leakage off, a constant compliance ∂V_c/∂p_c only:
+/// the modal resonances converge with N to the roots of tan(κL) = −εκL.
+#[test]
+fn r18_4_bag_oracle() {
+    let base = craft("ses35_bag");
+    let c_air = {
+        let m = Model::new(&base, &Condition::of_craft(&base));
+        m.k.v0 / (1.4 * (101325.0 + m.k.p0))
+    };
+    let eps = 0.25;
+    let mut mode1 = Vec::new();
+    for n in [8, 24, 60] {
+        let c = with(
+            &base,
+            &[
+                ("mass.mass", 1e15),
+                ("mass.pitch_inertia", 1e18),
+                ("fans.0.dq_dp", 0.0),
+                ("bag.dvc_dpc", eps * c_air),
+                ("bag.dvc_dpb", 0.0),
+                ("bag.dh_dpc", 0.0),
+                ("bag.dh_dpb", 0.0),
+                ("cushion.n_modes", n as f64),
+            ],
+        );
+        let m = Model::new(&c, &Condition::of_craft(&c));
+        let f = root_freqs(&m, &lossless());
+        let (f1, f2) = (nearest(&f, 5.0), nearest(&f, 10.4));
+        mode1.push(f1);
+        let (want1, want2) = match n {
+            8 => (5.033, 10.565),
+            24 => (5.014, 10.472),
+            _ => (5.008, 10.443),
+        };
+        assert!((f1 - want1).abs() < 0.002, "N={n}: mode 1 {f1} vs {want1}");
+        assert!((f2 - want2).abs() < 0.004, "N={n}: mode 2 {f2} vs {want2}");
+    }
+    // converging from above towards the 1-D oracle root
+    let c = 342.46;
+    let l = 28.0;
+    let g = |th: f64| th.tan() + eps * th;
+    let (mut lo, mut hi) = (PI / 2.0 + 1e-9, PI);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let oracle = 0.5 * (lo + hi) * c / (2.0 * PI * l);
+    assert!((oracle - 5.0036).abs() < 5e-4, "{oracle}");
+    assert!(
+        mode1.windows(2).all(|w| w[1] < w[0] && w[1] > oracle),
+        "{mode1:?} → {oracle}"
+    );
+}
+
+/// §18.5: the lossless panel mode-1 root equals √(ω1² + κ/(I55 + A55))/2π within 0.5 %.
+#[test]
+fn r18_5_pitch_coupling() {
+    let c = with(&craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
+    let m = Model::new(&c, &Condition::of_craft(&c));
+    let k = &m.k;
+    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, k.encounter.u_mps);
+    let kappa = 2.0 * k.rho0 * k.b * k.b * k.p0 / k.k1 * (2.0 * k.l * k.l / (PI * PI)).powi(2);
+    assert!((kappa / 1.25e9 - 1.0).abs() < 0.01, "κ = {kappa:e}");
+    let w1 = k.omega_j[1];
+    let est = (w1 * w1 + kappa / (c.mass.pitch_inertia + hy.a[1][1])).sqrt() / (2.0 * PI);
+    assert!((est - 6.334).abs() < 0.002, "{est}");
+    let root = nearest(&root_freqs(&m, &lossless()), 6.3);
+    assert!((root / est - 1.0).abs() < 0.005, "root {root} vs {est}");
+}
+
+/// §18.7: at the mean-flow balance with no vents and no bag flow, G_00 = ρ0(Q0/2 − p0 ∂Q/∂p).
+#[test]
+fn r18_7_k3_identity() {
+    let (c, m, lin) = converged("ses35_panel");
+    let fz = m.freeze(&lin);
+    let k = &m.k;
+    let want = k.rho0 * (c.fans[0].q0 / 2.0 - k.p0 * c.fans[0].dq_dp);
+    assert!(
+        (fz.g[0] - want).abs() < 1e-10 * want,
+        "{} vs {want}",
+        fz.g[0]
+    );
+    assert!((mean_flow::k3(k, &lin) - 183.7).abs() < 0.05);
+    assert!(lin.imbalance_kg_s == 0.0);
+}
+
+/// §18.8: model coherence is 1 and the cross-spectra obey S_yx = conj(S_xy),
+/// |S_xy|² = S_xx S_yy.
+#[test]
+fn r18_8_model_spectra_are_single_input() {
+    let (_, m, lin) = converged("ses35_bag");
+    let f: Vec<f64> = (1..400).map(|i| i as f64 * 0.05).collect();
+    let rao = m.rao(&lin, &f).unwrap();
+    let hx = m.transfer(&rao, &Output::Pressure { x: -12.0 });
+    let hy = m.transfer(&rao, &Output::Acceleration { x: 14.0 });
+    let sxy = m.cross_spectrum(&rao, &hx, &hy, None, None);
+    let syx = m.cross_spectrum(&rao, &hy, &hx, None, None);
+    let sxx = m.cross_spectrum(&rao, &hx, &hx, None, None);
+    let syy = m.cross_spectrum(&rao, &hy, &hy, None, None);
+    let mut checked = 0;
+    for i in 0..f.len() {
+        assert!((syx[i] - sxy[i].conj()).norm() <= 1e-12 * sxy[i].norm());
+        if sxx[i].re * syy[i].re < 1e-200 {
+            continue; // the sea spectrum underflows at the lowest frequencies
+        }
+        checked += 1;
+        let coh = sxy[i].norm_sqr() / (sxx[i].re * syy[i].re);
+        assert!((coh - 1.0).abs() < 1e-10, "{coh}");
+    }
+    assert!(checked > 350, "{checked}");
+}
+
+/// §18.10: a lightly damped variant (N_R, Ā, ∂Q/∂p × 10⁻³): point-source |H| peaks at the
+/// QEP roots (panel 1.826, 6.334, 12.236 Hz).
+#[test]
+fn r18_10_eigenvalues_against_frequency_response_peaks() {
+    let (c, _, lin) = converged("ses35_panel");
+    let c = with(&c, &[("fans.0.dq_dp", c.fans[0].dq_dp * 1e-3)]);
+    let m = Model::new(&c, &Condition::of_craft(&c));
+    let mut light = lin.clone();
+    for e in [AP, FP] {
+        light.n_r[e] *= 1e-3;
+        light.a_bar[e] *= 1e-3;
+    }
+    let roots = root_freqs(&m, &light);
+    let fz = m.freeze(&light);
+    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, m.k.encounter.u_mps);
+    let mut sol = Solver::new(m.n_unknowns());
+    let df = 0.002;
+    let grid: Vec<f64> = (400..7000).map(|i| i as f64 * df).collect();
+    let resp: Vec<f64> = grid
+        .iter()
+        .map(|&f| {
+            let s = C::new(0.0, 2.0 * PI * f);
+            m.assemble(&fz, s, &hy, None, &mut sol);
+            for j in 0..=m.k.n_modes {
+                sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0);
+            }
+            sol.solve().unwrap();
+            m.output(&Output::Pressure { x: m.k.l / 2.0 }, &sol.b, &m.wave(f))
+                .norm()
+        })
+        .collect();
+    let peaks: Vec<f64> = (1..resp.len() - 1)
+        .filter(|&i| resp[i] > resp[i - 1] && resp[i] > resp[i + 1])
+        .map(|i| grid[i])
+        .collect();
+    for want in [1.826, 6.334, 12.236] {
+        let r = nearest(&roots, want);
+        let p = nearest(&peaks, want);
+        assert!((r - want).abs() < 0.004, "root {r} vs {want}");
+        assert!((p - r).abs() <= 2.0 * df, "peak {p} vs root {r}");
+    }
+}
+
+/// §18.11: scaling any row by 10^{±6} changes no output beyond rounding.
+#[test]
+fn r18_11_row_scaling_independence() {
+    let (_, m, lin) = converged("ses35_bag");
+    let fz = m.freeze(&lin);
+    let n = m.n_unknowns();
+    let mut sol = Solver::new(n);
+    for f in [0.5, 2.0, 5.0, 10.0, 17.0] {
+        m.solve_at(&fz, f, &mut sol).unwrap();
+        let reference = sol.b.clone();
+        for (row, scale) in [(0, 1e6), (1, 1e-6), (2, 1e6), (5, 1e-6), (n - 1, 1e6)] {
+            let w = m.wave(f);
+            let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
+            let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
+            m.assemble(&fz, C::new(0.0, w.we), &hy, Some((w, f3, f5)), &mut sol);
+            for cc in 0..n {
+                sol.a[row * n + cc] *= scale;
+            }
+            sol.b[row] *= scale;
+            sol.solve().unwrap();
+            let norm = reference.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            for (a, b) in sol.b.iter().zip(&reference) {
+                assert!(
+                    (a - b).norm() < 1e-9 * norm.max(b.norm()),
+                    "f {f} row {row}"
+                );
+            }
+        }
+    }
+}
