@@ -354,10 +354,11 @@ fn r18_11_row_scaling_independence() {
     let (_, m, lin) = converged("ses35_bag");
     let fz = m.freeze(&lin);
     let n = m.n_unknowns();
+    let mut ws = m.workspace();
     let mut sol = Solver::new(n);
     for f in [0.5, 2.0, 5.0, 10.0, 17.0] {
-        m.solve_at(&fz, f, &mut sol).unwrap();
-        let reference = sol.b.clone();
+        m.solve_at(&fz, f, &mut ws).unwrap();
+        let reference = ws.sol.b.clone();
         for (row, scale) in [(0, 1e6), (1, 1e-6), (2, 1e6), (5, 1e-6), (n - 1, 1e6)] {
             let w = m.wave(f);
             let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
@@ -377,4 +378,72 @@ fn r18_11_row_scaling_independence() {
             }
         }
     }
+}
+
+/// The structured (diagonal + low-rank, Woodbury + Schur) solve equals the dense LU, for both
+/// crafts, with the vent on (bias and feedback), and where it must decline (diagonal coupling).
+#[test]
+fn structured_solve_equals_dense_lu() {
+    for (name, changes) in [
+        ("ses35_bag", vec![]),
+        ("ses35_panel", vec![]),
+        (
+            "ses35_bag",
+            vec![("rcs.bias_area", 0.3), ("rcs.gain", 2e-5)],
+        ),
+    ] {
+        let mut c = craft(name);
+        if !changes.is_empty() {
+            c.rcs.enabled = true;
+        }
+        let c = with(&c, &changes);
+        let m = Model::new(&c, &Condition::of_craft(&c));
+        let lin = cobble::model::mean_flow::close(&m.k, c.mean_flow.closure, [0.05, 0.06]).unwrap();
+        let fz = m.freeze(&lin);
+        let mut ws = m.workspace();
+        let mut dense = Solver::new(m.n_unknowns());
+        for f in [0.05, 0.7, 1.9, 4.99, 6.1179, 10.3, 25.0, 39.0] {
+            let w = m.wave(f);
+            let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
+            let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
+            m.assemble(&fz, C::new(0.0, w.we), &hy, Some((w, f3, f5)), &mut dense);
+            dense.solve().unwrap();
+            m.solve_at(&fz, f, &mut ws).unwrap();
+            let norm = dense.b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            for (a, b) in ws.sol.b.iter().zip(&dense.b) {
+                assert!(
+                    (a - b).norm() <= 1e-10 * norm,
+                    "{name} {changes:?} f {f}: {a} vs {b}"
+                );
+            }
+        }
+    }
+    // Diagonal coupling: the structured solve declines, the dense one is used.
+    let c = craft("ses35_panel");
+    let mut c2 = c.clone();
+    c2.cushion.modal_coupling = cobble::craft::ModalCoupling::Diagonal;
+    let m = Model::new(&c2, &Condition::of_craft(&c2));
+    let lin = m.linearise(&c2.solver, None).unwrap();
+    let fz = m.freeze(&lin);
+    let mut ws = m.workspace();
+    let w = m.wave(5.0);
+    let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
+    m.assemble(&fz, C::new(0.0, w.we), &hy, None, &mut ws.sol);
+    assert!(!cobble::model::structured::solve(
+        &m,
+        &fz,
+        C::new(0.0, w.we),
+        &mut ws.sol,
+        &mut ws.scratch
+    ));
+    // §6.6: the diagonal form gives a mode-1 root of 5.84 Hz (ζ 0.184) for the panel.
+    let r = cobble::model::modes::resonances(&m, &fz, 14.0);
+    let r1 = r
+        .iter()
+        .min_by(|a, b| (a.f_d_hz - 5.84).abs().total_cmp(&(b.f_d_hz - 5.84).abs()))
+        .unwrap();
+    assert!(
+        (r1.f_d_hz - 5.84).abs() < 0.06 && (r1.zeta - 0.184).abs() < 0.015,
+        "{r1:?}"
+    );
 }

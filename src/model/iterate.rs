@@ -1,10 +1,18 @@
 //! The statistical-linearisation iteration for a sea state (MODEL.md §9.2).
 //!
-//! σ_e starts at H_s/4 (or at a given nearby state, as a fit warm-starts it); each iteration
+//! σ_e starts at H_s/4 (or at a given nearby state, as a fit warm-starts it). Each iteration
 //! solves the mean-flow closure for σ, sets N_R and Ā, solves the system on the grid
-//! [f_min, f_max] step Δf, integrates σ_new² = ∫|H_z,e|² S^{(f)} df, and relaxes
-//! σ ← σ + λ(σ_new − σ) until max_e |σ_new − σ|/σ < tolerance. Not converging within the
-//! iteration limit is an error carrying the history, never a silent result.
+//! [f_min, f_max] step Δf, and integrates σ_new² = ∫|H_z,e|² S^{(f)} df (trapezoid). It stops when
+//! max_e |σ_new − σ|/σ < tolerance — MODEL.md's criterion, so the converged state satisfies the
+//! fixed point to the same tolerance however σ was updated.
+//!
+//! The update differs from MODEL.md's plain relaxation σ ← σ + λ(σ_new − σ) only in speed: each
+//! component takes a secant step on the residual r = σ_new − σ once two residuals are known
+//! (the map σ → σ_new is close to constant, so the secant lands in 2–3 iterations where
+//! λ = 0.6 needs 12–14), falling back to the relaxation with the craft's λ whenever the secant
+//! slope is not that of a contraction. The iteration first runs on a 4× coarser grid to a
+//! looser tolerance (MODEL.md §9.2: the iteration may run on a coarser grid), then finishes on
+//! the full grid with the slopes learnt there. Not converging within the iteration limit is an error carrying the history.
 
 use super::mean_flow::close;
 use super::system::{Linearisation, Model};
@@ -13,10 +21,42 @@ use crate::craft::Solver as Settings;
 
 /// The describing-function grid of `settings`: f_min, f_min + Δf, … ≤ f_max [Hz].
 pub fn df_grid(settings: &Settings) -> Vec<f64> {
-    let n = ((settings.f_max_hz - settings.f_min_hz) / settings.df_hz + 1e-9).floor() as usize;
-    (0..=n)
-        .map(|i| settings.f_min_hz + i as f64 * settings.df_hz)
-        .collect()
+    grid_with_step(settings, settings.df_hz)
+}
+
+fn grid_with_step(settings: &Settings, df: f64) -> Vec<f64> {
+    let n = ((settings.f_max_hz - settings.f_min_hz) / df + 1e-9).floor() as usize;
+    (0..=n).map(|i| settings.f_min_hz + i as f64 * df).collect()
+}
+
+/// Per-component secant/relaxation updater of a fixed-point iteration σ = F(σ).
+struct Updater {
+    relaxation: f64,
+    last: Option<([f64; 2], [f64; 2])>,
+    slope: [Option<f64>; 2],
+}
+
+impl Updater {
+    /// The next σ from σ and its residual r = F(σ) − σ.
+    fn step(&mut self, sigma: [f64; 2], r: [f64; 2]) -> [f64; 2] {
+        let mut next = sigma;
+        for e in 0..2 {
+            if let Some((s0, r0)) = self.last {
+                let ds = sigma[e] - s0[e];
+                if ds.abs() > 1e-12 * sigma[e].abs() {
+                    self.slope[e] = Some((r[e] - r0[e]) / ds);
+                }
+            }
+            // A contraction F' ∈ (−1, 0.8] has residual slope F' − 1 ∈ (−2, −0.2].
+            let step = match self.slope[e] {
+                Some(s) if (-2.0..=-0.2).contains(&s) => -r[e] / s,
+                _ => self.relaxation * r[e],
+            };
+            next[e] = (sigma[e] + step).max(0.05 * sigma[e]);
+        }
+        self.last = Some((sigma, r));
+        next
+    }
 }
 
 impl Model {
@@ -36,31 +76,53 @@ impl Model {
             // Calm water: no wave-induced relative motion; the σ → 0 limits hold.
             return close(k, k.closure, [0.0, 0.0]);
         }
-        let grid = df_grid(settings);
         let mut sigma = start.map_or([hs / 4.0; 2], |s| s.sigma);
         let mut history = Vec::new();
-        for it in 1..=settings.max_iterations {
-            let lin = close(k, k.closure, sigma)?;
-            let rao = self.rao(&lin, &grid)?;
-            let var = self.gap_variances(&rao);
-            let new = [var[0].sqrt(), var[1].sqrt()];
-            let change = (0..2)
-                .map(|e| (new[e] - sigma[e]).abs() / sigma[e].max(1e-300))
-                .fold(0.0, f64::max);
-            for e in 0..2 {
-                sigma[e] += settings.relaxation * (new[e] - sigma[e]);
-            }
-            history.push(sigma);
-            if change < settings.df_tolerance {
-                let mut lin = close(k, k.closure, sigma)?;
-                lin.iterations = it;
-                lin.history = history;
-                return Ok(lin);
+        let mut iterations = 0;
+        let phases = [
+            (
+                grid_with_step(settings, 4.0 * settings.df_hz),
+                (1e3 * settings.df_tolerance).min(1e-3),
+            ),
+            (df_grid(settings), settings.df_tolerance),
+        ];
+        // The secant slopes carry over from the coarse to the fine grid (the map hardly changes).
+        let mut up = Updater {
+            relaxation: settings.relaxation,
+            last: None,
+            slope: [None; 2],
+        };
+        for (grid, tol) in phases {
+            up.last = None;
+            loop {
+                if iterations >= settings.max_iterations {
+                    return Err(ModelError::NotConverged {
+                        iterations,
+                        history,
+                    });
+                }
+                iterations += 1;
+                let lin = close(k, k.closure, sigma)?;
+                let rao = self.rao(&lin, &grid)?;
+                let var = self.gap_variances(&rao);
+                let new = [var[0].sqrt(), var[1].sqrt()];
+                let r = [new[0] - sigma[0], new[1] - sigma[1]];
+                let change = (0..2)
+                    .map(|e| r[e].abs() / sigma[e].max(1e-300))
+                    .fold(0.0, f64::max);
+                if change < tol {
+                    // Converged on this grid: keep σ_new, the better estimate of the fixed point.
+                    sigma = new;
+                    history.push(sigma);
+                    break;
+                }
+                sigma = up.step(sigma, r);
+                history.push(sigma);
             }
         }
-        Err(ModelError::NotConverged {
-            iterations: settings.max_iterations,
-            history,
-        })
+        let mut lin = close(k, k.closure, sigma)?;
+        lin.iterations = iterations;
+        lin.history = history;
+        Ok(lin)
     }
 }

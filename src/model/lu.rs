@@ -2,6 +2,9 @@
 //! scaled by its largest |entry| (the rows carry N, N·m, kg/s and m³/s), then LU with partial
 //! pivoting. Buffers are owned and reused, so a solve allocates nothing.
 
+// Index loops over several parallel arrays read more plainly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use num_complex::Complex64;
 
 /// Row-major n×n matrix, right-hand side and pivot buffers for repeated solves.
@@ -13,6 +16,7 @@ pub struct Solver {
     /// The right-hand side; overwritten with the solution by [`Solver::solve`].
     pub b: Vec<Complex64>,
     piv: Vec<usize>,
+    scale: Vec<f64>,
 }
 
 /// The matrix is singular to working precision.
@@ -31,6 +35,7 @@ impl Solver {
             a: vec![Complex64::new(0.0, 0.0); n * n],
             b: vec![Complex64::new(0.0, 0.0); n],
             piv: vec![0; n],
+            scale: vec![1.0; n],
         }
     }
 
@@ -57,23 +62,27 @@ impl Solver {
 
     /// Solves a x = b in place (x replaces b; a is destroyed).
     pub fn solve(&mut self) -> Result<(), Singular> {
+        self.factor()?;
+        self.substitute();
+        Ok(())
+    }
+
+    /// Factors `a` in place: rows scaled by their largest |entry|, then LU with partial
+    /// pivoting. [`Solver::substitute`] then solves for any `b`.
+    pub fn factor(&mut self) -> Result<(), Singular> {
         let n = self.n;
         let a = &mut self.a;
-        let b = &mut self.b;
-        // Row equilibration.
+        self.scale.resize(n, 1.0);
         for r in 0..n {
             let row = &mut a[r * n..(r + 1) * n];
             let m = row
                 .iter()
                 .fold(0.0f64, |m, v| m.max(v.re.abs().max(v.im.abs())));
-            if m > 0.0 {
-                let s = 1.0 / m;
-                row.iter_mut().for_each(|v| *v *= s);
-                b[r] *= s;
-            }
+            let s = if m > 0.0 { 1.0 / m } else { 1.0 };
+            row.iter_mut().for_each(|v| *v *= s);
+            self.scale[r] = s;
         }
         for k in 0..n {
-            // Partial pivoting.
             let (mut p, mut best) = (k, 0.0);
             for r in k..n {
                 let v = a[r * n + k].norm_sqr();
@@ -90,22 +99,43 @@ impl Solver {
                 for c in 0..n {
                     a.swap(k * n + c, p * n + c);
                 }
-                b.swap(k, p);
             }
             let inv = 1.0 / a[k * n + k];
             for r in k + 1..n {
                 let f = a[r * n + k] * inv;
+                a[r * n + k] = f;
                 if f == Complex64::new(0.0, 0.0) {
                     continue;
                 }
-                a[r * n + k] = f;
                 let (upper, lower) = a.split_at_mut(r * n);
                 let pivot_row = &upper[k * n + k + 1..k * n + n];
                 for (x, y) in lower[k + 1..n].iter_mut().zip(pivot_row) {
                     *x -= f * y;
                 }
-                let bk = b[k];
-                b[r] -= f * bk;
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves with the factors of [`Solver::factor`]: x replaces b.
+    pub fn substitute(&mut self) {
+        let n = self.n;
+        let (a, b) = (&self.a, &mut self.b);
+        for r in 0..n {
+            b[r] *= self.scale[r];
+        }
+        // All row interchanges first (the stored multipliers are in the final row order), then
+        // the unit-lower-triangular forward solve.
+        for k in 0..n {
+            let p = self.piv[k];
+            if p != k {
+                b.swap(k, p);
+            }
+        }
+        for k in 0..n {
+            let bk = b[k];
+            for r in k + 1..n {
+                b[r] -= a[r * n + k] * bk;
             }
         }
         for k in (0..n).rev() {
@@ -115,7 +145,6 @@ impl Solver {
             }
             b[k] = s / a[k * n + k];
         }
-        Ok(())
     }
 }
 

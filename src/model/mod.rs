@@ -18,12 +18,13 @@ pub mod mean_flow;
 pub mod modes;
 pub mod response;
 pub mod spectra;
+pub mod structured;
 pub mod system;
 
 pub use consts::{Condition, Consts, AP, FP};
 pub use iterate::df_grid;
 pub use response::{Output, Rao};
-pub use system::{Frozen, Linearisation, Model, Wave};
+pub use system::{Frozen, Linearisation, Model, Wave, Workspace};
 
 use crate::craft::Craft;
 

@@ -5,7 +5,6 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::consts::{AP, FP};
-use super::lu::Solver;
 use super::system::{Frozen, Linearisation, Model, Wave};
 use super::ModelError;
 
@@ -97,14 +96,13 @@ impl Model {
 
     /// [`Model::rao`] for an already frozen linearisation.
     pub fn rao_frozen(&self, fz: &Frozen, f_hz: &[f64]) -> Result<Rao, ModelError> {
-        let n = self.n_unknowns();
         let solved: Result<Vec<(Wave, Vec<C>)>, ModelError> = f_hz
             .par_iter()
             .map_init(
-                || Solver::new(n),
-                |sol, &f| {
-                    let w = self.solve_at(fz, f, sol)?;
-                    Ok((w, sol.b.clone()))
+                || self.workspace(),
+                |ws, &f| {
+                    let w = self.solve_at(fz, f, ws)?;
+                    Ok((w, ws.sol.b.clone()))
                 },
             )
             .collect();

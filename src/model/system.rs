@@ -57,6 +57,23 @@ pub struct Frozen {
     pub g: Vec<f64>,
     /// RCS feedback r_j(x_R) ρ_a K2,R gain p0 r_k(x_tap) [kg/s], (N+1)², row-major.
     pub rcs: Vec<f64>,
+    /// The same couplings as low-rank factors G + rcs = Σ_t coef_t u_t w_tᵀ: `lr_u`, `lr_w` are
+    /// (N+1) × r column-major, `lr_coef` the r coefficients [kg/s]; column 0 is the stern point
+    /// (r_j = 1), where the bag terms join (see [`super::structured`]).
+    pub lr_u: Vec<f64>,
+    /// Row factors, (N+1) × r column-major.
+    pub lr_w: Vec<f64>,
+    /// Coefficients of the rank-one terms [kg/s].
+    pub lr_coef: Vec<f64>,
+}
+
+/// Reusable buffers of the per-frequency solve: the dense system and the structured solve's.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// The assembled system; after a solve, `sol.b` holds the state.
+    pub sol: Solver,
+    /// Buffers of the structured solve.
+    pub scratch: super::structured::Scratch,
 }
 
 /// A craft at an operating condition: the equations, without I/O.
@@ -119,6 +136,36 @@ impl Model {
                 rcs[j * m + l] = k.r(j, x_r) * k.rho_a * k.k2_r * gain * k.p0 * k.r(l, x_tap);
             }
         }
+        // Low-rank form: (point, point, coefficient) for each coupling term.
+        let mut terms: Vec<(f64, f64, f64)> = vec![
+            (
+                k.x_seal[AP],
+                k.x_seal[AP],
+                0.5 * k.rho_a * k.k2[AP] * lin.a_bar[AP],
+            ),
+            (
+                k.x_seal[FP],
+                k.x_seal[FP],
+                0.5 * k.rho_a * k.k2[FP] * lin.a_bar[FP],
+            ),
+        ];
+        for &(xf, _, dq) in &k.fans {
+            if dq != 0.0 {
+                terms.push((xf, xf, -k.rho0 * k.p0 * dq));
+            }
+        }
+        if a_r0 != 0.0 {
+            terms.push((x_r, x_r, 0.5 * k.rho_a * k.k2_r * a_r0));
+        }
+        if gain != 0.0 {
+            terms.push((x_r, x_tap, k.rho_a * k.k2_r * gain * k.p0));
+        }
+        let mut lr_u = Vec::with_capacity(m * terms.len());
+        let mut lr_w = Vec::with_capacity(m * terms.len());
+        for &(xu, xw, _) in &terms {
+            lr_u.extend((0..m).map(|j| k.r(j, xu)));
+            lr_w.extend((0..m).map(|j| k.r(j, xw)));
+        }
         Frozen {
             n_e: [
                 k.rho_a * k.k2[AP] * k.b * lin.n_r[AP],
@@ -126,6 +173,9 @@ impl Model {
             ],
             g,
             rcs,
+            lr_u,
+            lr_w,
+            lr_coef: terms.iter().map(|t| t.2).collect(),
         }
     }
 
@@ -164,6 +214,9 @@ impl Model {
         // Continuity rows, multiplied by s.
         let m = k.n_modes + 1;
         let nap = fz.n_e[AP];
+        let bag_cc = k.bag.as_ref().map_or(C::new(0.0, 0.0), |bag| {
+            s * (nap * bag.dh_dpc * p0 + k.rho0 * p0 * (s * bag.dvc_dpc + bag.g_cb))
+        });
         for j in 0..m {
             let r = 2 + j;
             let rj = [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])];
@@ -174,10 +227,8 @@ impl Model {
                     v +=
                         k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);
                 }
-                if let Some(bag) = &k.bag {
-                    // r_j^A = r_c^A = 1 at the stern.
-                    v += s * (nap * bag.dh_dpc * p0 + k.rho0 * p0 * (s * bag.dvc_dpc + bag.g_cb));
-                }
+                // bag face at the stern, r_j^A = r_c^A = 1
+                v += bag_cc;
                 if k.diagonal && j >= 1 && c >= 1 && c != j {
                     v = C::new(0.0, 0.0);
                 }
@@ -212,21 +263,33 @@ impl Model {
     }
 
     /// Assembles and solves the wave-forced system at encounter frequency `f_hz`; the state
-    /// (per metre of wave amplitude) is left in `sol.b`.
+    /// (per metre of wave amplitude) is left in `ws.sol.b`. Uses the structured solve
+    /// ([`super::structured`]) and falls back to the dense LU where that declines.
     pub fn solve_at(
         &self,
         fz: &Frozen,
         f_hz: f64,
-        sol: &mut Solver,
+        ws: &mut Workspace,
     ) -> Result<Wave, super::ModelError> {
         let wave = self.wave(f_hz);
         let hy = self.hulls.coeffs(wave.we, self.k.encounter.u_mps);
         let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k);
-        self.assemble(fz, C::new(0.0, wave.we), &hy, Some((wave, f3, f5)), sol);
-        sol.solve().map_err(|e| super::ModelError::Singular {
-            f_hz,
-            column: e.column,
-        })?;
+        let s = C::new(0.0, wave.we);
+        self.assemble(fz, s, &hy, Some((wave, f3, f5)), &mut ws.sol);
+        if !super::structured::solve(self, fz, s, &mut ws.sol, &mut ws.scratch) {
+            ws.sol.solve().map_err(|e| super::ModelError::Singular {
+                f_hz,
+                column: e.column,
+            })?;
+        }
         Ok(wave)
+    }
+
+    /// Buffers for [`Model::solve_at`].
+    pub fn workspace(&self) -> Workspace {
+        Workspace {
+            sol: Solver::new(self.n_unknowns()),
+            scratch: super::structured::Scratch::new(self),
+        }
     }
 }
