@@ -178,14 +178,19 @@ fn bad_input_exits_2_with_one_line_and_keeps_the_old_output() {
 }
 
 const BAG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/crafts/ses35_bag.toml");
-const PANEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/crafts/ses35_panel.toml");
+const PANEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/trials/crafts/ses35_panel.toml"
+);
 
 #[test]
 fn simulate_writes_the_same_tidy_table_as_spectra() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sim.csv");
     cobble()
-        .args(["simulate", "--craft", BAG, "--fmin", "0.5", "--fmax", "12", "--df", "0.05", "--out"])
+        .args([
+            "simulate", "--craft", BAG, "--fmin", "0.5", "--fmax", "12", "--df", "0.05", "--out",
+        ])
         .arg(&out)
         .assert()
         .success()
@@ -193,12 +198,22 @@ fn simulate_writes_the_same_tidy_table_as_spectra() {
     let rows = cobble::table::read(&out).unwrap();
     let nf = 231; // 0.5, 0.55, … 12.0
     assert_eq!(rows.len(), 28 * nf, "7 sensors of the bag craft, all pairs");
-    let auto: Vec<_> = rows.iter().filter(|r| r.x == "p_aft" && r.y == "p_aft").collect();
+    let auto: Vec<_> = rows
+        .iter()
+        .filter(|r| r.x == "p_aft" && r.y == "p_aft")
+        .collect();
     assert_eq!(auto[0].unit, "Pa^2/Hz");
     // the spectral heave/uniform peak of the bag case lies in 1.7–2.3 Hz (MODEL.md §16)
-    let low = auto.iter().filter(|r| r.freq_hz <= 3.2).max_by(|a, b| a.pxy_abs.total_cmp(&b.pxy_abs)).unwrap();
+    let low = auto
+        .iter()
+        .filter(|r| r.freq_hz <= 3.2)
+        .max_by(|a, b| a.pxy_abs.total_cmp(&b.pxy_abs))
+        .unwrap();
     assert!((1.7..=2.3).contains(&low.freq_hz), "{}", low.freq_hz);
-    let fa = rows.iter().find(|r| r.x == "p_fwd" && r.y == "p_aft" && (r.freq_hz - 5.0).abs() < 1e-9).unwrap();
+    let fa = rows
+        .iter()
+        .find(|r| r.x == "p_fwd" && r.y == "p_aft" && (r.freq_hz - 5.0).abs() < 1e-9)
+        .unwrap();
     assert!((fa.coherence - 1.0).abs() < 1e-12);
     assert!(fa.pxy_deg.abs() > 145.0, "{fa:?}");
 }
@@ -208,7 +223,10 @@ fn simulate_rao_and_channel_map_from_a_trial() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rao.csv");
     cobble()
-        .args(["simulate", "--craft", BAG, "--trial", DEMO, "--rao", "--fmin", "2", "--fmax", "10", "--df", "4", "--out"])
+        .args([
+            "simulate", "--craft", BAG, "--trial", DEMO, "--rao", "--fmin", "2", "--fmax", "10",
+            "--df", "4", "--out",
+        ])
         .arg(&out)
         .assert()
         .success();
@@ -227,7 +245,10 @@ fn simulate_rao_and_channel_map_from_a_trial() {
         .arg(dir.path().join("x.csv"))
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("channel 'p_bag'").and(predicate::str::contains("without a bag")));
+        .stderr(
+            predicate::str::contains("channel 'p_bag'")
+                .and(predicate::str::contains("without a bag")),
+        );
 }
 
 #[test]
@@ -240,15 +261,24 @@ fn modes_lists_the_resonances_and_the_describing_functions() {
         .stdout(predicate::str::contains("10.601").and(predicate::str::contains("mode 2")))
         .stdout(predicate::str::contains("gain N_R"))
         .stdout(predicate::str::contains("beta_inf = 1.300"));
-    let out = cobble().args(["modes", "--craft", PANEL, "--json"]).assert().success();
+    let out = cobble()
+        .args(["modes", "--craft", PANEL, "--json"])
+        .assert()
+        .success();
     let roots: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
-    assert!(roots.as_array().unwrap().iter().any(|r| (r["f_d_hz"].as_f64().unwrap() - 5.95).abs() < 0.01));
+    assert!(roots
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|r| (r["f_d_hz"].as_f64().unwrap() - 5.95).abs() < 0.01));
 }
 
 #[test]
 fn bad_craft_files_exit_2_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(PANEL).unwrap().replace("length = 28.0 ", "length = 0.0 ");
+    let text = std::fs::read_to_string(PANEL)
+        .unwrap()
+        .replace("length = 28.0 ", "length = 0.0 ");
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, text).unwrap();
     cobble()
@@ -256,7 +286,9 @@ fn bad_craft_files_exit_2_naming_the_key() {
         .arg(&p)
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("bad.toml: cushion.length = 0: must be positive"));
+        .stderr(predicate::str::contains(
+            "bad.toml: cushion.length = 0: must be positive",
+        ));
     cobble()
         .args(["simulate", "--craft", PANEL, "--fmin", "0", "--out"])
         .arg(dir.path().join("o.csv"))

@@ -83,12 +83,24 @@ fn the_ride_control_vent_adds_damping_and_is_off_at_zero() {
     vent.rcs.enabled = true;
     vent.rcs.gain = 0.0;
     let off = Model::new(&vent, &Condition::of_craft(&vent));
-    assert_eq!(resonances(&off, &off.freeze(lin), 9.0), r0, "enabled with zero area and gain changes nothing");
+    assert_eq!(
+        resonances(&off, &off.freeze(lin), 9.0),
+        r0,
+        "enabled with zero area and gain changes nothing"
+    );
     vent.rcs.gain = 5e-5; // m² of vent opened per Pa at the vent
     let on = Model::new(&vent, &Condition::of_craft(&vent));
     let r1 = resonances(&on, &on.freeze(lin), 9.0);
-    let z = |r: &[cobble::model::modes::Root], lo: f64, hi: f64| r.iter().find(|x| (lo..hi).contains(&x.f_d_hz)).unwrap().zeta;
-    assert!(z(&r1, 1.0, 2.5) > z(&r0, 1.0, 2.5), "heave–uniform damping must rise");
+    let z = |r: &[cobble::model::modes::Root], lo: f64, hi: f64| {
+        r.iter()
+            .find(|x| (lo..hi).contains(&x.f_d_hz))
+            .unwrap()
+            .zeta
+    };
+    assert!(
+        z(&r1, 1.0, 2.5) > z(&r0, 1.0, 2.5),
+        "heave–uniform damping must rise"
+    );
 }
 
 #[test]
@@ -99,12 +111,18 @@ fn non_convergence_is_an_error_with_the_history() {
     let m = Model::new(&c, &Condition::of_craft(&c));
     let e = m.linearise(&c.solver, None).unwrap_err();
     match &e {
-        cobble::model::ModelError::NotConverged { iterations, history } => {
+        cobble::model::ModelError::NotConverged {
+            iterations,
+            history,
+        } => {
             assert_eq!(*iterations, 2);
             assert_eq!(history.len(), 2);
         }
         other => panic!("{other}"),
     }
     let msg = e.to_string();
-    assert!(msg.contains("did not converge in 2 iterations") && msg.contains("(0.0"), "{msg}");
+    assert!(
+        msg.contains("did not converge in 2 iterations") && msg.contains("(0.0"),
+        "{msg}"
+    );
 }
