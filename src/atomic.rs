@@ -41,9 +41,22 @@ where
         fill(&mut w).map_err(|e| err(e.to_string()))?;
         w.flush().map_err(|e| err(e.to_string()))?;
     }
+    make_readable(tmp.as_file());
     tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
     tmp.persist(path).map_err(|e| err(e.error.to_string()))?;
     Ok(())
+}
+
+/// Gives a temporary file the usual permissions of an output (rw-r--r--): temporary files are
+/// created private, which an output renamed into place should not stay.
+pub fn make_readable(file: &std::fs::File) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = file.set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    #[cfg(not(unix))]
+    let _ = file;
 }
 
 #[cfg(test)]

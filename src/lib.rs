@@ -23,6 +23,7 @@ pub mod model;
 pub mod prefilter;
 pub mod sea;
 pub mod spectral;
+pub mod synth;
 pub mod table;
 pub mod trial;
 pub mod units;

@@ -51,6 +51,13 @@ enum Command {
     /// (x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit; model coherence is 1).
     /// Channels: those of --trial (names, positions, prefilters), else the craft's [sensors].
     Simulate(SimulateArgs),
+    /// A synthetic trial log from the model and a simulation of the recording chain.
+    ///
+    /// The sea and the seal flutter drive every channel of the craft's [sensors] (or of
+    /// --trial) jointly through the model's transfer functions on a 1 kHz grid; each channel then
+    /// passes its analog prefilter, is sampled at the recorder's rate with no further filtering,
+    /// and gets sensor noise and A/D quantisation. Same seed, same bytes.
+    Synth(SynthArgs),
     /// Resonances of the coupled linear system and the converged describing-function state.
     Modes {
         /// Craft file (cobble-craft/1 TOML).
@@ -119,6 +126,44 @@ struct SimulateArgs {
     /// Output table, .csv or .parquet.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct SynthArgs {
+    /// Craft file (cobble-craft/1 TOML).
+    #[arg(long, value_name = "CRAFT.toml")]
+    craft: PathBuf,
+    #[command(flatten)]
+    condition: ConditionFlags,
+    /// Duration of the record.
+    #[arg(long, value_name = "S", default_value_t = 120.0)]
+    duration_s: f64,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Change a craft parameter by its key path, e.g. --set bag.dvc_dpc=6e-4 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+    set: Vec<(String, f64)>,
+    /// Take channels, positions and prefilters from this trial.
+    #[arg(long, value_name = "TRIAL")]
+    trial: Option<String>,
+    /// Trial name written in the metadata.
+    #[arg(long)]
+    name: Option<String>,
+    /// Output log: .csv, .parquet or .mcap.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+}
+
+fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected KEY=VALUE, found '{s}'"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{v}' in --set {s} is not a number"))?;
+    Ok((k.trim().to_string(), v))
 }
 
 fn parse_spectrum(s: &str) -> Result<SpectrumKind, String> {
@@ -257,6 +302,19 @@ fn run(cli: Cli) -> Result<(), Error> {
                 lin.sigma[0],
                 lin.sigma[1]
             );
+        }
+        Command::Synth(a) => {
+            let msg = app::synth::run(&app::synth::SynthOptions {
+                craft: a.craft,
+                condition: a.condition.into_args(),
+                duration_s: a.duration_s,
+                seed: a.seed,
+                set: a.set,
+                channels_from: a.trial.as_deref().map(TrialRef::parse),
+                name: a.name,
+                out: a.out,
+            })?;
+            eprintln!("{msg}");
         }
         Command::Modes {
             craft,

@@ -19,11 +19,19 @@ fn reference_crafts_load_and_stay_in_step_with_model_md() {
     assert!(!panel.has_bag() && bag.has_bag());
     assert_eq!(panel.cushion.length, 28.0);
     assert_eq!(bag.bag.as_ref().unwrap().dvc_dpc, 7.109e-4);
-    // The project's copies are the shared reference files, byte for byte, when those are present.
+    // The project's copies are the shared reference crafts plus cobble's own [synth] table:
+    // every model value equal, when ../shared is present.
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/model");
     for f in ["ses35_panel.toml", "ses35_bag.toml"] {
         if let Ok(s) = std::fs::read_to_string(shared.join(f)) {
-            assert_eq!(s, reference(f), "{f} differs from ../shared/model");
+            let theirs = Craft::parse(&s, Path::new(f)).unwrap();
+            let mut ours = Craft::load(&crafts().join(f)).unwrap();
+            ours.synth = theirs.synth.clone();
+            assert_eq!(ours, theirs, "{f} differs from ../shared/model");
+            assert!(
+                reference(f).starts_with(&s),
+                "{f}: the shared text first, then [synth]"
+            );
         }
     }
 }

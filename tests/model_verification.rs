@@ -137,8 +137,13 @@ fn r18_2_rigid_lossless_modes() {
                 sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0); // row form: × s
             }
             sol.solve().unwrap();
-            m.output(&Output::Pressure { x: m.k.l / 2.0 }, &sol.b, &m.wave(f))
-                .norm()
+            m.output(
+                &Output::Pressure { x: m.k.l / 2.0 },
+                &sol.b,
+                &m.wave(f),
+                false,
+            )
+            .norm()
         })
         .collect();
     let peaks: Vec<f64> = (1..bow.len() - 1)
@@ -332,8 +337,13 @@ fn r18_10_eigenvalues_against_frequency_response_peaks() {
                 sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0);
             }
             sol.solve().unwrap();
-            m.output(&Output::Pressure { x: m.k.l / 2.0 }, &sol.b, &m.wave(f))
-                .norm()
+            m.output(
+                &Output::Pressure { x: m.k.l / 2.0 },
+                &sol.b,
+                &m.wave(f),
+                false,
+            )
+            .norm()
         })
         .collect();
     let peaks: Vec<f64> = (1..resp.len() - 1)

@@ -7,6 +7,7 @@
 pub mod info;
 pub mod simulate;
 pub mod spectra;
+pub mod synth;
 
 use crate::atomic::WriteError;
 use crate::ingest::IngestError;

@@ -273,6 +273,25 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
     }
     k.positive("prefilter.cutoff_hz", c.prefilter.cutoff_hz)?;
     k.positive("prefilter.sample_rate_hz", c.prefilter.sample_rate_hz)?;
+    let y = &c.synth;
+    k.non_negative("synth.flutter_area_rms.0", y.flutter_area_rms[0])?;
+    k.non_negative("synth.flutter_area_rms.1", y.flutter_area_rms[1])?;
+    k.positive("synth.flutter_band_hz", y.flutter_band_hz)?;
+    k.non_negative("synth.noise_pressure_pa", y.noise_pressure_pa)?;
+    k.non_negative("synth.noise_acceleration", y.noise_acceleration)?;
+    if !(4..=32).contains(&y.adc_bits) {
+        return Err(k.fail("synth.adc_bits", y.adc_bits, "must be 4 to 32"));
+    }
+    k.positive("synth.range_pressure_mmwc", y.range_pressure_mmwc)?;
+    k.positive("synth.range_acceleration", y.range_acceleration)?;
+    let ratio = y.internal_rate_hz / c.prefilter.sample_rate_hz;
+    if !(y.internal_rate_hz >= 1000.0 && (ratio - ratio.round()).abs() < 1e-9) {
+        return Err(k.fail(
+            "synth.internal_rate_hz",
+            y.internal_rate_hz,
+            "must be at least 1000 Hz and a whole multiple of prefilter.sample_rate_hz",
+        ));
+    }
     let s = &c.solver;
     k.positive("solver.f_min_hz", s.f_min_hz)?;
     if s.f_max_hz.partial_cmp(&s.f_min_hz) != Some(std::cmp::Ordering::Greater) {

@@ -335,6 +335,45 @@ pub struct Solver {
     pub max_iterations: usize,
 }
 
+/// Settings of the synthetic recording (`cobble synth`): the seal-flutter excitation, sensor
+/// noise and the A/D converter. Optional; every key has a default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SynthSettings {
+    /// rms of the broadband leakage-area variation ("seal flutter") at the stern and the bow
+    /// [m²]; an excitation independent of the waves.
+    pub flutter_area_rms: [f64; 2],
+    /// Upper edge of the flutter band [Hz] (8th-order roll-off).
+    pub flutter_band_hz: f64,
+    /// Sensor noise rms of pressure channels [Pa].
+    pub noise_pressure_pa: f64,
+    /// Sensor noise rms of accelerometers [m/s²].
+    pub noise_acceleration: f64,
+    /// A/D converter resolution [bits].
+    pub adc_bits: u32,
+    /// A/D full scale of pressure channels, ± [mmWc] (a power of two keeps the LSB exact).
+    pub range_pressure_mmwc: f64,
+    /// A/D full scale of accelerometers, ± [m/s²].
+    pub range_acceleration: f64,
+    /// Internal simulation rate of the analog chain [Hz] (≥ 1000, a multiple of the recorder's).
+    pub internal_rate_hz: f64,
+}
+
+impl Default for SynthSettings {
+    fn default() -> Self {
+        SynthSettings {
+            flutter_area_rms: [0.0, 0.0],
+            flutter_band_hz: 25.0,
+            noise_pressure_pa: 2.0,
+            noise_acceleration: 0.01,
+            adc_bits: 16,
+            range_pressure_mmwc: 1024.0,
+            range_acceleration: 64.0,
+            internal_rate_hz: 1000.0,
+        }
+    }
+}
+
 /// A craft file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -376,6 +415,9 @@ pub struct Craft {
     pub prefilter: Prefilter,
     /// Solver settings.
     pub solver: Solver,
+    /// Synthetic-recording settings (defaults when absent).
+    #[serde(default)]
+    pub synth: SynthSettings,
 }
 
 impl Craft {

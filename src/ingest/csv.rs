@@ -204,51 +204,6 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     })
 }
 
-/// Writes `trial` as a CSV log cobble reads back to the same [`crate::trial::Trial`]: metadata
-/// comments, positions and prefilters, a `time_s` column, and each channel in `units` (SI when a
-/// channel is not listed), with 17 significant digits so that nothing is lost.
-pub fn write(
-    trial: &crate::trial::Trial,
-    units: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
-    out: &mut dyn std::io::Write,
-) -> std::io::Result<()> {
-    for (k, v) in super::meta::to_pairs(&trial.metadata) {
-        writeln!(out, "# {k}: {v}")?;
-    }
-    let xs: Vec<String> = trial
-        .channels
-        .iter()
-        .filter_map(|c| c.x_m.map(|x| format!("{}={}", c.name, x)))
-        .collect();
-    if !xs.is_empty() {
-        writeln!(out, "# x_m: {}", xs.join(", "))?;
-    }
-    for c in &trial.channels {
-        if let Some(p) = c.prefilter {
-            writeln!(
-                out,
-                "# {}.prefilter: order={}, cutoff_hz={}",
-                c.name, p.order, p.cutoff_hz
-            )?;
-        }
-    }
-    write!(out, "time_s")?;
-    let us: Vec<_> = trial.channels.iter().map(units).collect();
-    for (c, u) in trial.channels.iter().zip(&us) {
-        write!(out, ",{} [{}]", c.name, u.symbol())?;
-    }
-    writeln!(out)?;
-    let dt = 1.0 / trial.fs_hz;
-    for i in 0..trial.n_samples() {
-        write!(out, "{:.6}", trial.t0_s + i as f64 * dt)?;
-        for (c, u) in trial.channels.iter().zip(&us) {
-            write!(out, ",{:e}", c.samples[i] / u.to_si_factor())?;
-        }
-        writeln!(out)?;
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,6 +15,7 @@ pub mod manifest;
 mod mcap;
 mod meta;
 mod parquet;
+pub mod sink;
 mod table;
 mod timebase;
 
@@ -102,21 +103,36 @@ pub fn write_trial(
     path: &Path,
     unit_of: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
 ) -> Result<(), crate::atomic::WriteError> {
-    use crate::atomic::write_atomic;
-    let format = Format::of(path).map_err(|e| crate::atomic::WriteError {
-        path: path.to_path_buf(),
-        detail: e.to_string(),
-    })?;
-    match format {
-        Format::Csv => write_atomic(path, |w| csv::write(trial, unit_of, w)),
-        Format::Parquet => write_atomic(path, |w| parquet::write(trial, unit_of, w)),
-        Format::Mcap => write_atomic(path, |w| {
-            use std::io::Write;
-            let mut buf = std::io::Cursor::new(Vec::new());
-            mcap::write(trial, unit_of, &mut buf).map_err(|e| e.to_string())?;
-            w.write_all(buf.get_ref()).map_err(|e| e.to_string())
-        }),
+    let header = sink::LogHeader {
+        metadata: trial.metadata.clone(),
+        channels: trial
+            .channels
+            .iter()
+            .map(|c| sink::SinkChannel {
+                name: c.name.clone(),
+                unit: unit_of(c),
+                x_m: c.x_m,
+                prefilter: c.prefilter,
+            })
+            .collect(),
+        fs_hz: trial.fs_hz,
+        t0_s: trial.t0_s,
+        float32: false,
+    };
+    let mut out = sink::create(path, &header)?;
+    let n = trial.n_samples();
+    let mut start = 0;
+    while start < n {
+        let end = (start + 65536).min(n);
+        let cols: Vec<&[f64]> = trial
+            .channels
+            .iter()
+            .map(|c| &c.samples[start..end])
+            .collect();
+        out.write_block(&cols)?;
+        start = end;
     }
+    out.finish()
 }
 
 /// Every channel in its SI unit.

@@ -5,17 +5,11 @@
 //! trial metadata ([`super::meta`]). Read batch by batch into vectors reserved from the row
 //! count, so memory is the samples plus one batch.
 
+use arrow_array::{cast::AsArray, types, Array, ArrayRef};
+use arrow_schema::DataType;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::fs::File;
 use std::path::Path;
-use std::sync::Arc;
-
-use arrow_array::{cast::AsArray, types, Array, ArrayRef, RecordBatch};
-use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, ZstdLevel};
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 
 use super::error::{IngestError, Location};
 use super::table::{parse_unit, split_header, RawColumn, RawTable, RowLocations, TIME_COLUMNS};
@@ -160,63 +154,4 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         columns,
         pairs,
     })
-}
-
-/// Writes `trial` as a zstd-compressed Parquet log that [`read`] turns back into the same trial:
-/// a `time_s` column, one Float64 column per channel named `name [unit]` in `units`, and the
-/// metadata, positions and prefilters as key-value metadata.
-pub fn write(
-    trial: &crate::trial::Trial,
-    units: &dyn Fn(&crate::trial::Channel) -> crate::units::Unit,
-    out: impl std::io::Write + Send,
-) -> Result<(), parquet::errors::ParquetError> {
-    let us: Vec<_> = trial.channels.iter().map(units).collect();
-    let mut fields = vec![Field::new("time_s", DataType::Float64, false)];
-    for (c, u) in trial.channels.iter().zip(&us) {
-        fields.push(Field::new(
-            format!("{} [{}]", c.name, u.symbol()),
-            DataType::Float64,
-            false,
-        ));
-    }
-    let schema = Arc::new(Schema::new(fields));
-    let mut kv: Vec<KeyValue> = super::meta::to_pairs(&trial.metadata)
-        .into_iter()
-        .map(|(k, v)| KeyValue::new(k, v))
-        .collect();
-    for c in &trial.channels {
-        if let Some(x) = c.x_m {
-            kv.push(KeyValue::new(format!("{}.x_m", c.name), x.to_string()));
-        }
-        if let Some(p) = c.prefilter {
-            kv.push(KeyValue::new(
-                format!("{}.prefilter", c.name),
-                format!("order={}, cutoff_hz={}", p.order, p.cutoff_hz),
-            ));
-        }
-    }
-    let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(9)?))
-        .set_key_value_metadata(Some(kv))
-        .build();
-    let mut writer = ArrowWriter::try_new(out, schema.clone(), Some(props))?;
-    let n = trial.n_samples();
-    let block = 65536;
-    let dt = 1.0 / trial.fs_hz;
-    for start in (0..n).step_by(block) {
-        let end = (start + block).min(n);
-        let mut arrays: Vec<ArrayRef> =
-            vec![Arc::new(arrow_array::Float64Array::from_iter_values(
-                (start..end).map(|i| trial.t0_s + i as f64 * dt),
-            ))];
-        for (c, u) in trial.channels.iter().zip(&us) {
-            let f = u.to_si_factor();
-            arrays.push(Arc::new(arrow_array::Float64Array::from_iter_values(
-                c.samples[start..end].iter().map(|v| v / f),
-            )));
-        }
-        writer.write(&RecordBatch::try_new(schema.clone(), arrays)?)?;
-    }
-    writer.close()?;
-    Ok(())
 }

@@ -24,7 +24,7 @@ pub mod system;
 pub use consts::{Condition, Consts, AP, FP};
 pub use iterate::df_grid;
 pub use response::{Output, Rao};
-pub use system::{Frozen, Linearisation, Model, Wave, Workspace};
+pub use system::{Frozen, Input, Linearisation, Model, Wave, Workspace};
 
 use crate::craft::Craft;
 

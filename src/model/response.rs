@@ -5,7 +5,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::consts::{AP, FP};
-use super::system::{Frozen, Linearisation, Model, Wave};
+use super::system::{Frozen, Input, Linearisation, Model, Wave};
 use super::ModelError;
 
 type C = Complex64;
@@ -58,13 +58,23 @@ pub struct Rao {
     pub f_hz: Vec<f64>,
     /// The wave at each frequency.
     pub waves: Vec<Wave>,
-    /// The state x per frequency (per metre of wave amplitude).
+    /// The state x per frequency (per unit of the input).
     pub states: Vec<Vec<C>>,
+    /// The input that drives these states.
+    pub input: Input,
 }
 
 impl Model {
-    /// The value of `out` for state `x` at `wave`.
-    pub fn output(&self, out: &Output, x: &[C], wave: &Wave) -> C {
+    /// The value of `out` for state `x` at `wave`; `incident` says whether the incident wave is
+    /// the input (it then appears in the wave and gap outputs).
+    pub fn output(&self, out: &Output, x: &[C], wave: &Wave, incident: bool) -> C {
+        let zeta = |xp: f64| {
+            if incident {
+                C::from_polar(1.0, wave.k * xp)
+            } else {
+                C::new(0.0, 0.0)
+            }
+        };
         let k = &self.k;
         let motion = |xp: f64| x[0] - (xp + k.x_c) * x[1];
         match *out {
@@ -73,12 +83,12 @@ impl Model {
             }
             Output::BagPressure => self.i_bag().map_or(C::new(0.0, 0.0), |ib| x[ib] * k.p0),
             Output::Acceleration { x: xp } => motion(xp) * (-wave.we * wave.we),
-            Output::Wave { x: xp } => C::from_polar(1.0, wave.k * xp),
+            Output::Wave { x: xp } => zeta(xp),
             Output::Heave => x[0],
             Output::Pitch => x[1],
             Output::Gap(e) => {
                 let xe = k.x_seal[e];
-                let mut z = motion(xe) - C::from_polar(1.0, wave.k * xe);
+                let mut z = motion(xe) - zeta(xe);
                 if let (true, Some(bag), Some(ib)) = (e == AP, &k.bag, self.i_bag()) {
                     let p_aft: C = (0..=k.n_modes).map(|j| x[2 + j]).sum::<C>() * k.p0;
                     z += x[ib] * (bag.dh_dpb * k.p0) + p_aft * bag.dh_dpc;
@@ -88,7 +98,7 @@ impl Model {
         }
     }
 
-    /// Solves the system on `f_hz` (parallel over frequencies).
+    /// Solves the wave-forced system on `f_hz` (parallel over frequencies).
     pub fn rao(&self, lin: &Linearisation, f_hz: &[f64]) -> Result<Rao, ModelError> {
         let fz = self.freeze(lin);
         self.rao_frozen(&fz, f_hz)
@@ -96,12 +106,17 @@ impl Model {
 
     /// [`Model::rao`] for an already frozen linearisation.
     pub fn rao_frozen(&self, fz: &Frozen, f_hz: &[f64]) -> Result<Rao, ModelError> {
+        self.response(fz, f_hz, Input::Wave)
+    }
+
+    /// The states on `f_hz` driven by `input` (parallel over frequencies).
+    pub fn response(&self, fz: &Frozen, f_hz: &[f64], input: Input) -> Result<Rao, ModelError> {
         let solved: Result<Vec<(Wave, Vec<C>)>, ModelError> = f_hz
             .par_iter()
             .map_init(
                 || self.workspace(),
                 |ws, &f| {
-                    let w = self.solve_at(fz, f, ws)?;
+                    let w = self.solve_input(fz, f, input, ws)?;
                     Ok((w, ws.sol.b.clone()))
                 },
             )
@@ -111,6 +126,7 @@ impl Model {
             f_hz: f_hz.to_vec(),
             waves,
             states,
+            input,
         })
     }
 
@@ -119,7 +135,7 @@ impl Model {
         rao.states
             .iter()
             .zip(&rao.waves)
-            .map(|(x, w)| self.output(out, x, w))
+            .map(|(x, w)| self.output(out, x, w, rao.input == Input::Wave))
             .collect()
     }
 

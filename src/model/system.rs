@@ -37,6 +37,15 @@ pub struct Linearisation {
     pub imbalance_kg_s: f64,
 }
 
+/// What drives the system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Input {
+    /// The incident wave (per metre of amplitude, crest at x = 0 at t = 0).
+    Wave,
+    /// A leakage-area variation at seal 0 (stern) or 1 (bow), per m² ("seal flutter").
+    Leak(usize),
+}
+
 /// The wave met at one encounter frequency.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wave {
@@ -271,11 +280,36 @@ impl Model {
         f_hz: f64,
         ws: &mut Workspace,
     ) -> Result<Wave, super::ModelError> {
+        self.solve_input(fz, f_hz, Input::Wave, ws)
+    }
+
+    /// Solves for the response to `input` at `f_hz` (per metre of wave amplitude, or per m² of
+    /// leakage area); the state is left in `ws.sol.b`.
+    pub fn solve_input(
+        &self,
+        fz: &Frozen,
+        f_hz: f64,
+        input: Input,
+        ws: &mut Workspace,
+    ) -> Result<Wave, super::ModelError> {
         let wave = self.wave(f_hz);
         let hy = self.hulls.coeffs(wave.we, self.k.encounter.u_mps);
-        let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k);
         let s = C::new(0.0, wave.we);
-        self.assemble(fz, s, &hy, Some((wave, f3, f5)), &mut ws.sol);
+        match input {
+            Input::Wave => {
+                let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k);
+                self.assemble(fz, s, &hy, Some((wave, f3, f5)), &mut ws.sol);
+            }
+            Input::Leak(e) => {
+                // An outflow ρ_a K2,e ΔA at the seal is +r_j(x_e) ṁ in every M_j (LHS); on the
+                // right-hand side, in row form (× s): −s r_j(x_e) ρ_a K2,e per m² of area.
+                self.assemble(fz, s, &hy, None, &mut ws.sol);
+                let k = &self.k;
+                for j in 0..=k.n_modes {
+                    ws.sol.b[2 + j] = -s * (k.r(j, k.x_seal[e]) * k.rho_a * k.k2[e]);
+                }
+            }
+        }
         if !super::structured::solve(self, fz, s, &mut ws.sol, &mut ws.scratch) {
             ws.sol.solve().map_err(|e| super::ModelError::Singular {
                 f_hz,

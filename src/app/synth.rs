@@ -1,0 +1,82 @@
+//! `cobble synth`: a synthetic trial log from the model and the recording chain.
+
+use std::path::PathBuf;
+
+use crate::craft::{get_number, set_number, Craft};
+use crate::ingest::TrialRef;
+use crate::synth::{synthesise, SynthSpec};
+
+use super::simulate::{model_channels, ConditionArgs};
+use super::Error;
+
+/// What `cobble synth` is asked to do.
+#[derive(Debug, Clone)]
+pub struct SynthOptions {
+    /// Craft file.
+    pub craft: PathBuf,
+    /// Condition overrides.
+    pub condition: ConditionArgs,
+    /// Duration [s].
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Craft parameters to change, `key.path = value`.
+    pub set: Vec<(String, f64)>,
+    /// Channels from this trial instead of the craft's sensors.
+    pub channels_from: Option<TrialRef>,
+    /// Trial name in the metadata.
+    pub name: Option<String>,
+    /// Output log (.csv, .parquet, .mcap).
+    pub out: PathBuf,
+}
+
+/// The craft with `--set` changes applied; each change must name an existing number.
+pub fn apply_sets(craft: &Craft, sets: &[(String, f64)]) -> Result<Craft, Error> {
+    let mut c = craft.clone();
+    for (k, v) in sets {
+        c = set_number(&c, k, *v).map_err(|e| Error::Usage(format!("--set {k}={v}: {e}")))?;
+    }
+    Ok(c)
+}
+
+/// Runs `cobble synth`.
+pub fn run(opts: &SynthOptions) -> Result<String, Error> {
+    let base = Craft::load(&opts.craft)?;
+    let craft = apply_sets(&base, &opts.set)?;
+    let condition = opts.condition.condition(&craft)?;
+    let channels = model_channels(&craft, opts.channels_from.as_ref())?;
+    let mut extra: Vec<(String, String)> = opts
+        .set
+        .iter()
+        .map(|(k, _)| {
+            (
+                format!("truth.{k}"),
+                get_number(&craft, k).map_or("?".into(), |v| v.to_string()),
+            )
+        })
+        .collect();
+    extra.push(("craft_file".into(), opts.craft.display().to_string()));
+    let spec = SynthSpec {
+        craft,
+        condition,
+        channels,
+        duration_s: opts.duration_s,
+        seed: opts.seed,
+        extra,
+        name: opts.name.clone(),
+    };
+    let lin = synthesise(&spec, &opts.out).map_err(|e| match e {
+        crate::synth::SynthError::Model(m) => Error::Model(m),
+        crate::synth::SynthError::Write(w) => Error::Write(w),
+        crate::synth::SynthError::Settings(s) => Error::Usage(s),
+    })?;
+    Ok(format!(
+        "wrote {} s of {} channels to {} (describing functions: {} iterations, sigma stern {:.4} m, bow {:.4} m)",
+        opts.duration_s,
+        spec.channels.len(),
+        opts.out.display(),
+        lin.iterations,
+        lin.sigma[0],
+        lin.sigma[1]
+    ))
+}

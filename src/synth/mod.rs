@@ -1,0 +1,323 @@
+//! Synthetic trial logs: the model as its own test double (MODEL.md; issue 4).
+//!
+//! 1. Inputs: the sea (a Gaussian process with the encounter wave spectrum) and, independent of
+//!    it, broadband leakage-area variation at each seal ("seal flutter", `[synth]` of the craft
+//!    file), so that coherence between channels falls below 1 where the physics says it should.
+//! 2. Channels: every channel of the channel map through the model's complex transfer functions
+//!    for every input, jointly, by FFT (overlap-save) filtering of seeded white noise on an
+//!    internal time grid of at least 1 kHz ([`fir`]).
+//! 3. Recording chain ([`chain`]): each channel's analog prefilter simulated in the time domain at
+//!    the internal rate, sampled at the recorder's rate without further filtering (aliasing as
+//!    in the real chain), then sensor noise and A/D quantisation.
+//! 4. Output: streamed block by block to a CSV, Parquet or MCAP log with metadata (craft, speed,
+//!    sea, seed, true parameters); pressures in mmWc as the thesis plots them.
+//!
+//! Same seed, same bytes: every random stream is a ChaCha8 stream of the seed.
+
+pub mod chain;
+pub mod fir;
+
+use num_complex::Complex64;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+
+use crate::craft::Craft;
+use crate::ingest::sink::{self, LogHeader, SinkChannel};
+use crate::model::spectra::ModelChannel;
+use crate::model::{Condition, Input, Linearisation, Model, ModelError, Output, AP, FP};
+use crate::trial::{Metadata, PrefilterSpec, SealType};
+use crate::units::{Quantity, Unit};
+
+use chain::{Adc, DiscreteFilter};
+use fir::{ChannelFilters, OutputScratch, Plans};
+
+/// Design length of the impulse responses at the internal rate (16.4 s at 1 kHz).
+pub const FIR_TAPS: usize = 16384;
+
+/// What to synthesise.
+#[derive(Debug, Clone)]
+pub struct SynthSpec {
+    /// The craft (with any `--set` changes applied).
+    pub craft: Craft,
+    /// Speed and sea.
+    pub condition: Condition,
+    /// Channels to record.
+    pub channels: Vec<ModelChannel>,
+    /// Duration [s].
+    pub duration_s: f64,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Extra metadata (true parameters and the like), written as `key: value`.
+    pub extra: Vec<(String, String)>,
+    /// Trial name for the metadata.
+    pub name: Option<String>,
+}
+
+/// The unit a channel is written in: pressures mmWc as the thesis plots them, otherwise SI.
+pub fn log_unit(q: Quantity) -> Unit {
+    match q {
+        Quantity::Pressure => Unit::MmWc,
+        Quantity::Acceleration => Unit::MPerS2,
+        Quantity::Length => Unit::M,
+        Quantity::Angle => Unit::Rad,
+        Quantity::Time => Unit::S,
+        Quantity::Dimensionless => Unit::One,
+    }
+}
+
+/// One-sided spectrum of the flutter area at seal e [m⁴/Hz]: flat to the band edge with an
+/// 8th-order roll-off, scaled so that its integral is rms².
+fn flutter_shape(f: f64, band: f64) -> f64 {
+    1.0 / (1.0 + (f / band).powi(8))
+}
+
+/// ∫_0^∞ 1/(1 + (f/B)^8) df = B (π/8)/sin(π/8).
+fn flutter_norm(band: f64) -> f64 {
+    let a = std::f64::consts::PI / 8.0;
+    band * a / a.sin()
+}
+
+/// The converged model and linearisation for `spec`.
+pub fn linearised(spec: &SynthSpec) -> Result<(Model, Linearisation), ModelError> {
+    let model = Model::new(&spec.craft, &spec.condition);
+    let lin = model.linearise(&spec.craft.solver, None)?;
+    Ok((model, lin))
+}
+
+struct ChannelState {
+    filters: ChannelFilters,
+    analog: Option<DiscreteFilter>,
+    adc: Adc,
+    noise: f64,
+    rng: ChaCha8Rng,
+    work: OutputScratch,
+    internal: Vec<f64>,
+    out: Vec<f64>,
+}
+
+/// Errors of synthesis.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    /// The model cannot be evaluated.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The output cannot be written.
+    #[error(transparent)]
+    Write(#[from] crate::atomic::WriteError),
+    /// Bad settings.
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Synthesises the trial and streams it to `path`; returns the linearisation used.
+pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisation, SynthError> {
+    let craft = &spec.craft;
+    let set = &craft.synth;
+    let fs_int = set.internal_rate_hz;
+    let fs_out = craft.prefilter.sample_rate_hz;
+    let dec = (fs_int / fs_out).round() as usize;
+    if !(spec.duration_s.is_finite() && spec.duration_s > 0.0) {
+        return Err(SynthError::Settings(format!(
+            "duration {} s: expected a positive duration",
+            spec.duration_s
+        )));
+    }
+    let n_out = (spec.duration_s * fs_out).round() as usize;
+    let (model, lin) = linearised(spec)?;
+    let fz = model.freeze(&lin);
+
+    // Inputs and their one-sided spectra S_i(f).
+    let mut inputs: Vec<(Input, Box<dyn Fn(f64) -> f64 + Sync>)> = Vec::new();
+    if model.k.sea.hs > 0.0 {
+        let (enc, sea) = (model.k.encounter, model.k.sea);
+        inputs.push((Input::Wave, Box::new(move |f| enc.s_fe(&sea, f))));
+    }
+    for e in [AP, FP] {
+        let rms = set.flutter_area_rms[e];
+        if rms > 0.0 {
+            let band = set.flutter_band_hz;
+            let level = rms * rms / flutter_norm(band);
+            inputs.push((
+                Input::Leak(e),
+                Box::new(move |f| level * flutter_shape(f, band)),
+            ));
+        }
+    }
+    if inputs.is_empty() {
+        return Err(SynthError::Settings(
+            "nothing excites the craft: Hs = 0 and no seal flutter ([synth] flutter_area_rms)"
+                .into(),
+        ));
+    }
+
+    // Filter design on the N-point grid.
+    let plans = Plans::new(FIR_TAPS);
+    let n = FIR_TAPS;
+    let f: Vec<f64> = (1..=n / 2).map(|k| k as f64 * fs_int / n as f64).collect();
+    let mut designs: Vec<Vec<Vec<Complex64>>> = vec![Vec::new(); spec.channels.len()];
+    for (input, s) in &inputs {
+        let rao = model.response(&fz, &f, *input)?;
+        for (c, ch) in spec.channels.iter().enumerate() {
+            let h = model.transfer(&rao, &ch.output);
+            let mut g = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
+            for (k, (&fk, hk)) in f.iter().zip(&h).enumerate() {
+                g[k + 1] = hk * (s(fk) * fs_int / 2.0).sqrt();
+            }
+            designs[c].push(plans.design(&g));
+        }
+    }
+
+    // Channel states.
+    let master = |stream: u64| {
+        let mut r = ChaCha8Rng::seed_from_u64(spec.seed);
+        r.set_stream(stream);
+        r
+    };
+    let mut states: Vec<ChannelState> = spec
+        .channels
+        .iter()
+        .zip(designs)
+        .enumerate()
+        .map(|(c, (ch, h))| {
+            let q = ch.output.quantity();
+            let (noise, adc) = match q {
+                Quantity::Pressure => (
+                    set.noise_pressure_pa,
+                    Adc::new(
+                        set.adc_bits,
+                        set.range_pressure_mmwc,
+                        crate::units::PA_PER_MMWC,
+                    ),
+                ),
+                Quantity::Acceleration => (
+                    set.noise_acceleration,
+                    Adc::new(set.adc_bits, set.range_acceleration, 1.0),
+                ),
+                _ => (0.0, Adc::new(set.adc_bits, 16.0, 1.0)),
+            };
+            ChannelState {
+                filters: ChannelFilters { h },
+                analog: DiscreteFilter::new(ch.prefilter.as_ref(), 1.0 / fs_int),
+                adc,
+                noise,
+                rng: master(1000 + c as u64),
+                work: OutputScratch::new(&plans),
+                internal: vec![0.0; n],
+                out: Vec::with_capacity(n / dec + 2),
+            }
+        })
+        .collect();
+
+    // The sink.
+    let header = LogHeader {
+        metadata: metadata(spec, &model),
+        channels: spec
+            .channels
+            .iter()
+            .map(|c| SinkChannel {
+                name: c.name.clone(),
+                unit: log_unit(c.output.quantity()),
+                x_m: match c.output {
+                    Output::Pressure { x } | Output::Acceleration { x } | Output::Wave { x } => {
+                        Some(x)
+                    }
+                    _ => None,
+                },
+                prefilter: c.prefilter.as_ref().map(|b| PrefilterSpec {
+                    order: b.order(),
+                    cutoff_hz: b.cutoff_hz(),
+                }),
+            })
+            .collect(),
+        fs_hz: fs_out,
+        t0_s: 0.0,
+        float32: set.adc_bits <= 24,
+    };
+    let mut out = sink::create(path, &header)?;
+
+    // White-noise inputs, overlap-save buffers [previous N | new N].
+    let mut rngs: Vec<ChaCha8Rng> = (0..inputs.len()).map(|i| master(i as u64)).collect();
+    let mut bufs: Vec<Vec<f64>> = vec![vec![0.0; 2 * n]; inputs.len()];
+    for (b, r) in bufs.iter_mut().zip(rngs.iter_mut()) {
+        for v in b[n..].iter_mut() {
+            *v = r.sample(StandardNormal);
+        }
+    }
+    let mut spectra: Vec<Vec<Complex64>> =
+        vec![vec![Complex64::new(0.0, 0.0); n + 1]; inputs.len()];
+    let mut fwd_scratch = vec![Complex64::new(0.0, 0.0); plans.forward_scratch_len()];
+    let mut work = vec![0.0; 2 * n];
+    let mut written = 0usize;
+    let mut phase = 0usize; // internal samples since the last recorded one, mod `dec`
+    let mut warmup = true; // the first block primes the analog filters and is not recorded
+    while written < n_out {
+        for ((b, r), s) in bufs.iter_mut().zip(rngs.iter_mut()).zip(spectra.iter_mut()) {
+            b.copy_within(n.., 0);
+            for v in b[n..].iter_mut() {
+                *v = r.sample(StandardNormal);
+            }
+            work.copy_from_slice(b);
+            plans.forward(&mut work, s, &mut fwd_scratch);
+        }
+        let start_phase = phase;
+        states.par_iter_mut().for_each(|st| {
+            plans.output(&st.filters, &spectra, &mut st.work, &mut st.internal);
+            if let Some(a) = st.analog.as_mut() {
+                a.run(&mut st.internal);
+            }
+            st.out.clear();
+            let mut p = start_phase;
+            for &v in &st.internal {
+                if p == 0 {
+                    let noisy = v + st.noise * st.rng.sample::<f64, _>(StandardNormal);
+                    st.out.push(st.adc.convert(noisy));
+                }
+                p = (p + 1) % dec;
+            }
+        });
+        phase = (start_phase + n) % dec;
+        if warmup {
+            warmup = false;
+            continue;
+        }
+        let take = (n_out - written).min(states[0].out.len());
+        let cols: Vec<&[f64]> = states.iter().map(|s| &s.out[..take]).collect();
+        out.write_block(&cols)?;
+        written += take;
+    }
+    out.finish()?;
+    Ok(lin)
+}
+
+fn metadata(spec: &SynthSpec, model: &Model) -> Metadata {
+    let c = &spec.craft;
+    let mut extra = std::collections::BTreeMap::new();
+    extra.insert("synthetic".into(), "true".into());
+    extra.insert("seed".into(), spec.seed.to_string());
+    extra.insert("tp_s".into(), model.k.sea.tp.to_string());
+    extra.insert(
+        "spectrum".into(),
+        format!("{:?}", model.k.sea.kind).to_lowercase(),
+    );
+    for (k, v) in &spec.extra {
+        extra.insert(k.clone(), v.clone());
+    }
+    Metadata {
+        name: spec.name.clone(),
+        craft: Some(c.name.clone()),
+        seal_type: SealType::parse(&c.seal_type),
+        speed_kn: Some(model.k.encounter.u_mps / crate::sea::MPS_PER_KNOT),
+        heading_deg: Some(0.0),
+        hs_m: Some(model.k.sea.hs),
+        p0_pa: Some(model.k.p0),
+        date: None,
+        notes: Some(format!(
+            "synthetic trial made by cobble {} from the frequency-domain model (seed {})",
+            env!("CARGO_PKG_VERSION"),
+            spec.seed
+        )),
+        extra,
+    }
+}
