@@ -296,3 +296,56 @@ fn bad_craft_files_exit_2_naming_the_key() {
         .code(2)
         .stderr(predicate::str::contains("fmin"));
 }
+
+#[test]
+fn synth_writes_a_log_and_rejects_unknown_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    cobble()
+        .args([
+            "synth",
+            "--craft",
+            PANEL,
+            "--duration-s",
+            "20",
+            "--seed",
+            "3",
+            "--set",
+            "mass.pitch_inertia=9e6",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("wrote 20 s of 6 channels"));
+    cobble().args(["info"]).arg(&out).assert().success().stdout(
+        predicate::str::contains("2000 at 100.000000 Hz")
+            .and(predicate::str::contains("truth.mass.pitch_inertia 9000000")),
+    );
+    cobble()
+        .args(["synth", "--craft", PANEL, "--set", "mass.pitch=1", "--out"])
+        .arg(dir.path().join("x.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "--set mass.pitch=1: no craft parameter 'mass.pitch'",
+        ));
+    cobble()
+        .args([
+            "synth",
+            "--craft",
+            PANEL,
+            "--hs",
+            "0",
+            "--set",
+            "synth.flutter_area_rms.0=0",
+            "--set",
+            "synth.flutter_area_rms.1=0",
+            "--out",
+        ])
+        .arg(dir.path().join("y.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("nothing excites the craft"));
+    assert!(!dir.path().join("y.csv").exists());
+}

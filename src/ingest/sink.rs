@@ -247,6 +247,8 @@ impl ParquetSink {
                 ZstdLevel::try_new(9).map_err(|e| target.err(e))?,
             ))
             .set_key_value_metadata(Some(kv))
+            // bounded row groups keep the writer's buffer independent of the duration
+            .set_max_row_group_row_count(Some(1 << 18))
             .build();
         let file = target.tmp.reopen().map_err(|e| target.err(e))?;
         let writer = parquet::arrow::ArrowWriter::try_new(file, schema.clone(), Some(props))

@@ -89,7 +89,7 @@ mod tests {
     #[test]
     fn discrete_filter_has_the_analog_response_at_low_frequency() {
         // A 2 Hz sine at 1 kHz through the 40 Hz filter: amplitude |H(2)| ≈ 1 and phase
-        // −7.49° (MODEL.md §13) plus the half-sample hold delay and one step of output delay.
+        // −7.49° (MODEL.md §13) plus the half-step delay of holding the input over each step.
         let dt = 1e-3;
         let b = Butterworth::thesis();
         let mut f = DiscreteFilter::new(Some(&b), dt).unwrap();
@@ -99,19 +99,19 @@ mod tests {
         f.run(&mut u);
         // least-squares fit of a sin + b cos over the last 2 s
         let (mut ss, mut sc, mut cc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for i in 3000..n {
+        for (i, &ui) in u.iter().enumerate().skip(3000) {
             let (s, c) = (w * i as f64 * dt).sin_cos();
             ss += s * s;
             sc += s * c;
             cc += c * c;
-            ys += u[i] * s;
-            yc += u[i] * c;
+            ys += ui * s;
+            yc += ui * c;
         }
         let det = ss * cc - sc * sc;
         let (a, bb) = ((ys * cc - yc * sc) / det, (yc * ss - ys * sc) / det);
         let amp = a.hypot(bb);
         let phase = bb.atan2(a).to_degrees();
-        let delay = -360.0 * 2.0 * 1.5 * dt;
+        let delay = -360.0 * 2.0 * 0.5 * dt; // the hold: half an internal step
         assert!((amp - 1.0).abs() < 1e-3, "{amp}");
         assert!((phase - (-7.489 + delay)).abs() < 0.05, "{phase}");
     }

@@ -15,6 +15,7 @@
 //! Same seed, same bytes: every random stream is a ChaCha8 stream of the seed.
 
 pub mod chain;
+pub mod expected;
 pub mod fir;
 
 use num_complex::Complex64;
@@ -79,6 +80,31 @@ fn flutter_norm(band: f64) -> f64 {
     band * a / a.sin()
 }
 
+/// An independent excitation and its one-sided spectrum [input²/Hz].
+pub type Excitation = (Input, Box<dyn Fn(f64) -> f64 + Sync + Send>);
+
+/// The independent inputs of a synthetic trial: the sea (when H_s > 0) and the flutter at each
+/// seal whose `[synth] flutter_area_rms` is non-zero.
+pub fn excitations(model: &Model, set: &crate::craft::SynthSettings) -> Vec<Excitation> {
+    let mut inputs: Vec<Excitation> = Vec::new();
+    if model.k.sea.hs > 0.0 {
+        let (enc, sea) = (model.k.encounter, model.k.sea);
+        inputs.push((Input::Wave, Box::new(move |f| enc.s_fe(&sea, f))));
+    }
+    for e in [AP, FP] {
+        let rms = set.flutter_area_rms[e];
+        if rms > 0.0 {
+            let band = set.flutter_band_hz;
+            let level = rms * rms / flutter_norm(band);
+            inputs.push((
+                Input::Leak(e),
+                Box::new(move |f| level * flutter_shape(f, band)),
+            ));
+        }
+    }
+    inputs
+}
+
 /// The converged model and linearisation for `spec`.
 pub fn linearised(spec: &SynthSpec) -> Result<(Model, Linearisation), ModelError> {
     let model = Model::new(&spec.craft, &spec.condition);
@@ -128,23 +154,7 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
     let (model, lin) = linearised(spec)?;
     let fz = model.freeze(&lin);
 
-    // Inputs and their one-sided spectra S_i(f).
-    let mut inputs: Vec<(Input, Box<dyn Fn(f64) -> f64 + Sync>)> = Vec::new();
-    if model.k.sea.hs > 0.0 {
-        let (enc, sea) = (model.k.encounter, model.k.sea);
-        inputs.push((Input::Wave, Box::new(move |f| enc.s_fe(&sea, f))));
-    }
-    for e in [AP, FP] {
-        let rms = set.flutter_area_rms[e];
-        if rms > 0.0 {
-            let band = set.flutter_band_hz;
-            let level = rms * rms / flutter_norm(band);
-            inputs.push((
-                Input::Leak(e),
-                Box::new(move |f| level * flutter_shape(f, band)),
-            ));
-        }
-    }
+    let inputs = excitations(&model, set);
     if inputs.is_empty() {
         return Err(SynthError::Settings(
             "nothing excites the craft: Hs = 0 and no seal flutter ([synth] flutter_area_rms)"
