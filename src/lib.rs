@@ -20,6 +20,7 @@ pub mod atomic;
 pub mod craft;
 pub mod ingest;
 pub mod model;
+pub mod plot;
 pub mod prefilter;
 pub mod sea;
 pub mod spectral;

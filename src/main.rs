@@ -58,6 +58,9 @@ enum Command {
     /// passes its analog prefilter, is sampled at the recorder's rate with no further filtering,
     /// and gets sensor noise and A/D quantisation. Same seed, same bytes.
     Synth(SynthArgs),
+    /// Figures: the thesis's Chapter 2 set from a manifest, or model-over-measurement overlays.
+    #[command(subcommand)]
+    Figures(FiguresCommand),
     /// Resonances of the coupled linear system and the converged describing-function state.
     Modes {
         /// Craft file (cobble-craft/1 TOML).
@@ -71,6 +74,45 @@ enum Command {
         /// Print JSON instead of the table.
         #[arg(long)]
         json: bool,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum FiguresCommand {
+    /// Draw figures 2.3–2.28 (PNG and SVG) and a README with the thesis's statements checked.
+    ///
+    /// A figure whose channel is missing from its trial is skipped with a warning; the exit
+    /// code is then 3 and the skipped figures are listed.
+    Chapter2 {
+        /// Trial manifest whose entries the catalogue names (bag_45kn, panel_45kn, …).
+        #[arg(
+            long,
+            value_name = "MANIFEST.toml",
+            default_value = "trials/trials.toml"
+        )]
+        manifest: PathBuf,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Measured auto-spectra with their χ² band and the model's (prefilter applied, bin
+    /// averaged), before and after a fit.
+    Overlay {
+        /// Log file or MANIFEST.toml#NAME.
+        #[arg(value_name = "TRIAL")]
+        trial: String,
+        /// Craft file (the model before a fit).
+        #[arg(long, value_name = "CRAFT.toml")]
+        craft: PathBuf,
+        /// Fitted craft file (fitted.toml), drawn as the model after the fit.
+        #[arg(long, value_name = "FIT.toml")]
+        params: Option<PathBuf>,
+        /// Highest frequency shown.
+        #[arg(long, value_name = "HZ", default_value_t = 12.0)]
+        fmax: f64,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
     },
 }
 
@@ -251,7 +293,7 @@ fn parse_average(s: &str) -> Result<Average, String> {
     Average::parse(s).ok_or_else(|| format!("expected mean or median, found '{s}'"))
 }
 
-fn run(cli: Cli) -> Result<(), Error> {
+fn run(cli: Cli) -> Result<ExitCode, Error> {
     match cli.command {
         Command::Info { trial, fs } => {
             print!("{}", app::info::run(&TrialRef::parse(&trial), fs)?);
@@ -303,6 +345,48 @@ fn run(cli: Cli) -> Result<(), Error> {
                 lin.sigma[1]
             );
         }
+        Command::Figures(FiguresCommand::Chapter2 { manifest, out }) => {
+            let o = app::figures::chapter2(&manifest, &out)?;
+            eprintln!(
+                "drew {} figures (PNG and SVG) and README.md in {}",
+                o.drawn.len(),
+                out.display()
+            );
+            for s in &o.surprises {
+                eprintln!("cobble: warning: claim not as catalogued: {s}");
+            }
+            if !o.skipped.is_empty() {
+                for (id, why) in &o.skipped {
+                    eprintln!("cobble: skipped {id}: {why}");
+                }
+                eprintln!(
+                    "cobble: {} figure(s) skipped: {}",
+                    o.skipped.len(),
+                    o.skipped
+                        .iter()
+                        .map(|s| s.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+                return Ok(ExitCode::from(3));
+            }
+        }
+        Command::Figures(FiguresCommand::Overlay {
+            trial,
+            craft,
+            params,
+            fmax,
+            out,
+        }) => {
+            let files = app::figures::overlay(&app::figures::OverlayOptions {
+                trial: TrialRef::parse(&trial),
+                craft,
+                params,
+                x_max: fmax,
+                out: out.clone(),
+            })?;
+            eprintln!("drew {} overlay files in {}", files.len(), out.display());
+        }
         Command::Synth(a) => {
             let msg = app::synth::run(&app::synth::SynthOptions {
                 craft: a.craft,
@@ -332,7 +416,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
         }
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
@@ -349,7 +433,7 @@ fn main() -> ExitCode {
         eprintln!("cobble: internal error (please report): {info}");
     }));
     match std::panic::catch_unwind(|| run(cli)) {
-        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Ok(code)) => code,
         Ok(Err(e)) => {
             eprintln!("cobble: {e}");
             ExitCode::from(e.exit_code())

@@ -4,6 +4,7 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error (3, for batches that went on
 //! past failures, is decided by the batch commands).
 
+pub mod figures;
 pub mod info;
 pub mod simulate;
 pub mod spectra;
@@ -38,6 +39,9 @@ pub enum Error {
     /// An output that could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// A figure that could not be drawn.
+    #[error(transparent)]
+    Draw(#[from] crate::plot::DrawError),
     /// A bug: something cobble should have prevented.
     #[error("internal error: {0}")]
     Internal(String),
@@ -54,7 +58,7 @@ impl Error {
             | Error::Craft(_) => 2,
             Error::Model(crate::model::ModelError::Singular { .. }) => 1,
             Error::Model(_) => 2,
-            Error::Write(_) | Error::Internal(_) => 1,
+            Error::Write(_) | Error::Draw(_) | Error::Internal(_) => 1,
         }
     }
 }

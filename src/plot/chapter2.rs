@@ -1,0 +1,443 @@
+//! Drawing the Chapter 2 figures from a trial manifest, checking the thesis's statements on the
+//! computed spectra, and writing `figures/README.md`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use num_complex::Complex64;
+
+use super::catalogue::{chapter2, Claim, Entry, Kind};
+use super::chart::{colors, Band, Chart, Line};
+use super::{estimator_card, nice_max};
+use crate::ingest::{IngestError, Manifest};
+use crate::spectral::{estimate, CrossSpectra, Pairs, WelchConfig};
+use crate::trial::Trial;
+use crate::units::{Quantity, PA_PER_MMWC};
+
+/// A trial and its spectra.
+pub struct TrialSpectra {
+    /// The trial.
+    pub trial: Trial,
+    /// Its spectra (all pairs, scipy's defaults with nperseg 512).
+    pub spectra: CrossSpectra,
+}
+
+impl TrialSpectra {
+    /// Reads the entry `name` of `manifest` and estimates its spectra.
+    pub fn load(manifest: &Manifest, name: &str) -> Result<TrialSpectra, super::super::app::Error> {
+        let trial = manifest.load_trial(name, None)?;
+        let spectra = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::All)?;
+        Ok(TrialSpectra { trial, spectra })
+    }
+
+    fn idx(&self, ch: &str) -> Result<usize, String> {
+        self.trial.channel_index(ch).ok_or_else(|| {
+            format!(
+                "channel '{ch}' not in trial '{}'",
+                self.trial.metadata.name.as_deref().unwrap_or("?")
+            )
+        })
+    }
+
+    fn band(&self, lo: f64, hi: f64) -> Vec<usize> {
+        (0..self.spectra.freqs_hz.len())
+            .filter(|&k| (lo..=hi).contains(&self.spectra.freqs_hz[k]))
+            .collect()
+    }
+
+    fn band_std(&self, ch: usize, lo: f64, hi: f64) -> f64 {
+        let p = self.spectra.auto(ch);
+        (self.band(lo, hi).iter().map(|&k| p[k]).sum::<f64>() * self.spectra.config.df_hz()).sqrt()
+    }
+}
+
+/// The channel pair a figure is about (for cross, coherence and phase claims).
+fn pair(kind: &Kind) -> Option<(&'static str, &'static str)> {
+    match *kind {
+        Kind::Cross(x, y) | Kind::Coherence(x, y) | Kind::PsdPairPhase(x, y) => Some((x, y)),
+        Kind::Psd(_) => None,
+    }
+}
+
+/// Evaluates a claim on the trial's spectra: whether it holds, and what was measured.
+pub fn evaluate(entry: &Entry, claim: &Claim, ts: &TrialSpectra) -> Result<(bool, String), String> {
+    let s = &ts.spectra;
+    let f = &s.freqs_hz;
+    let pair_idx = || -> Result<(usize, usize), String> {
+        let (x, y) = pair(&entry.kind).ok_or("claim needs a channel pair")?;
+        Ok((ts.idx(x)?, ts.idx(y)?))
+    };
+    Ok(match *claim {
+        Claim::PeakIn(ch, lo, hi) | Claim::DominantIn(ch, lo, hi) => {
+            let mag: Vec<f64> = if ch == "cross" {
+                let (x, y) = pair_idx()?;
+                s.cross(x, y)
+                    .expect("all pairs")
+                    .iter()
+                    .map(|v| v.norm())
+                    .collect()
+            } else {
+                s.auto(ts.idx(ch)?)
+            };
+            if let Claim::DominantIn(..) = claim {
+                let k = ts
+                    .band(0.5, 10.0)
+                    .into_iter()
+                    .max_by(|&a, &b| mag[a].total_cmp(&mag[b]))
+                    .ok_or("empty band")?;
+                return Ok((
+                    f[k] >= lo && f[k] <= hi,
+                    format!("largest over 0.5–10 Hz at {:.2} Hz", f[k]),
+                ));
+            }
+            let wide = ts.band(lo - 1.0, hi + 1.0);
+            let (a, b) = (wide[0], *wide.last().ok_or("empty band")?);
+            let mut best: Option<usize> = None;
+            for k in a + 1..b {
+                if !(f[k] >= lo && f[k] <= hi && mag[k] >= mag[k - 1] && mag[k] >= mag[k + 1]) {
+                    continue;
+                }
+                let left = mag[a..=k].iter().copied().fold(f64::INFINITY, f64::min);
+                let right = mag[k..=b].iter().copied().fold(f64::INFINITY, f64::min);
+                if mag[k] >= 1.5 * left.max(right) && best.is_none_or(|j| mag[k] > mag[j]) {
+                    best = Some(k);
+                }
+            }
+            match best {
+                Some(k) => (true, format!("peak at {:.2} Hz", f[k])),
+                None => (
+                    false,
+                    format!("no peak standing 1.5× above its troughs in {lo}–{hi} Hz"),
+                ),
+            }
+        }
+        Claim::Phase(lo, hi, deg, tol) => {
+            let (x, y) = pair_idx()?;
+            let c = s.cross(x, y).expect("all pairs");
+            let sum: Complex64 = ts.band(lo, hi).iter().map(|&k| c[k]).sum();
+            let p = sum.arg().to_degrees().rem_euclid(360.0);
+            let d = (p - deg + 180.0).rem_euclid(360.0) - 180.0;
+            (d.abs() <= tol, format!("phase {p:.0}° over {lo}–{hi} Hz"))
+        }
+        Claim::CoherentIn(lo, hi, min) => {
+            let (x, y) = pair_idx()?;
+            let g = s.coherence(x, y).expect("all pairs");
+            let m = ts.band(lo, hi).iter().map(|&k| g[k]).fold(0.0, f64::max);
+            (m > min, format!("max γ² {m:.2} in {lo}–{hi} Hz"))
+        }
+        Claim::MeanCoherence(lo, hi, min) => {
+            let (x, y) = pair_idx()?;
+            let g = s.coherence(x, y).expect("all pairs");
+            let b = ts.band(lo, hi);
+            let m = b.iter().map(|&k| g[k]).sum::<f64>() / b.len().max(1) as f64;
+            (m > min, format!("mean γ² {m:.2} over {lo}–{hi} Hz"))
+        }
+        Claim::WeakerThan(a, b, lo, hi, ratio) => {
+            let r = ts.band_std(ts.idx(a)?, lo, hi) / ts.band_std(ts.idx(b)?, lo, hi);
+            (r < ratio, format!("std {a}/{b} = {r:.2} over {lo}–{hi} Hz"))
+        }
+    })
+}
+
+/// The phase of S_xy averaged over 5 bins (complex sum, as MODEL.md §16 forms band phases),
+/// unwrapped from the lowest frequency with energy; bins whose averaged |S| is below 1 % of the
+/// largest are left out (their phase is noise). Averaging keeps the unwrapping from turning the
+/// wrong way through bins of low coherence; a step of nearly half a turn (150°–210°) is taken
+/// upward, as the thesis draws its 0° → 180° → 360° progressions.
+fn smoothed_phase(v: &[Complex64], n: usize) -> Vec<f64> {
+    let avg: Vec<Complex64> = (0..n)
+        .map(|k| {
+            let a = k.saturating_sub(2);
+            let b = (k + 3).min(v.len());
+            v[a..b].iter().sum::<Complex64>()
+        })
+        .collect();
+    let top = avg.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let mut out = vec![f64::NAN; n];
+    let mut last: Option<f64> = None;
+    for (k, z) in avg.iter().enumerate() {
+        if z.norm() < 0.01 * top {
+            continue;
+        }
+        let mut p = z.arg().to_degrees();
+        if let Some(prev) = last {
+            while p - prev > 210.0 {
+                p -= 360.0;
+            }
+            while p - prev <= -150.0 {
+                p += 360.0;
+            }
+        }
+        out[k] = p;
+        last = Some(p);
+    }
+    out
+}
+
+/// Room above the data for the legend box, as a factor on the largest value.
+const HEADROOM: f64 = 1.45;
+
+/// A phase axis in multiples of 90° with room above for the legend.
+fn phase_range(phase: &[f64]) -> (f64, f64) {
+    let (pmin, pmax) = phase
+        .iter()
+        .filter(|p| p.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| {
+            (a.min(p), b.max(p))
+        });
+    if !pmin.is_finite() {
+        return (-180.0, 360.0);
+    }
+    let lo = ((pmin - 10.0) / 90.0).floor() * 90.0;
+    let hi = ((pmax + 10.0) / 90.0).ceil() * 90.0;
+    (lo, hi + ((hi - lo) * 0.45 / 90.0).ceil() * 90.0)
+}
+
+/// Spectrum display: pressures in (mmWc)², accelerations in (m/s²)².
+fn display(q: Quantity) -> (f64, &'static str) {
+    match q {
+        Quantity::Pressure => (1.0 / (PA_PER_MMWC * PA_PER_MMWC), "(mmWc)²/Hz"),
+        Quantity::Acceleration => (1.0, "(m/s²)²/Hz"),
+        _ => (1.0, "unit²/Hz"),
+    }
+}
+
+/// The chart of a catalogue entry.
+pub fn chart(entry: &Entry, ts: &TrialSpectra) -> Result<Chart, String> {
+    let s = &ts.spectra;
+    let n = s
+        .freqs_hz
+        .iter()
+        .filter(|&&f| f <= entry.x_max + 1e-9)
+        .count();
+    let f = s.freqs_hz[..n].to_vec();
+    let nyq = s.config.fs_hz / 2.0;
+    let mut c = Chart {
+        title: format!("Fig. {}: {}", entry.thesis, entry.caption),
+        x_desc: "Frequency of encounter [Hz]".into(),
+        y_desc: String::new(),
+        y2_desc: None,
+        x_range: (0.0, entry.x_max),
+        y_range: (0.0, 1.0),
+        y2_range: (0.0, 1.0),
+        lines: vec![],
+        bands: vec![],
+        hlines: vec![],
+        alias_from: Some(0.8 * nyq),
+        card: estimator_card(ts.trial.metadata.name.as_deref().unwrap_or("?"), s),
+    };
+    c.card[0] = format!(
+        "{} (cobble {}), {}",
+        entry.id,
+        env!("CARGO_PKG_VERSION"),
+        c.card[0]
+    );
+    let (lo, hi) = s.psd_interval_factors(0.95);
+    match entry.kind {
+        Kind::Psd(ch) => {
+            let i = ts.idx(ch)?;
+            let (scale, unit) = display(ts.trial.channels[i].quantity);
+            let y: Vec<f64> = s.auto(i)[..n].iter().map(|v| v * scale).collect();
+            c.y_desc = format!("S {ch} [{unit}]");
+            c.y_range = (
+                0.0,
+                nice_max(y.iter().copied().fold(0.0, f64::max) * hi * HEADROOM),
+            );
+            c.bands.push(Band {
+                x: f.clone(),
+                lo: y.iter().map(|v| v * lo).collect(),
+                hi: y.iter().map(|v| v * hi).collect(),
+                color: colors::BLUE,
+                label: "95 % χ² interval".into(),
+            });
+            c.lines.push(Line {
+                label: ch.into(),
+                x: f,
+                y,
+                color: colors::BLUE,
+                secondary: false,
+                dashed: false,
+            });
+        }
+        Kind::Cross(x, y) => {
+            let (ix, iy) = (ts.idx(x)?, ts.idx(y)?);
+            let (scale, unit) = display(ts.trial.channels[ix].quantity);
+            let v = s.cross(ix, iy).expect("all pairs");
+            let mag: Vec<f64> = v[..n].iter().map(|z| z.norm() * scale).collect();
+            let phase = smoothed_phase(&v, n);
+            c.y_desc = format!("|S {x},{y}| [{unit}]");
+            c.y2_desc = Some("Phase [deg]".into());
+            c.y_range = (
+                0.0,
+                nice_max(mag.iter().copied().fold(0.0, f64::max) * HEADROOM),
+            );
+            c.y2_range = phase_range(&phase);
+            c.lines.push(Line {
+                label: "abs. value".into(),
+                x: f.clone(),
+                y: mag,
+                color: colors::BLUE,
+                secondary: false,
+                dashed: false,
+            });
+            c.lines.push(Line {
+                label: "phase angle (5-bin average, unwrapped)".into(),
+                x: f,
+                y: phase,
+                color: colors::RED,
+                secondary: true,
+                dashed: true,
+            });
+        }
+        Kind::Coherence(x, y) => {
+            let (ix, iy) = (ts.idx(x)?, ts.idx(y)?);
+            let g = s.coherence(ix, iy).expect("all pairs");
+            c.y_desc = format!("Coherence γ² {x},{y}");
+            c.y_range = (0.0, 1.3);
+            c.hlines
+                .push((s.coherence_significance(0.05), "95 % significance".into()));
+            c.lines.push(Line {
+                label: "coherence".into(),
+                x: f,
+                y: g[..n].to_vec(),
+                color: colors::BLUE,
+                secondary: false,
+                dashed: false,
+            });
+        }
+        Kind::PsdPairPhase(a, b) => {
+            let (ia, ib) = (ts.idx(a)?, ts.idx(b)?);
+            let (scale, unit) = display(ts.trial.channels[ia].quantity);
+            let ya: Vec<f64> = s.auto(ia)[..n].iter().map(|v| v * scale).collect();
+            let yb: Vec<f64> = s.auto(ib)[..n].iter().map(|v| v * scale).collect();
+            let v = s.cross(ia, ib).expect("all pairs");
+            let phase = smoothed_phase(&v, n);
+            c.y_desc = format!("S [{unit}]");
+            c.y2_desc = Some(format!("Phase {a}→{b} [deg]"));
+            let top = ya.iter().chain(&yb).copied().fold(0.0, f64::max);
+            c.y_range = (0.0, nice_max(top * HEADROOM));
+            c.y2_range = phase_range(&phase);
+            c.lines.push(Line {
+                label: format!("abs. value, {a}"),
+                x: f.clone(),
+                y: ya,
+                color: colors::BLUE,
+                secondary: false,
+                dashed: false,
+            });
+            c.lines.push(Line {
+                label: format!("abs. value, {b}"),
+                x: f.clone(),
+                y: yb,
+                color: colors::GREEN,
+                secondary: false,
+                dashed: false,
+            });
+            c.lines.push(Line {
+                label: "phase angle".into(),
+                x: f,
+                y: phase,
+                color: colors::RED,
+                secondary: true,
+                dashed: true,
+            });
+        }
+    }
+    Ok(c)
+}
+
+/// The outcome of `cobble figures chapter2`.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// Figures drawn (ids).
+    pub drawn: Vec<String>,
+    /// Figures skipped, with the reason.
+    pub skipped: Vec<(String, String)>,
+    /// Claims that did not come out as the catalogue expects.
+    pub surprises: Vec<String>,
+}
+
+/// Draws every catalogue figure of `manifest` into `out` (PNG and SVG) and writes
+/// `out/README.md` with the thesis's statements and what the computed spectra show.
+pub fn run(manifest_path: &Path, out: &Path) -> Result<Outcome, super::super::app::Error> {
+    let manifest = Manifest::load(manifest_path)?;
+    let mut cache: BTreeMap<&str, Result<TrialSpectra, String>> = BTreeMap::new();
+    let mut outcome = Outcome::default();
+    let mut readme = String::new();
+    let _ = writeln!(
+        readme,
+        "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` from the bundled **synthetic** trials \
+(`trials/README.md`): the thesis's recordings are not public. Each figure is a PNG (for reading) and an SVG (for print). \
+For every figure: what the thesis says about it, and what cobble's figure shows, read off the computed spectra. A claim \
+marked *not reproduced* is one the linear model cannot produce (the zero-speed self-excited oscillation is nonlinear). \
+The test `tests/figures.rs` recomputes these values and checks them.\n",
+        manifest_path.display(),
+        out.display()
+    );
+    let _ = writeln!(
+        readme,
+        "| figure | trial | thesis says | cobble's figure shows |\n|---|---|---|---|"
+    );
+    for e in chapter2() {
+        let ts = cache
+            .entry(e.trial)
+            .or_insert_with(|| TrialSpectra::load(&manifest, e.trial).map_err(|x| x.to_string()));
+        let ts = match ts {
+            Ok(t) => t,
+            Err(msg) => {
+                outcome.skipped.push((e.id.to_string(), msg.clone()));
+                continue;
+            }
+        };
+        let c = match chart(&e, ts) {
+            Ok(c) => c,
+            Err(msg) => {
+                outcome.skipped.push((e.id.to_string(), msg));
+                continue;
+            }
+        };
+        for ext in ["png", "svg"] {
+            super::render(&c, &out.join(format!("{}.{ext}", e.id)))?;
+        }
+        let mut shows = Vec::new();
+        for (claim, expected) in &e.claims {
+            let (holds, measured) =
+                evaluate(&e, claim, ts).map_err(super::super::app::Error::Usage)?;
+            let mark = match (holds, expected) {
+                (true, true) => "✓",
+                (false, false) => "✗ not reproduced",
+                (true, false) => "✓ (unexpectedly)",
+                (false, true) => "✗",
+            };
+            if holds != *expected {
+                outcome.surprises.push(format!("{}: {measured}", e.id));
+            }
+            shows.push(format!("{measured} {mark}"));
+        }
+        let _ = writeln!(
+            readme,
+            "| [{id}]({id}.png) (thesis {t}) | `{trial}` | {says} | {shows} |",
+            id = e.id,
+            t = e.thesis,
+            trial = e.trial,
+            says = e.thesis_says,
+            shows = shows.join("; ")
+        );
+        outcome.drawn.push(e.id.to_string());
+    }
+    crate::atomic::write_atomic(&out.join("README.md"), |w| {
+        std::io::Write::write_all(w, readme.as_bytes())
+    })?;
+    Ok(outcome)
+}
+
+/// The output folder's figure paths of an entry.
+pub fn paths(out: &Path, id: &str) -> [PathBuf; 2] {
+    [out.join(format!("{id}.png")), out.join(format!("{id}.svg"))]
+}
+
+/// Convenience for callers that hold an [`IngestError`].
+pub fn missing(e: IngestError) -> String {
+    e.to_string()
+}
