@@ -26,16 +26,7 @@ where
         path: path.to_path_buf(),
         detail,
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| err(e.to_string()))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".cobble-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| err(e.to_string()))?;
+    let tmp = temp_beside(path, ".tmp")?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         fill(&mut w).map_err(|e| err(e.to_string()))?;
@@ -45,6 +36,25 @@ where
     tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
     tmp.persist(path).map_err(|e| err(e.error.to_string()))?;
     Ok(())
+}
+
+/// A new temporary file in the folder of `path` (created if needed), named `.cobble-*suffix`,
+/// to be renamed over `path` once complete (a rename within one folder is atomic).
+pub fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, WriteError> {
+    let err = |e: std::io::Error| WriteError {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(err)?;
+    tempfile::Builder::new()
+        .prefix(".cobble-")
+        .suffix(suffix)
+        .tempfile_in(&dir)
+        .map_err(err)
 }
 
 /// Gives a temporary file the usual permissions of an output (rw-r--r--): temporary files are

@@ -57,6 +57,36 @@ fn nearest(v: &[f64], x: f64) -> f64 {
         .unwrap()
 }
 
+/// |p(L/2)| under a unit mass-flux source at the bow end (f[μ_j] = r_j(L/2), row form × s), with
+/// the sidehull coefficients frozen at the §14 reference frequency, on `grid`; and its peaks.
+fn bow_source_peaks(m: &Model, lin: &Linearisation, grid: &[f64]) -> Vec<f64> {
+    let fz = m.freeze(lin);
+    let mut sol = Solver::new(m.n_unknowns());
+    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, m.k.encounter.u_mps);
+    let resp: Vec<f64> = grid
+        .iter()
+        .map(|&f| {
+            let s = C::new(0.0, 2.0 * PI * f);
+            m.assemble(&fz, s, &hy, None, &mut sol);
+            for j in 0..=m.k.n_modes {
+                sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0);
+            }
+            sol.solve().unwrap();
+            m.output(
+                &Output::Pressure { x: m.k.l / 2.0 },
+                &sol.b,
+                &m.wave(f),
+                false,
+            )
+            .norm()
+        })
+        .collect();
+    (1..resp.len() - 1)
+        .filter(|&i| resp[i] > resp[i - 1] && resp[i] > resp[i + 1])
+        .map(|i| grid[i])
+        .collect()
+}
+
 /// §18.1: with the hull contouring the wave and no pressure, every continuity row balances to
 /// O(k²L²).
 #[test]
@@ -122,34 +152,9 @@ fn r18_2_rigid_lossless_modes() {
         ],
     );
     let m = Model::new(&c, &Condition::of_craft(&c));
-    let fz = m.freeze(&lossless());
-    let n = m.n_unknowns();
-    let mut sol = Solver::new(n);
-    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, m.k.encounter.u_mps);
     let df = 0.002;
     let grid: Vec<f64> = (1..=10_000).map(|i| i as f64 * df).collect();
-    let bow: Vec<f64> = grid
-        .iter()
-        .map(|&f| {
-            let s = C::new(0.0, 2.0 * PI * f);
-            m.assemble(&fz, s, &hy, None, &mut sol);
-            for j in 0..=m.k.n_modes {
-                sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0); // row form: × s
-            }
-            sol.solve().unwrap();
-            m.output(
-                &Output::Pressure { x: m.k.l / 2.0 },
-                &sol.b,
-                &m.wave(f),
-                false,
-            )
-            .norm()
-        })
-        .collect();
-    let peaks: Vec<f64> = (1..bow.len() - 1)
-        .filter(|&i| bow[i] > bow[i - 1] && bow[i] > bow[i + 1])
-        .map(|i| grid[i])
-        .collect();
+    let peaks = bow_source_peaks(&m, &lossless(), &grid);
     for j in 1..=3 {
         let want = j as f64 * m.k.c / (2.0 * m.k.l);
         let got = nearest(&peaks, want);
@@ -323,33 +328,9 @@ fn r18_10_eigenvalues_against_frequency_response_peaks() {
         light.a_bar[e] *= 1e-3;
     }
     let roots = root_freqs(&m, &light);
-    let fz = m.freeze(&light);
-    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, m.k.encounter.u_mps);
-    let mut sol = Solver::new(m.n_unknowns());
     let df = 0.002;
     let grid: Vec<f64> = (400..7000).map(|i| i as f64 * df).collect();
-    let resp: Vec<f64> = grid
-        .iter()
-        .map(|&f| {
-            let s = C::new(0.0, 2.0 * PI * f);
-            m.assemble(&fz, s, &hy, None, &mut sol);
-            for j in 0..=m.k.n_modes {
-                sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0);
-            }
-            sol.solve().unwrap();
-            m.output(
-                &Output::Pressure { x: m.k.l / 2.0 },
-                &sol.b,
-                &m.wave(f),
-                false,
-            )
-            .norm()
-        })
-        .collect();
-    let peaks: Vec<f64> = (1..resp.len() - 1)
-        .filter(|&i| resp[i] > resp[i - 1] && resp[i] > resp[i + 1])
-        .map(|i| grid[i])
-        .collect();
+    let peaks = bow_source_peaks(&m, &light, &grid);
     for want in [1.826, 6.334, 12.236] {
         let r = nearest(&roots, want);
         let p = nearest(&peaks, want);

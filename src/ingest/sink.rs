@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+
 use std::sync::Arc;
 
 use arrow_array::{ArrayRef, Float64Array, RecordBatch};
@@ -61,23 +62,9 @@ struct Target {
 
 impl Target {
     fn new(path: &Path) -> Result<Target, WriteError> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let err = |e: std::io::Error| WriteError {
-            path: path.to_path_buf(),
-            detail: e.to_string(),
-        };
-        std::fs::create_dir_all(&dir).map_err(err)?;
-        let tmp = tempfile::Builder::new()
-            .prefix(".cobble-")
-            .suffix(".tmp")
-            .tempfile_in(&dir)
-            .map_err(err)?;
         Ok(Target {
             path: path.to_path_buf(),
-            tmp,
+            tmp: crate::atomic::temp_beside(path, ".tmp")?,
         })
     }
 

@@ -318,16 +318,7 @@ pub fn render(chart: &Chart, path: &Path) -> Result<(), DrawError> {
             })?;
     } else {
         // plotters encodes by the file name: draw into a temporary .png beside the target.
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => std::path::PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&dir).map_err(|x| err(x.to_string()))?;
-        let tmp = tempfile::Builder::new()
-            .prefix(".cobble-")
-            .suffix(".png")
-            .tempfile_in(&dir)
-            .map_err(|x| err(x.to_string()))?;
+        let tmp = crate::atomic::temp_beside(path, ".png").map_err(|x| err(x.detail))?;
         draw(
             BitMapBackend::new(tmp.path(), size).into_drawing_area(),
             chart,
