@@ -18,6 +18,7 @@
 pub mod app;
 pub mod atomic;
 pub mod craft;
+pub mod fit;
 pub mod ingest;
 pub mod model;
 pub mod plot;
