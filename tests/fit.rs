@@ -1,6 +1,6 @@
 //! Calibration by relative transfer functions (issue 6, first part): on a synthetic trial with
 //! known truth the rtf fit recovers the bag compliance, β∞ and the pitch inertia within 10 % from
-//! starts 30–40 % off. (Honest intervals are still open: χ²/dof is well above 1, see the issue.)
+//! starts 30–40 % off, inside its 95 % intervals. (Interval honesty over many seeds is still open.)
 
 use cobble::craft::{set_number, Craft};
 use cobble::fit::{fit_rtf, free_params, RtfData};
@@ -67,6 +67,12 @@ fn rtf_fit_recovers_the_bag_parameters() {
             e.value
         );
         assert!(!e.not_identifiable && !e.at_bound, "{}", e.path);
+        assert!(
+            e.ci95.0 <= want && want <= e.ci95.1,
+            "{}: {want} outside {:?}",
+            e.path,
+            e.ci95
+        );
         assert!(e.std_error.is_finite() && e.std_error > 0.0);
     }
     assert_eq!(r.starts_at_best, 2, "both starts reach the same optimum");

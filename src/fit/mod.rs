@@ -93,6 +93,9 @@ pub struct RtfData {
     pub t: Vec<Vec<Complex64>>,
     /// Standard deviation per real component, per pair and bin.
     pub sigma: Vec<Vec<f64>>,
+    /// Frequency offsets of the model sub-grid around each bin [Hz] and their weights (the
+    /// estimate's window kernel |W|², normalised).
+    pub kernel: (Vec<f64>, Vec<f64>),
 }
 
 impl RtfData {
@@ -136,12 +139,19 @@ impl RtfData {
                 band.0, band.1
             )));
         }
+        let offsets = crate::spectral::bin_offsets(s.config.df_hz(), 2, 6);
+        let weights = crate::spectral::spectral_weights(
+            &s.config.window.periodic(s.config.nperseg),
+            s.config.fs_hz,
+            &offsets,
+        );
         Ok(RtfData {
             bins: idx.iter().map(|&k| s.freqs_hz[k]).collect(),
             df: s.config.df_hz(),
             pairs: pairs.to_vec(),
             t,
             sigma,
+            kernel: (offsets, weights),
         })
     }
 }
@@ -155,7 +165,6 @@ pub struct RtfProblem<'a> {
     data: &'a RtfData,
     lin: Linearisation,
     u: DVector<f64>,
-    sub: Vec<f64>,
 }
 
 fn to_p(u: f64, lo: f64, hi: f64) -> f64 {
@@ -182,7 +191,6 @@ impl<'a> RtfProblem<'a> {
             free.len(),
             free.iter().zip(p0).map(|(f, &p)| to_u(p, f.lo, f.hi)),
         );
-        let sub: Vec<f64> = (0..8).map(|i| (i as f64 + 0.5) / 8.0 - 0.5).collect();
         RtfProblem {
             base: base.clone(),
             cond,
@@ -191,7 +199,6 @@ impl<'a> RtfProblem<'a> {
             data,
             lin,
             u,
-            sub,
         }
     }
 
@@ -227,36 +234,47 @@ impl<'a> RtfProblem<'a> {
         let model = Model::new(&craft, &self.cond);
         let fz = model.freeze(&self.lin);
         let d = self.data;
+        let (offs, wts) = &d.kernel;
+        let m = offs.len();
         let grid: Vec<f64> = d
             .bins
             .iter()
-            .flat_map(|&b| self.sub.iter().map(move |&o| (b + o * d.df).max(1e-3)))
+            .flat_map(|&b| offs.iter().map(move |&o| (b + o).max(1e-3)))
             .collect();
-        let rao = model.rao_frozen(&fz, &grid).ok()?;
-        let s: Vec<f64> = grid
-            .iter()
-            .map(|&f| model.k.encounter.s_fe(&model.k.sea, f))
-            .collect();
-        let h: Vec<Vec<Complex64>> = self
-            .channels
-            .iter()
-            .map(|c| model.transfer(&rao, &c.output))
-            .collect();
-        let m = self.sub.len();
+        // Σ over the independent inputs (sea, seal flutter) of the kernel-weighted cross- and
+        // auto-spectra, then the ratio: T as a Welch estimate of the multi-input process forms it.
+        let np = d.pairs.len();
+        let nb = d.bins.len();
+        let mut sxy = vec![Complex64::new(0.0, 0.0); np * nb];
+        let mut sxx = vec![0.0; np * nb];
+        for (input, spec) in crate::model::excitation::excitations(&model, &craft.synth) {
+            let rao = model.response(&fz, &grid, input).ok()?;
+            let s: Vec<f64> = grid.iter().map(|&f| spec(f)).collect();
+            let h: Vec<Vec<Complex64>> = self
+                .channels
+                .iter()
+                .map(|c| model.transfer(&rao, &c.output))
+                .collect();
+            for (pi, &(x, y)) in d.pairs.iter().enumerate() {
+                for k in 0..nb {
+                    for (j, w) in wts.iter().enumerate() {
+                        let i = k * m + j;
+                        sxy[pi * nb + k] += h[x][i].conj() * h[y][i] * (s[i] * w);
+                        sxx[pi * nb + k] += h[x][i].norm_sqr() * s[i] * w;
+                    }
+                }
+            }
+        }
         let mut out = Vec::new();
-        for (pi, &(x, y)) in d.pairs.iter().enumerate() {
-            for (k, _) in d.bins.iter().enumerate() {
+        for pi in 0..np {
+            for k in 0..nb {
                 let (tm, sd) = (d.t[pi][k], d.sigma[pi][k]);
                 if !sd.is_finite() {
                     continue;
                 }
-                let (mut sxy, mut sxx) = (Complex64::new(0.0, 0.0), 0.0);
-                for i in k * m..(k + 1) * m {
-                    sxy += h[x][i].conj() * h[y][i] * s[i];
-                    sxx += h[x][i].norm_sqr() * s[i];
-                }
-                let t = if sxx > 0.0 {
-                    sxy / sxx
+                let xx = sxx[pi * nb + k];
+                let t = if xx > 0.0 {
+                    sxy[pi * nb + k] / xx
                 } else {
                     Complex64::new(0.0, 0.0)
                 };

@@ -10,6 +10,7 @@
 
 pub mod channels;
 pub mod consts;
+pub mod excitation;
 pub mod hydro;
 mod iterate;
 pub mod leakage;

@@ -28,7 +28,7 @@ pub use config::{Average, Scaling, WelchConfig};
 pub use detrend::Detrend;
 pub use result::{ChannelId, CrossSpectra};
 pub use welch::{median_bias, pair_list, Pairs, Welch};
-pub use window::Window;
+pub use window::{bin_offsets, spectral_weights, Window};
 
 use crate::trial::Trial;
 

@@ -109,6 +109,35 @@ impl Window {
     }
 }
 
+/// The spectral weight |W(δ)|² of window `w` at frequency offsets `offsets_hz` from a bin, for
+/// sample rate `fs_hz`, normalised to sum to 1 over the offsets: the kernel with which a Welch
+/// estimate smooths the true spectrum. Used to average a model spectrum over a bin before
+/// comparing it with an estimate (MODEL.md §11.5).
+pub fn spectral_weights(w: &[f64], fs_hz: f64, offsets_hz: &[f64]) -> Vec<f64> {
+    let weights: Vec<f64> = offsets_hz
+        .iter()
+        .map(|&d| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (n, &wn) in w.iter().enumerate() {
+                let (s, c) = (2.0 * PI * d * n as f64 / fs_hz).sin_cos();
+                re += wn * c;
+                im -= wn * s;
+            }
+            re * re + im * im
+        })
+        .collect();
+    let total: f64 = weights.iter().sum();
+    weights.into_iter().map(|x| x / total).collect()
+}
+
+/// Offsets of ±`half_width` bins around a bin at `per_bin` points per bin spacing `df_hz`.
+pub fn bin_offsets(df_hz: f64, half_width: usize, per_bin: usize) -> Vec<f64> {
+    let m = (half_width * per_bin) as i64;
+    (-m..=m)
+        .map(|i| i as f64 * df_hz / per_bin as f64)
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,8 @@
 
 use num_complex::Complex64;
 
-use super::{excitations, Excitation, SynthSpec};
+use super::SynthSpec;
+use crate::model::excitation::{excitations, Excitation};
 use crate::model::{Frozen, Model, ModelError};
 use crate::prefilter::cross_gain;
 use crate::units::Quantity;
@@ -109,24 +110,8 @@ impl<'a> Expected<'a> {
     ) -> Result<Vec<Complex64>, ModelError> {
         let fs = self.spec.craft.prefilter.sample_rate_hz;
         let df = fs / w.len() as f64;
-        let sub = 16;
-        let offs: Vec<f64> = (-(4 * sub)..=(4 * sub))
-            .map(|i| i as f64 * df / sub as f64)
-            .collect();
-        let weight: Vec<f64> = offs
-            .iter()
-            .map(|&d| {
-                let z: Complex64 = w
-                    .iter()
-                    .enumerate()
-                    .map(|(n, &wn)| {
-                        Complex64::from_polar(wn, -2.0 * std::f64::consts::PI * d * n as f64 / fs)
-                    })
-                    .sum();
-                z.norm_sqr()
-            })
-            .collect();
-        let total: f64 = weight.iter().sum();
+        let offs = crate::spectral::bin_offsets(df, 4, 16);
+        let weight = crate::spectral::spectral_weights(w, fs, &offs);
         let grid: Vec<f64> = bins
             .iter()
             .flat_map(|&b| offs.iter().map(move |&d| (b + d).abs().max(1e-3)))
@@ -144,7 +129,6 @@ impl<'a> Expected<'a> {
                     .zip(&weight)
                     .map(|(v, wt)| v * *wt)
                     .sum::<Complex64>()
-                    / total
                     + (rec[k] - direct[k])
             })
             .collect())

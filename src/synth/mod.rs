@@ -26,8 +26,10 @@ use rayon::prelude::*;
 
 use crate::craft::Craft;
 use crate::ingest::sink::{self, LogHeader, SinkChannel};
+use crate::model::excitation::excitations;
+pub use crate::model::excitation::Excitation;
 use crate::model::spectra::ModelChannel;
-use crate::model::{Condition, Input, Linearisation, Model, ModelError, Output, AP, FP};
+use crate::model::{Condition, Linearisation, Model, ModelError, Output};
 use crate::trial::{Metadata, PrefilterSpec, SealType};
 use crate::units::{Quantity, Unit};
 
@@ -66,43 +68,6 @@ pub fn log_unit(q: Quantity) -> Unit {
         Quantity::Time => Unit::S,
         Quantity::Dimensionless => Unit::One,
     }
-}
-
-/// One-sided spectrum of the flutter area at seal e [m⁴/Hz]: flat to the band edge with an
-/// 8th-order roll-off, scaled so that its integral is rms².
-fn flutter_shape(f: f64, band: f64) -> f64 {
-    1.0 / (1.0 + (f / band).powi(8))
-}
-
-/// ∫_0^∞ 1/(1 + (f/B)^8) df = B (π/8)/sin(π/8).
-fn flutter_norm(band: f64) -> f64 {
-    let a = std::f64::consts::PI / 8.0;
-    band * a / a.sin()
-}
-
-/// An independent excitation and its one-sided spectrum [input²/Hz].
-pub type Excitation = (Input, Box<dyn Fn(f64) -> f64 + Sync + Send>);
-
-/// The independent inputs of a synthetic trial: the sea (when H_s > 0) and the flutter at each
-/// seal whose `[synth] flutter_area_rms` is non-zero.
-pub fn excitations(model: &Model, set: &crate::craft::SynthSettings) -> Vec<Excitation> {
-    let mut inputs: Vec<Excitation> = Vec::new();
-    if model.k.sea.hs > 0.0 {
-        let (enc, sea) = (model.k.encounter, model.k.sea);
-        inputs.push((Input::Wave, Box::new(move |f| enc.s_fe(&sea, f))));
-    }
-    for e in [AP, FP] {
-        let rms = set.flutter_area_rms[e];
-        if rms > 0.0 {
-            let band = set.flutter_band_hz;
-            let level = rms * rms / flutter_norm(band);
-            inputs.push((
-                Input::Leak(e),
-                Box::new(move |f| level * flutter_shape(f, band)),
-            ));
-        }
-    }
-    inputs
 }
 
 /// The converged model and linearisation for `spec`.
