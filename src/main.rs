@@ -61,6 +61,13 @@ enum Command {
     /// Figures: the thesis's Chapter 2 set from a manifest, or model-over-measurement overlays.
     #[command(subcommand)]
     Figures(FiguresCommand),
+    /// Calibrate craft parameters to a trial by relative transfer functions (first version).
+    ///
+    /// Fits T_{y|x} = S_xy/S_xx (every channel against p_aft by default) with the model's,
+    /// weighted by the Bendat–Piersol variance, by bounded Levenberg–Marquardt from several
+    /// starts. Writes fitted.toml (usable by simulate), fit.json (values, standard errors, 95 %
+    /// intervals, correlations, singular values, flags) and overlay figures.
+    Fit(FitArgs),
     /// Resonances of the coupled linear system and the converged describing-function state.
     Modes {
         /// Craft file (cobble-craft/1 TOML).
@@ -195,6 +202,57 @@ struct SynthArgs {
     /// Output log: .csv, .parquet or .mcap.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct FitArgs {
+    /// Log file or MANIFEST.toml#NAME.
+    #[arg(value_name = "TRIAL")]
+    trial: String,
+    /// Craft file (starting values and fixed parameters).
+    #[arg(long, value_name = "CRAFT.toml")]
+    craft: PathBuf,
+    /// Free parameters by key path, comma-separated (e.g. bag.dvc_dpc,mass.pitch_inertia).
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',', required = true)]
+    free: Vec<String>,
+    /// Bounds NAME=LO:HI (default: half and twice the craft value).
+    #[arg(long = "bound", value_name = "NAME=LO:HI", value_parser = parse_bound)]
+    bounds: Vec<(String, f64, f64)>,
+    /// Objective (only rtf so far).
+    #[arg(long, default_value = "rtf", value_parser = ["rtf"])]
+    objective: String,
+    /// Fit band LO:HI.
+    #[arg(long, value_name = "LO:HI", default_value = "0.5:12", value_parser = parse_band)]
+    band: (f64, f64),
+    /// Pairs X:Y (reference first), comma-separated (default: every channel against p_aft).
+    #[arg(long, value_name = "X:Y,…", value_delimiter = ',', value_parser = parse_pair)]
+    pairs: Option<Vec<(String, String)>>,
+    /// Number of starts.
+    #[arg(long, default_value_t = 3)]
+    starts: usize,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
+    let (k, r) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=LO:HI, found '{s}'"))?;
+    let (lo, hi) = parse_band(r)?;
+    Ok((k.to_string(), lo, hi))
+}
+
+fn parse_band(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected LO:HI, found '{s}'"))?;
+    let p = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("'{x}' is not a number"))
+    };
+    Ok((p(a)?, p(b)?))
 }
 
 fn parse_set(s: &str) -> Result<(String, f64), String> {
@@ -386,6 +444,43 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 out: out.clone(),
             })?;
             eprintln!("drew {} overlay files in {}", files.len(), out.display());
+        }
+        Command::Fit(a) => {
+            let _ = a.objective;
+            let (r, files) = app::fit::run(&app::fit::FitOptions {
+                trial: TrialRef::parse(&a.trial),
+                craft: a.craft,
+                free: a.free,
+                bounds: a.bounds,
+                band: a.band,
+                pairs: a.pairs,
+                starts: a.starts,
+                out: a.out.clone(),
+            })?;
+            for p in &r.parameters {
+                eprintln!(
+                    "{:<28} {:>13.6e} ± {:.2e} (95 %: {:.6e} … {:.6e}){}{}",
+                    p.path,
+                    p.value,
+                    p.std_error,
+                    p.ci95.0,
+                    p.ci95.1,
+                    if p.at_bound { "  AT BOUND" } else { "" },
+                    if p.not_identifiable {
+                        "  NOT IDENTIFIABLE"
+                    } else {
+                        ""
+                    }
+                );
+            }
+            eprintln!(
+                "chi2/dof {:.2}; {} of {} starts reached the best; wrote {} files to {}",
+                r.chi2_per_dof,
+                r.starts_at_best,
+                r.starts,
+                files.len(),
+                a.out.display()
+            );
         }
         Command::Synth(a) => {
             let msg = app::synth::run(&app::synth::SynthOptions {

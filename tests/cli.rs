@@ -349,3 +349,67 @@ fn synth_writes_a_log_and_rejects_unknown_parameters() {
         .stderr(predicate::str::contains("nothing excites the craft"));
     assert!(!dir.path().join("y.csv").exists());
 }
+
+const CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/trials.toml#cal_bag_03");
+
+#[test]
+fn fit_recovers_the_bag_stiffness_of_a_calibration_trial() {
+    let dir = tempfile::tempdir().unwrap();
+    cobble()
+        .args([
+            "fit",
+            CAL,
+            "--craft",
+            BAG,
+            "--free",
+            "bag.dvc_dpc",
+            "--starts",
+            "1",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("bag.dvc_dpc"));
+    let fitted = cobble::craft::Craft::load(&dir.path().join("fitted.toml")).unwrap();
+    let v = fitted.bag.unwrap().dvc_dpc;
+    assert!(
+        (v / 8.0e-4 - 1.0).abs() < 0.03,
+        "fitted {v}, truth 8.0e-4 (manifest)"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fit.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["parameters"][0]["path"], "bag.dvc_dpc");
+    assert!(json["parameters"][0]["std_error"].as_f64().unwrap() > 0.0);
+    assert!(dir.path().join("overlay_p_aft.png").exists());
+}
+
+#[test]
+fn fit_bad_input_exits_2_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (
+            vec!["--free", "bag.nope"],
+            "free parameter 'bag.nope': no such number in the craft file",
+        ),
+        (
+            vec!["--free", "bag.dvc_dpc", "--bound", "bag.dvc_dpc=9e-4:1e-4"],
+            "bounds 0.0009:0.0001 must satisfy lo < hi",
+        ),
+        (
+            vec!["--free", "bag.dvc_dpc", "--pairs", "p_aft:p_nope"],
+            "channel 'p_nope' needed by the objective is not in the trial",
+        ),
+    ] {
+        let a = cobble()
+            .args(["fit", CAL, "--craft", BAG])
+            .args(&args)
+            .arg("--out")
+            .arg(dir.path())
+            .assert()
+            .code(2);
+        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        assert!(err.contains(needle) && err.lines().count() == 1, "{err}");
+    }
+}

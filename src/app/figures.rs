@@ -33,7 +33,7 @@ pub struct OverlayOptions {
 }
 
 /// The condition of a trial: its speed and estimated H_s where it gives them, else the craft's.
-fn condition_of(craft: &Craft, trial: &crate::trial::Trial) -> Condition {
+pub fn condition_of(craft: &Craft, trial: &crate::trial::Trial) -> Condition {
     let md = &trial.metadata;
     let hs = md.hs_m.unwrap_or(craft.sea.hs);
     let tp = md

@@ -5,6 +5,7 @@
 //! past failures, is decided by the batch commands).
 
 pub mod figures;
+pub mod fit;
 pub mod info;
 pub mod simulate;
 pub mod spectra;
@@ -39,6 +40,9 @@ pub enum Error {
     /// An output that could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// A fit that cannot be set up.
+    #[error(transparent)]
+    Fit(#[from] crate::fit::FitError),
     /// A figure that could not be drawn.
     #[error(transparent)]
     Draw(#[from] crate::plot::DrawError),
@@ -56,6 +60,8 @@ impl Error {
             | Error::Prefilter(_)
             | Error::Usage(_)
             | Error::Craft(_) => 2,
+            Error::Fit(crate::fit::FitError::Model(_)) => 1,
+            Error::Fit(_) => 2,
             Error::Model(crate::model::ModelError::Singular { .. }) => 1,
             Error::Model(_) => 2,
             Error::Write(_) | Error::Draw(_) | Error::Internal(_) => 1,

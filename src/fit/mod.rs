@@ -337,8 +337,8 @@ pub struct Estimate {
     pub ci95: (f64, f64),
     /// Whether the value sits within 0.1 % of a bound.
     pub at_bound: bool,
-    /// Whether the data cannot determine it (relative standard error above 50 % or a
-    /// vanishing singular value of the scaled Jacobian).
+    /// Whether the data cannot determine it: a standard error above 50 % of the value (a
+    /// direction of the scaled Jacobian with a vanishing singular value gets one).
     pub not_identifiable: bool,
 }
 
@@ -417,11 +417,19 @@ pub fn fit_rtf(
     let k = free.len();
     let dof = n.saturating_sub(k).max(1);
     let red = r.norm_squared() / dof as f64;
-    let jtj = jp.transpose() * &jp;
-    let cov = jtj.clone().try_inverse().map(|c| c * red);
-    let scaled = DMatrix::from_fn(jp.nrows(), k, |i, c| jp[(i, c)] * p[c].abs().max(1e-300));
+    // Covariance in parameters scaled by |p|, with a whisper of ridge so that a direction the
+    // data do not inform gets a huge variance (and the flag) instead of breaking the inverse.
+    let scale: Vec<f64> = p.iter().map(|v| v.abs().max(1e-300)).collect();
+    let scaled = DMatrix::from_fn(jp.nrows(), k, |i, c| jp[(i, c)] * scale[c]);
+    let mut a = scaled.transpose() * &scaled;
+    let ridge = 1e-12 * a.trace().max(1e-300) / k as f64;
+    for c in 0..k {
+        a[(c, c)] += ridge;
+    }
+    let cov = a
+        .try_inverse()
+        .map(|inv| DMatrix::from_fn(k, k, |i, j| inv[(i, j)] * red * scale[i] * scale[j]));
     let sv = scaled.svd(false, false).singular_values;
-    let smax = sv.iter().copied().fold(0.0, f64::max);
     let mut parameters = Vec::new();
     let mut correlation = vec![vec![f64::NAN; k]; k];
     for c in 0..k {
@@ -435,9 +443,7 @@ pub fn fit_rtf(
             ci95: (p[c] - 1.96 * se, p[c] + 1.96 * se),
             at_bound: (p[c] - f.lo).abs() < 1e-3 * (f.hi - f.lo)
                 || (f.hi - p[c]).abs() < 1e-3 * (f.hi - f.lo),
-            not_identifiable: !se.is_finite()
-                || se > 0.5 * p[c].abs()
-                || sv.iter().any(|&s| s < 1e-8 * smax),
+            not_identifiable: !se.is_finite() || se > 0.5 * p[c].abs(),
         });
         if let Some(m) = &cov {
             for d in 0..k {
