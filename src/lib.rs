@@ -17,6 +17,7 @@
 
 pub mod app;
 pub mod atomic;
+pub mod comfort;
 pub mod craft;
 pub mod fit;
 pub mod ingest;
