@@ -3,14 +3,14 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use num_complex::Complex64;
 
 use super::catalogue::{chapter2, Claim, Entry, Kind};
 use super::chart::{colors, Band, Chart, Line};
 use super::{estimator_card, nice_max};
-use crate::ingest::{IngestError, Manifest};
+use crate::ingest::Manifest;
 use crate::spectral::{estimate, CrossSpectra, Pairs, WelchConfig};
 use crate::trial::Trial;
 use crate::units::{Quantity, PA_PER_MMWC};
@@ -430,14 +430,4 @@ The test `tests/figures.rs` recomputes these values and checks them.\n",
         std::io::Write::write_all(w, readme.as_bytes())
     })?;
     Ok(outcome)
-}
-
-/// The output folder's figure paths of an entry.
-pub fn paths(out: &Path, id: &str) -> [PathBuf; 2] {
-    [out.join(format!("{id}.png")), out.join(format!("{id}.svg"))]
-}
-
-/// Convenience for callers that hold an [`IngestError`].
-pub fn missing(e: IngestError) -> String {
-    e.to_string()
 }

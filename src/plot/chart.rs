@@ -115,7 +115,7 @@ where
 {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    let (w, h) = root.dim_in_pixel();
+    let (_, h) = root.dim_in_pixel();
     let card_h = 18 * c.card.len() as u32 + 10;
     let (plot, card) = root.split_vertically(h.saturating_sub(card_h));
     let (x0, x1) = c.x_range;
@@ -275,7 +275,6 @@ where
         ))
         .map_err(|x| e(&x))?;
     }
-    let _ = w;
     root.present().map_err(|x| e(&x))?;
     Ok(())
 }
