@@ -4,15 +4,23 @@
 //! *Cobblestone Effect on SES*. The pipeline, one direction:
 //!
 //! ```text
-//! ingest → trial → prefilter → spectral → table
+//! ingest → trial → prefilter → spectral ─┐
+//!                craft → sea → model ────┴→ fit → plot → (report)
+//!                               model → synth → (trial logs)
 //! ```
 //!
 //! - [`ingest`]: CSV, Parquet and MCAP logs and the trial manifest, validated, into a
-//!   [`trial::Trial`] (SI units inside: Pa, m/s², m, rad).
+//!   [`trial::Trial`] (SI units inside: Pa, m/s², m, rad); streaming writers.
 //! - [`prefilter`]: the recording chain's analog Butterworth anti-alias filter.
 //! - [`spectral`]: a Welch accumulator giving the whole cross-spectral matrix with scipy's
 //!   conventions, coherence, χ² intervals, transfer-function estimates, channel statistics.
 //! - [`table`]: the tidy spectra table (one row per frequency and channel pair), CSV or Parquet.
+//! - [`craft`], [`sea`], [`model`]: the craft description, sea spectra and the frequency-domain
+//!   SES model of MODEL.md (pure functions of craft, condition and frequency).
+//! - [`synth`]: synthetic trial logs from the model and a simulated recording chain.
+//! - [`plot`]: the thesis's Chapter 2 figures and model overlays (PNG, SVG).
+//! - [`fit`]: calibration of craft parameters by relative transfer functions.
+//! - [`comfort`]: ISO 2631-1 frequency weightings of acceleration spectra.
 //! - [`app`]: the commands behind the `cobble` binary.
 
 pub mod app;
