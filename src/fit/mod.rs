@@ -85,8 +85,6 @@ pub fn default_bounds(path: &str, v: f64) -> Result<(f64, f64), FitError> {
 pub struct RtfData {
     /// Bin frequencies used [Hz].
     pub bins: Vec<f64>,
-    /// Bin width [Hz].
-    pub df: f64,
     /// (reference, other) indices into the model channels.
     pub pairs: Vec<(usize, usize)>,
     /// Measured T per pair and bin (NaN where the bin is excluded).
@@ -147,7 +145,6 @@ impl RtfData {
         );
         Ok(RtfData {
             bins: idx.iter().map(|&k| s.freqs_hz[k]).collect(),
-            df: s.config.df_hz(),
             pairs: pairs.to_vec(),
             t,
             sigma,

@@ -33,28 +33,6 @@ pub fn estimator_card(trial: &str, s: &CrossSpectra) -> Vec<String> {
     ]
 }
 
-/// Unwraps a phase sequence [deg] so that consecutive values differ by less than 180°.
-pub fn unwrap_deg(p: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(p.len());
-    let mut offset = 0.0;
-    for (i, &v) in p.iter().enumerate() {
-        if i > 0 {
-            let prev = p[i - 1] + offset;
-            let mut d = v + offset - prev;
-            while d > 180.0 {
-                offset -= 360.0;
-                d -= 360.0;
-            }
-            while d < -180.0 {
-                offset += 360.0;
-                d += 360.0;
-            }
-        }
-        out.push(v + offset);
-    }
-    out
-}
-
 /// A "nice" upper axis limit at or above `v`.
 pub fn nice_max(v: f64) -> f64 {
     if !(v.is_finite() && v > 0.0) {
@@ -74,12 +52,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn unwrap_follows_the_progression() {
-        let p = [0.0, 90.0, 170.0, -170.0, -90.0, 0.0, 80.0];
-        assert_eq!(
-            unwrap_deg(&p),
-            vec![0.0, 90.0, 170.0, 190.0, 270.0, 360.0, 440.0]
-        );
+    fn nice_axis_limits() {
         assert_eq!(nice_max(3.3), 4.0);
         assert_eq!(nice_max(0.011), 0.012);
     }
