@@ -69,6 +69,17 @@ pub fn make_readable(file: &std::fs::File) {
     let _ = file;
 }
 
+/// Gives a temporary folder the usual permissions of an output folder (rwxr-xr-x).
+pub fn make_dir_readable(dir: &Path) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o755));
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -32,6 +32,7 @@ pub mod ingest;
 pub mod model;
 pub mod plot;
 pub mod prefilter;
+pub mod report;
 pub mod sea;
 pub mod spectral;
 pub mod synth;

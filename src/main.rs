@@ -68,6 +68,12 @@ enum Command {
     /// starts. Writes fitted.toml (usable by simulate), fit.json (values, standard errors, 95 %
     /// intervals, correlations, singular values, flags) and overlay figures.
     Fit(FitArgs),
+    /// A report over every trial of a manifest: statistics, comfort, figures, optional fits.
+    ///
+    /// Writes index.html (sortable summary table), one page per trial, summary.csv,
+    /// summary.parquet and report.json (versions, input SHA-256, settings). The folder is built
+    /// beside --out and renamed into place at the end. Exit 3 when some trials failed.
+    Report(ReportArgs),
     /// Resonances of the coupled linear system and the converged describing-function state.
     Modes {
         /// Craft file (cobble-craft/1 TOML).
@@ -202,6 +208,28 @@ struct SynthArgs {
     /// Output log: .csv, .parquet or .mcap.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct ReportArgs {
+    /// Trial manifest (trials.toml).
+    #[arg(value_name = "MANIFEST.toml")]
+    manifest: PathBuf,
+    /// Report folder (replaced as a whole; must be absent, empty or an earlier report).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Craft file for every trial (default: each entry's craft_file).
+    #[arg(long, value_name = "CRAFT.toml")]
+    craft: Option<PathBuf>,
+    /// Calibrate every trial that has a craft file (rtf objective, 2 starts).
+    #[arg(long)]
+    fit: bool,
+    /// Free parameters of --fit, comma-separated (default by seal type).
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',', requires = "fit")]
+    free: Option<Vec<String>>,
+    /// Trials processed in parallel (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
 }
 
 #[derive(Debug, Args)]
@@ -481,6 +509,39 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 files.len(),
                 a.out.display()
             );
+        }
+        Command::Report(a) => {
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            let o = app::report::run(&app::report::ReportOptions {
+                manifest: a.manifest,
+                out: a.out,
+                craft: a.craft,
+                fit: a.fit,
+                free: a.free,
+                jobs: a.jobs,
+                command,
+            })?;
+            eprintln!(
+                "report of {} trials in {}",
+                o.trials,
+                o.out.join("index.html").display()
+            );
+            if !o.failed.is_empty() {
+                for (name, why) in &o.failed {
+                    eprintln!("cobble: trial {name} failed: {why}");
+                }
+                eprintln!(
+                    "cobble: {} of {} trials failed: {}",
+                    o.failed.len(),
+                    o.trials,
+                    o.failed
+                        .iter()
+                        .map(|f| f.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+                return Ok(ExitCode::from(3));
+            }
         }
         Command::Synth(a) => {
             let msg = app::synth::run(&app::synth::SynthOptions {

@@ -7,6 +7,7 @@
 pub mod figures;
 pub mod fit;
 pub mod info;
+pub mod report;
 pub mod simulate;
 pub mod spectra;
 pub mod synth;

@@ -462,6 +462,18 @@ pub fn fit_rtf(
     })
 }
 
+/// The parameters a calibration frees when none are named: those MODEL.md §17.2 marks as
+/// identifiable from relative transfer functions. Bag craft: the bag compliance ∂V_c/∂p_c, β∞
+/// through ∂V_b/∂p_c, and the pitch inertia; panel craft: the pitch inertia and the stern gap
+/// (through N_R = z_m/σ at the trial's sea state).
+pub fn default_free(craft: &Craft) -> &'static [&'static str] {
+    if craft.seal_type == "bag" {
+        &["bag.dvc_dpc", "bag.dvb_dpc", "mass.pitch_inertia"]
+    } else {
+        &["mass.pitch_inertia", "seals.stern.mean_gap"]
+    }
+}
+
 /// `base` with every free parameter set to `p`.
 pub fn set_all(base: &Craft, free: &[FreeParam], p: &[f64]) -> Result<Craft, FitError> {
     let mut c = base.clone();

@@ -3,15 +3,15 @@
 
 /// What a figure plots.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Kind {
+pub enum Kind<'a> {
     /// The auto-spectrum of one channel.
-    Psd(&'static str),
+    Psd(&'a str),
     /// |S_xy| and the unwrapped phase of S_xy on twin axes.
-    Cross(&'static str, &'static str),
+    Cross(&'a str, &'a str),
     /// Coherence γ²_xy with the 95 % significance level.
-    Coherence(&'static str, &'static str),
+    Coherence(&'a str, &'a str),
     /// The auto-spectra of two channels and the phase of their cross-spectrum.
-    PsdPairPhase(&'static str, &'static str),
+    PsdPairPhase(&'a str, &'a str),
 }
 
 /// A statement of the thesis about a figure, checked on the computed spectra.
@@ -45,7 +45,7 @@ pub struct Entry {
     /// Manifest entry of the trial.
     pub trial: &'static str,
     /// What is plotted.
-    pub kind: Kind,
+    pub kind: Kind<'static>,
     /// Upper end of the frequency axis [Hz].
     pub x_max: f64,
     /// What the thesis says, in cobble's words.

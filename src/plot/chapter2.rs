@@ -53,7 +53,7 @@ impl TrialSpectra {
 }
 
 /// The channel pair a figure is about (for cross, coherence and phase claims).
-fn pair(kind: &Kind) -> Option<(&'static str, &'static str)> {
+fn pair<'a>(kind: &Kind<'a>) -> Option<(&'a str, &'a str)> {
     match *kind {
         Kind::Cross(x, y) | Kind::Coherence(x, y) | Kind::PsdPairPhase(x, y) => Some((x, y)),
         Kind::Psd(_) => None,
@@ -205,20 +205,34 @@ fn display(q: Quantity) -> (f64, &'static str) {
 
 /// The chart of a catalogue entry.
 pub fn chart(entry: &Entry, ts: &TrialSpectra) -> Result<Chart, String> {
+    kind_chart(
+        entry.kind,
+        format!("Fig. {}: {}", entry.thesis, entry.caption),
+        entry.id,
+        entry.x_max,
+        ts,
+    )
+}
+
+/// A Chapter 2-style chart of any trial: `kind` of its channels, titled `title`, labelled `id` on
+/// the estimator card, up to `x_max` Hz.
+pub fn kind_chart(
+    kind: Kind<'_>,
+    title: String,
+    id: &str,
+    x_max: f64,
+    ts: &TrialSpectra,
+) -> Result<Chart, String> {
     let s = &ts.spectra;
-    let n = s
-        .freqs_hz
-        .iter()
-        .filter(|&&f| f <= entry.x_max + 1e-9)
-        .count();
+    let n = s.freqs_hz.iter().filter(|&&f| f <= x_max + 1e-9).count();
     let f = s.freqs_hz[..n].to_vec();
     let nyq = s.config.fs_hz / 2.0;
     let mut c = Chart {
-        title: format!("Fig. {}: {}", entry.thesis, entry.caption),
+        title,
         x_desc: "Frequency of encounter [Hz]".into(),
         y_desc: String::new(),
         y2_desc: None,
-        x_range: (0.0, entry.x_max),
+        x_range: (0.0, x_max),
         y_range: (0.0, 1.0),
         y2_range: (0.0, 1.0),
         lines: vec![],
@@ -229,12 +243,12 @@ pub fn chart(entry: &Entry, ts: &TrialSpectra) -> Result<Chart, String> {
     };
     c.card[0] = format!(
         "{} (cobble {}), {}",
-        entry.id,
+        id,
         env!("CARGO_PKG_VERSION"),
         c.card[0]
     );
     let (lo, hi) = s.psd_interval_factors(0.95);
-    match entry.kind {
+    match kind {
         Kind::Psd(ch) => {
             let i = ts.idx(ch)?;
             let (scale, unit) = display(ts.trial.channels[i].quantity);

@@ -1,0 +1,429 @@
+//! `cobble report`: the whole pipeline over every trial of a manifest, in parallel, into one
+//! static report. A failing trial does not stop the batch; the report is written into a temporary
+//! folder beside the target and renamed into place at the end, so an interrupted run never leaves
+//! half a report where a good one was.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::craft::Craft;
+use crate::ingest::{Manifest, ManifestEntry, TrialRef};
+use crate::plot::catalogue::Kind;
+use crate::plot::chapter2::{kind_chart, TrialSpectra};
+use crate::report::analysis::{analyse, RESONANCE_BAND_HZ};
+use crate::report::{
+    html, page_name, summary, Figure, FitSummary, InputFile, Provenance, Report, Settings,
+    TrialRecord,
+};
+use crate::spectral::{estimate, Pairs, WelchConfig};
+
+use super::fit::FitOptions;
+use super::Error;
+
+/// What `cobble report` is asked to do.
+#[derive(Debug, Clone)]
+pub struct ReportOptions {
+    /// The trial manifest.
+    pub manifest: PathBuf,
+    /// The report folder (replaced as a whole at the end).
+    pub out: PathBuf,
+    /// A craft file for every trial (default: each entry's `craft_file`).
+    pub craft: Option<PathBuf>,
+    /// Calibrate each trial that has a craft file.
+    pub fit: bool,
+    /// Free parameters of the calibration (default by seal type, [`crate::fit::default_free`]).
+    pub free: Option<Vec<String>>,
+    /// Parallel jobs (0: one per core).
+    pub jobs: usize,
+    /// The command line, for the provenance.
+    pub command: String,
+}
+
+/// How a report run went.
+#[derive(Debug)]
+pub struct ReportOutcome {
+    /// Trials in the manifest.
+    pub trials: usize,
+    /// Failed trials with the reason.
+    pub failed: Vec<(String, String)>,
+    /// The report folder.
+    pub out: PathBuf,
+}
+
+/// The fit band of report calibrations [Hz].
+const FIT_BAND_HZ: (f64, f64) = (0.5, 12.0);
+/// Upper end of the report figures' frequency axis [Hz].
+const FIGURE_FMAX_HZ: f64 = 12.0;
+
+/// Runs the report.
+pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
+    let manifest = Manifest::load(&opts.manifest)?;
+    if manifest.trials.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: the manifest lists no trials",
+            opts.manifest.display()
+        )));
+    }
+    check_target(&opts.out)?;
+    let write_err = |p: &Path, e: std::io::Error| crate::atomic::WriteError {
+        path: p.to_path_buf(),
+        detail: e.to_string(),
+    };
+    let manifest_file = InputFile::of(&opts.manifest).map_err(|e| write_err(&opts.manifest, e))?;
+    let parent = match opts.out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| write_err(&parent, e))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(".cobble-report-")
+        .tempdir_in(&parent)
+        .map_err(|e| write_err(&parent, e))?;
+    let jobs = if opts.jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        opts.jobs
+    };
+    let settings = Settings {
+        command: opts.command.clone(),
+        jobs,
+        fit: opts.fit,
+        free: opts.free.clone(),
+        craft: opts.craft.as_ref().map(|c| c.display().to_string()),
+        nperseg: WelchConfig::new(100.0).nperseg,
+        resonance_band_hz: RESONANCE_BAND_HZ,
+        fit_band_hz: FIT_BAND_HZ,
+    };
+    let pages = unique_pages(&manifest.trials);
+    let n = manifest.trials.len();
+    let progress = Progress::new(n);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| Error::Internal(e.to_string()))?;
+    let trials: Vec<TrialRecord> = pool.install(|| {
+        manifest
+            .trials
+            .par_iter()
+            .zip(pages.par_iter())
+            .map(|(entry, page)| {
+                let r = process(&manifest, entry, page, tmp.path(), opts);
+                progress.done(&r);
+                r
+            })
+            .collect()
+    });
+    progress.finish();
+    let report = Report {
+        provenance: Provenance::new(manifest_file, settings),
+        trials,
+    };
+    write_report(&report, tmp.path())?;
+    crate::atomic::make_dir_readable(tmp.path());
+    let dir = tmp.keep();
+    replace_dir(&dir, &opts.out)?;
+    Ok(ReportOutcome {
+        trials: n,
+        failed: report
+            .trials
+            .iter()
+            .filter_map(|t| t.error.clone().map(|e| (t.name.clone(), e)))
+            .collect(),
+        out: opts.out.clone(),
+    })
+}
+
+/// Refuses to replace a folder that is not a previous cobble report (it would be deleted).
+fn check_target(out: &Path) -> Result<(), Error> {
+    if !out.exists() {
+        return Ok(());
+    }
+    let empty = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_none());
+    if out.is_dir() && (empty || out.join("report.json").is_file()) {
+        return Ok(());
+    }
+    Err(Error::Usage(format!(
+        "{}: exists and is not a cobble report (no report.json); choose another --out",
+        out.display()
+    )))
+}
+
+/// Renames the finished report `dir` to `out`, moving a previous report aside first and deleting
+/// it only once the new one is in place.
+fn replace_dir(dir: &Path, out: &Path) -> Result<(), Error> {
+    let err = |e: std::io::Error| crate::atomic::WriteError {
+        path: out.to_path_buf(),
+        detail: e.to_string(),
+    };
+    if out.exists() {
+        let old = dir.with_extension("old");
+        std::fs::rename(out, &old).map_err(err)?;
+        std::fs::rename(dir, out).map_err(err)?;
+        std::fs::remove_dir_all(&old).map_err(err)?;
+    } else {
+        std::fs::rename(dir, out).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Folder names for the trial pages, unique even when two names sanitise alike.
+fn unique_pages(entries: &[ManifestEntry]) -> Vec<String> {
+    let mut seen = std::collections::HashSet::new();
+    entries
+        .iter()
+        .map(|e| {
+            let base = page_name(&e.name);
+            let mut p = base.clone();
+            let mut k = 2;
+            while !seen.insert(p.clone()) {
+                p = format!("{base}-{k}");
+                k += 1;
+            }
+            p
+        })
+        .collect()
+}
+
+fn write_report(report: &Report, dir: &Path) -> Result<(), Error> {
+    let cols = summary::columns(&report.trials);
+    let write_text = |name: &str, text: &str| {
+        crate::atomic::write_atomic(&dir.join(name), |w| {
+            std::io::Write::write_all(w, text.as_bytes())
+        })
+    };
+    for t in &report.trials {
+        let page = html::trial_page(t, &report.provenance);
+        write_text(&format!("{}/index.html", t.page), &page)?;
+    }
+    write_text("index.html", &html::index(report, &cols))?;
+    crate::atomic::write_atomic(&dir.join("summary.csv"), |w| summary::write_csv(&cols, w))?;
+    crate::atomic::write_atomic(&dir.join("summary.parquet"), |w| {
+        summary::write_parquet(&cols, w)
+    })?;
+    let json = serde_json::to_string_pretty(report).map_err(|e| Error::Internal(e.to_string()))?;
+    write_text("report.json", &json)?;
+    Ok(())
+}
+
+/// One trial through the pipeline; never fails: a failure is recorded in the trial's row.
+fn process(
+    manifest: &Manifest,
+    entry: &ManifestEntry,
+    page: &str,
+    root: &Path,
+    opts: &ReportOptions,
+) -> TrialRecord {
+    let t0 = Instant::now();
+    let mut rec = TrialRecord {
+        name: entry.name.clone(),
+        page: page.to_string(),
+        log: None,
+        craft_file: None,
+        metadata: None,
+        fs_hz: None,
+        duration_s: None,
+        n_samples: None,
+        welch: None,
+        analysis: None,
+        figures: Vec::new(),
+        fit: None,
+        fit_note: None,
+        overlays: Vec::new(),
+        error: None,
+        elapsed_s: 0.0,
+    };
+    if let Err(e) = fill(manifest, entry, &root.join(page), opts, &mut rec) {
+        rec.error = Some(e.to_string());
+    }
+    rec.elapsed_s = t0.elapsed().as_secs_f64();
+    rec
+}
+
+fn fill(
+    manifest: &Manifest,
+    entry: &ManifestEntry,
+    dir: &Path,
+    opts: &ReportOptions,
+    rec: &mut TrialRecord,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::atomic::WriteError {
+        path: dir.to_path_buf(),
+        detail: e.to_string(),
+    })?;
+    let trial = manifest.load_trial(&entry.name, None)?;
+    let log = manifest.log_path(entry);
+    rec.log = InputFile::of(&log).ok();
+    rec.metadata = Some(trial.metadata.clone());
+    rec.fs_hz = Some(trial.fs_hz);
+    rec.duration_s = Some(trial.duration_s());
+    rec.n_samples = Some(trial.n_samples());
+    let cfg = WelchConfig::new(trial.fs_hz);
+    let spectra = estimate(&trial, &cfg, &Pairs::All)?;
+    rec.welch = Some(cfg);
+    rec.analysis = Some(analyse(&trial, &spectra)?);
+    let ts = TrialSpectra { trial, spectra };
+    rec.figures = figures(&ts, &entry.name, dir)?;
+    let craft = opts
+        .craft
+        .clone()
+        .or_else(|| entry.craft_file.as_ref().map(|c| manifest.dir().join(c)));
+    if let Some(c) = &craft {
+        rec.craft_file = InputFile::of(c).ok();
+    }
+    if !opts.fit {
+        return Ok(());
+    }
+    let Some(craft) = craft else {
+        rec.fit_note = Some(
+            "not calibrated: the manifest entry names no craft_file and no --craft was given"
+                .into(),
+        );
+        return Ok(());
+    };
+    let free = match &opts.free {
+        Some(f) => f.clone(),
+        None => {
+            let c = Craft::load(&craft)?;
+            crate::fit::default_free(&c)
+                .iter()
+                .map(|s| s.to_string())
+                .collect()
+        }
+    };
+    let fit_opts = FitOptions {
+        trial: TrialRef::Entry {
+            manifest: manifest.path.clone(),
+            name: entry.name.clone(),
+        },
+        craft,
+        free,
+        bounds: Vec::new(),
+        band: FIT_BAND_HZ,
+        pairs: None,
+        starts: 2,
+        out: dir.to_path_buf(),
+    };
+    let (r, files) = super::fit::run(&fit_opts).map_err(|e| match e {
+        Error::Fit(f) => Error::Usage(format!("calibration: {f}")),
+        other => other,
+    })?;
+    rec.fit = Some(FitSummary {
+        objective: "rtf".into(),
+        band_hz: FIT_BAND_HZ,
+        parameters: r.parameters.clone(),
+        correlation: r.correlation.clone(),
+        chi2_per_dof: r.chi2_per_dof,
+        starts: (r.starts, r.starts_at_best),
+    });
+    // only the SVGs go on the page; the PNGs stay beside them for reading offline
+    for f in files {
+        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if let Some(ch) = name
+            .strip_prefix("overlay_")
+            .and_then(|n| n.strip_suffix(".svg"))
+        {
+            rec.overlays.push(Figure {
+                file: name.to_string(),
+                caption: format!(
+                    "{ch}: measured (95 % interval) and the model before and after the fit"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The Chapter 2-style figures of one trial (SVG): every channel's auto-spectrum, and the
+/// cross-spectrum and coherence of the aft pressure with the fore and the bag pressures.
+fn figures(ts: &TrialSpectra, name: &str, dir: &Path) -> Result<Vec<Figure>, Error> {
+    let mut kinds: Vec<(Kind<'_>, String, String)> = ts
+        .trial
+        .channels
+        .iter()
+        .map(|c| {
+            (
+                Kind::Psd(c.name.as_str()),
+                format!("psd_{}", c.name),
+                format!("Auto-spectrum of {}", c.name),
+            )
+        })
+        .collect();
+    for other in ["p_fwd", "p_bag"] {
+        if ts.trial.channel(other).is_some() && ts.trial.channel("p_aft").is_some() {
+            kinds.push((
+                Kind::Cross("p_aft", other),
+                format!("cross_p_aft_{other}"),
+                format!("Cross-spectrum of p_aft and {other}: magnitude and phase"),
+            ));
+            kinds.push((
+                Kind::Coherence("p_aft", other),
+                format!("coherence_p_aft_{other}"),
+                format!("Coherence of p_aft and {other}"),
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    for (kind, id, caption) in kinds {
+        let chart = kind_chart(kind, format!("{caption} ({name})"), &id, FIGURE_FMAX_HZ, ts)
+            .map_err(Error::Usage)?;
+        let file = format!("{}.svg", page_name(&id));
+        crate::plot::render(&chart, &dir.join(&file))?;
+        out.push(Figure { file, caption });
+    }
+    Ok(out)
+}
+
+/// A progress bar on a terminal, plain lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    done: AtomicUsize,
+    total: usize,
+}
+
+impl Progress {
+    fn new(total: usize) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} trials, {elapsed} elapsed, ETA {eta} {msg}",
+            ) {
+                b.set_style(style);
+            }
+            b
+        });
+        Progress {
+            bar,
+            done: AtomicUsize::new(0),
+            total,
+        }
+    }
+
+    fn done(&self, r: &TrialRecord) {
+        let k = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        match &self.bar {
+            Some(b) => {
+                b.set_message(r.name.clone());
+                b.inc(1);
+            }
+            None => eprintln!(
+                "[{k}/{}] {}: {} ({:.1} s)",
+                self.total,
+                r.name,
+                r.error
+                    .as_deref()
+                    .map_or("ok".to_string(), |e| format!("FAILED: {e}")),
+                r.elapsed_s
+            ),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,309 @@
+//! What a report says about one trial, computed from the trial and its spectra: channel
+//! statistics, spectral peaks with their coherence, the resonances, the fore/aft phase at the
+//! acoustic peak and the ISO 2631-1 comfort figures of each accelerometer.
+
+use num_complex::Complex64;
+
+use crate::comfort::{comfort_reaction, msdv, WF, WK};
+use crate::spectral::stats::{moments, peaks};
+use crate::spectral::{estimate, CrossSpectra, Pairs, SpectralError, WelchConfig};
+use crate::trial::Trial;
+use crate::units::{Quantity, PA_PER_MMWC};
+
+/// The band searched for resonances [Hz] (the cobblestone band and a margin).
+pub const RESONANCE_BAND_HZ: (f64, f64) = (0.5, 12.0);
+
+/// Where the heave/uniform-pressure resonance is looked for [Hz] (1.4–3 Hz on the reference crafts;
+/// above 4 Hz the in-phase part belongs to the even acoustic modes near 10 Hz).
+pub const HEAVE_BAND_HZ: (f64, f64) = (0.5, 4.0);
+/// Where the first acoustic (fore/aft antiphase) resonance is looked for [Hz] (c/2L ≈ 6 Hz, lowered
+/// to ≈ 5 Hz by a bag seal).
+pub const ACOUSTIC_BAND_HZ: (f64, f64) = (3.0, 9.0);
+
+/// A spectral peak of one channel and the coherence with the reference channel there.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PeakAt {
+    /// Frequency [Hz].
+    pub freq_hz: f64,
+    /// Auto-spectral value at the peak bin [SI unit²/Hz].
+    pub psd: f64,
+    /// γ² with the reference channel at the peak bin (none for the reference itself).
+    pub coherence: Option<f64>,
+}
+
+/// One channel's row of the channel table.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ChannelStats {
+    /// Channel name.
+    pub name: String,
+    /// SI unit the statistics are in.
+    pub unit: String,
+    /// Unit the log used.
+    pub source_unit: String,
+    /// Sensor position from the cushion centre, positive forward [m].
+    pub x_m: Option<f64>,
+    /// Mean [SI].
+    pub mean: f64,
+    /// Standard deviation [SI].
+    pub std: f64,
+    /// RMS about zero [SI].
+    pub rms: f64,
+    /// The std in the unit of the log (mmWc for pressures logged so, g, …).
+    pub std_source_unit: f64,
+    /// The strongest peaks in the resonance band (at most 3), strongest first.
+    pub peaks: Vec<PeakAt>,
+}
+
+/// ISO 2631-1 figures of one vertical accelerometer.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Comfort {
+    /// Channel.
+    pub channel: String,
+    /// Where it sits: `bow`, `cg` or `stern`, when that can be told.
+    pub station: Option<String>,
+    /// Unweighted rms of the fluctuation (std) [m/s²].
+    pub a_rms: f64,
+    /// Wk-weighted rms [m/s²].
+    pub a_wk: f64,
+    /// The comfort-reaction band of `a_wk` (ISO 2631-1 Annex C).
+    pub reaction: String,
+    /// Wf-weighted rms [m/s²].
+    pub a_wf: f64,
+    /// Motion sickness dose value over the trial, a_wf·√T [m/s^1.5].
+    pub msdv: f64,
+}
+
+/// Everything the report computes from one trial's samples.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Analysis {
+    /// Reference channel of coherences and phases (`p_aft` when present).
+    pub reference: Option<String>,
+    /// Channel table.
+    pub channels: Vec<ChannelStats>,
+    /// The first two resonances [Hz]: with p_aft and p_fwd, the peaks of the in-phase and of the
+    /// antiphase part of their co-spectrum Re S(p_aft, p_fwd) (heave/uniform pressure, first
+    /// acoustic mode); otherwise the two lowest prominent peaks of the reference's auto-spectrum.
+    pub resonances_hz: Vec<f64>,
+    /// Phase of S(p_aft, p_fwd) over ±0.25 Hz around the second resonance [deg, (−180, 180]].
+    pub fore_aft_phase_deg: Option<f64>,
+    /// Comfort figures per vertical accelerometer.
+    pub comfort: Vec<Comfort>,
+    /// The segment length of the comfort spectra (longer than the figures' for Wf's 0.1 Hz).
+    pub comfort_nperseg: usize,
+}
+
+/// The reference channel: `p_aft`, else `p_fwd`, else the first pressure, else the first channel.
+pub fn reference_channel(trial: &Trial) -> Option<usize> {
+    trial
+        .channel_index("p_aft")
+        .or_else(|| trial.channel_index("p_fwd"))
+        .or_else(|| {
+            trial
+                .channels
+                .iter()
+                .position(|c| c.quantity == Quantity::Pressure)
+        })
+        .or(if trial.channels.is_empty() {
+            None
+        } else {
+            Some(0)
+        })
+}
+
+/// Bow, CG and stern accelerometers: by name (`acc_bow`, `acc_cg`, `acc_stern`), else by position
+/// among the acceleration channels (most forward, nearest the centre, most aft).
+pub fn stations(trial: &Trial) -> Vec<(&'static str, usize)> {
+    let acc: Vec<usize> = (0..trial.channels.len())
+        .filter(|&i| trial.channels[i].quantity == Quantity::Acceleration)
+        .collect();
+    let by_name = |n: &str| trial.channel_index(n).filter(|i| acc.contains(i));
+    let x = |i: usize| trial.channels[i].x_m;
+    let with_x: Vec<usize> = acc.iter().copied().filter(|&i| x(i).is_some()).collect();
+    let pick = |key: fn(f64) -> f64| {
+        with_x
+            .iter()
+            .copied()
+            .min_by(|&a, &b| key(x(a).unwrap()).total_cmp(&key(x(b).unwrap())))
+    };
+    let mut out = Vec::new();
+    let bow = by_name("acc_bow").or_else(|| pick(|v| -v));
+    let cg = by_name("acc_cg").or_else(|| pick(f64::abs));
+    let stern = by_name("acc_stern").or_else(|| pick(|v| v));
+    for (name, i) in [("bow", bow), ("cg", cg), ("stern", stern)] {
+        if let Some(i) = i {
+            if !out.iter().any(|&(_, j)| j == i) {
+                out.push((name, i));
+            }
+        }
+    }
+    out
+}
+
+fn band_indices(f: &[f64], lo: f64, hi: f64) -> std::ops::Range<usize> {
+    let a = f.iter().position(|&v| v >= lo).unwrap_or(f.len());
+    let b = f.iter().rposition(|&v| v <= hi).map_or(a, |k| k + 1);
+    a..b.max(a)
+}
+
+/// The frequency of the largest positive value of `v` on `range`, refined by a parabola through
+/// its neighbours; none when `v` is nowhere positive there.
+fn argmax_refined(f: &[f64], v: &[f64], range: std::ops::Range<usize>) -> Option<f64> {
+    let k = range
+        .clone()
+        .max_by(|&a, &b| v[a].total_cmp(&v[b]))
+        .filter(|&k| v[k] > 0.0)?;
+    if k == 0 || k + 1 >= v.len() {
+        return Some(f[k]);
+    }
+    let (a, b, c) = (v[k - 1], v[k], v[k + 1]);
+    let d = a - 2.0 * b + c;
+    let shift = if d < 0.0 { 0.5 * (a - c) / d } else { 0.0 };
+    Some(f[k] + shift.clamp(-0.5, 0.5) * (f[k + 1] - f[k]))
+}
+
+/// Analyses `trial` with its spectra `s` (every pair, or at least the auto-spectra and the pairs
+/// with the reference).
+pub fn analyse(trial: &Trial, s: &CrossSpectra) -> Result<Analysis, SpectralError> {
+    let reference = reference_channel(trial);
+    let f = &s.freqs_hz;
+    let band = band_indices(f, RESONANCE_BAND_HZ.0, RESONANCE_BAND_HZ.1);
+    let mut channels = Vec::new();
+    for (i, c) in trial.channels.iter().enumerate() {
+        let m = moments(&c.samples);
+        let p = s.auto(i);
+        let coh = reference
+            .filter(|&r| r != i)
+            .and_then(|r| s.coherence(r, i));
+        let pk = peaks(&f[band.clone()], &p[band.clone()], 0.05, 3)
+            .into_iter()
+            .map(|q| {
+                let k = band.start
+                    + f[band.clone()]
+                        .iter()
+                        .position(|&v| (v - q.freq_hz).abs() <= 0.5 * s.config.df_hz())
+                        .unwrap_or(0);
+                PeakAt {
+                    freq_hz: q.freq_hz,
+                    psd: q.value,
+                    coherence: coh.as_ref().map(|g| g[k]),
+                }
+            })
+            .collect();
+        channels.push(ChannelStats {
+            name: c.name.clone(),
+            unit: c.unit().to_string(),
+            source_unit: c.source_unit.symbol().to_string(),
+            x_m: c.x_m,
+            mean: m.mean,
+            std: m.std,
+            rms: m.rms,
+            std_source_unit: m.std / c.source_unit.to_si_factor(),
+            peaks: pk,
+        });
+    }
+    let (aft, fwd) = (trial.channel_index("p_aft"), trial.channel_index("p_fwd"));
+    let co = match (aft, fwd) {
+        (Some(a), Some(b)) => s
+            .cross(a, b)
+            .map(|c| c.iter().map(|z| z.re).collect::<Vec<f64>>()),
+        _ => None,
+    };
+    let resonances_hz: Vec<f64> = match (&co, reference) {
+        // The uniform-pressure (heave) resonance moves both cushion ends in phase, the first
+        // acoustic mode in antiphase: the largest in-phase and antiphase parts of the fore/aft
+        // co-spectrum single them out even where the sea spectrum puts other bumps on the
+        // auto-spectra.
+        (Some(co), _) => {
+            let neg: Vec<f64> = co.iter().map(|v| -v).collect();
+            let heave = band_indices(f, HEAVE_BAND_HZ.0, HEAVE_BAND_HZ.1);
+            let acoustic = band_indices(f, ACOUSTIC_BAND_HZ.0, ACOUSTIC_BAND_HZ.1);
+            [(co.as_slice(), heave), (neg.as_slice(), acoustic)]
+                .into_iter()
+                .filter_map(|(v, r)| argmax_refined(f, v, r))
+                .collect()
+        }
+        (None, Some(r)) => {
+            let p = s.auto(r);
+            let mut v: Vec<f64> = peaks(&f[band.clone()], &p[band.clone()], 0.05, 6)
+                .iter()
+                .map(|q| q.freq_hz)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v.truncate(2);
+            v
+        }
+        (None, None) => Vec::new(),
+    };
+    let fore_aft_phase_deg = match (aft, fwd, resonances_hz.get(1)) {
+        (Some(a), Some(b), Some(&fr)) => s.cross(a, b).map(|c| {
+            let sum: Complex64 = band_indices(f, fr - 0.25, fr + 0.25).map(|k| c[k]).sum();
+            sum.arg().to_degrees()
+        }),
+        _ => None,
+    };
+    let (comfort, comfort_nperseg) = comfort(trial)?;
+    Ok(Analysis {
+        reference: reference.map(|r| trial.channels[r].name.clone()),
+        channels,
+        resonances_hz,
+        fore_aft_phase_deg,
+        comfort,
+        comfort_nperseg,
+    })
+}
+
+/// ISO 2631-1 figures of the vertical accelerometers, from auto-spectra with segments of up to
+/// 8192 samples (82 s at 100 Hz: Wf weights 0.08–0.63 Hz, which 512-sample segments resolve in
+/// three bins only).
+fn comfort(trial: &Trial) -> Result<(Vec<Comfort>, usize), SpectralError> {
+    let st = stations(trial);
+    let acc: Vec<usize> = (0..trial.channels.len())
+        .filter(|&i| trial.channels[i].quantity == Quantity::Acceleration)
+        .collect();
+    if acc.is_empty() {
+        return Ok((Vec::new(), 0));
+    }
+    let n = trial.n_samples();
+    let mut nperseg = 8192;
+    while nperseg > 256 && nperseg > n / 2 {
+        nperseg /= 2;
+    }
+    let mut cfg = WelchConfig::new(trial.fs_hz);
+    cfg.nperseg = nperseg.min(n.max(1));
+    let sub = trial
+        .select(
+            &acc.iter()
+                .map(|&i| trial.channels[i].name.clone())
+                .collect::<Vec<_>>(),
+        )
+        .expect("names from the trial");
+    let s = estimate(&sub, &cfg, &Pairs::AutoOnly)?;
+    let t = trial.duration_s();
+    let out = acc
+        .iter()
+        .enumerate()
+        .map(|(j, &i)| {
+            let p = s.auto(j);
+            let a_wk = WK.weighted_rms(&s.freqs_hz, &p);
+            let a_wf = WF.weighted_rms(&s.freqs_hz, &p);
+            Comfort {
+                channel: trial.channels[i].name.clone(),
+                station: st
+                    .iter()
+                    .find(|&&(_, k)| k == i)
+                    .map(|&(n, _)| n.to_string()),
+                a_rms: moments(&trial.channels[i].samples).std,
+                a_wk,
+                reaction: comfort_reaction(a_wk).to_string(),
+                a_wf,
+                msdv: msdv(a_wf, t),
+            }
+        })
+        .collect();
+    Ok((out, cfg.nperseg))
+}
+
+/// p0 in mmWc for display.
+pub fn mmwc(pa: f64) -> f64 {
+    pa / PA_PER_MMWC
+}

@@ -1,0 +1,497 @@
+//! The report's static HTML: `index.html` (the summary table, sortable by a few lines of plain
+//! JavaScript) and one page per trial. Self-contained: inline CSS, figures as SVG files beside the
+//! page, no network.
+
+use std::fmt::Write as _;
+
+use super::summary::{Column, Values};
+use super::{Provenance, Report, TrialRecord};
+
+const STYLE: &str = "body{font-family:'DejaVu Sans',Verdana,sans-serif;margin:1.5em 2em;color:#222;max-width:110em}
+h1{font-size:1.5em;margin-bottom:.2em}h2{font-size:1.15em;margin-top:1.6em;border-bottom:1px solid #ccc}
+table{border-collapse:collapse;font-size:.86em;margin:.5em 0}
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right;white-space:nowrap}
+th{background:#eef2f7;cursor:default}td.t,th.t{text-align:left}
+table.sortable th{cursor:pointer}table.sortable th:hover{background:#dde6f0}
+th[data-dir=asc]::after{content:' \\25B2'}th[data-dir=desc]::after{content:' \\25BC'}
+tr.failed td{background:#fdecea}td.failed{color:#b00020;font-weight:bold}
+.card{font-size:.82em;color:#555;background:#f7f7f7;padding:.6em 1em;border-left:3px solid #99a}
+figure{display:inline-block;margin:.5em 1em .5em 0;vertical-align:top}
+figure img{width:560px;border:1px solid #ddd}figcaption{font-size:.82em;max-width:560px}
+.wide{overflow-x:auto}.flag{color:#b00020}.note{color:#555}";
+
+const SORT_JS: &str = "for (const table of document.querySelectorAll('table.sortable')) {
+  const heads = table.tHead.rows[0].cells;
+  for (let i = 0; i < heads.length; i++) {
+    heads[i].addEventListener('click', () => {
+      const asc = heads[i].dataset.dir !== 'asc';
+      for (const h of heads) delete h.dataset.dir;
+      heads[i].dataset.dir = asc ? 'asc' : 'desc';
+      const key = (row) => {
+        const c = row.cells[i];
+        if (c.dataset.v === undefined) return c.textContent.trim().toLowerCase();
+        return c.dataset.v === '' ? null : Number(c.dataset.v);
+      };
+      const body = table.tBodies[0];
+      const rows = Array.from(body.rows);
+      rows.sort((a, b) => {
+        const x = key(a), y = key(b);
+        if (x === null || y === null) return (x === null) - (y === null);
+        const d = typeof x === 'number' ? x - y : x.localeCompare(y);
+        return asc ? d : -d;
+      });
+      for (const r of rows) body.appendChild(r);
+    });
+  }
+}";
+
+/// Escapes text for HTML element content and attribute values.
+pub fn esc(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&#39;"),
+            _ => o.push(c),
+        }
+    }
+    o
+}
+
+/// A number for people: four significant digits, exponent form outside 1e-3..1e6.
+pub fn num(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        return format!("{v:.3e}");
+    }
+    let digits = if a == 0.0 {
+        0
+    } else {
+        (3 - a.log10().floor() as i32).clamp(0, 6) as usize
+    };
+    format!("{v:.digits$}")
+}
+
+fn head(title: &str) -> String {
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
+<title>{}</title><style>{STYLE}</style></head><body>\n",
+        esc(title)
+    )
+}
+
+fn provenance_card(p: &Provenance, extra: &[(String, String)]) -> String {
+    let mut s = String::from("<h2>Provenance</h2><div class=\"card\">");
+    let _ = write!(
+        s,
+        "cobble {} · commit {} · manifest <code>{}</code> SHA-256 <code>{}</code><br>command: <code>{}</code><br>\
+settings: Welch nperseg {} (Hann, 50 % overlap, constant detrend, density), resonances searched {}–{} Hz, \
+jobs {}, fit {}{}",
+        esc(&p.cobble_version),
+        esc(p.git_commit.as_deref().unwrap_or("unknown")),
+        esc(&p.manifest.path),
+        p.manifest.sha256,
+        esc(&p.settings.command),
+        p.settings.nperseg,
+        p.settings.resonance_band_hz.0,
+        p.settings.resonance_band_hz.1,
+        p.settings.jobs,
+        if p.settings.fit {
+            format!(
+                "on ({}–{} Hz)",
+                p.settings.fit_band_hz.0, p.settings.fit_band_hz.1
+            )
+        } else {
+            "off".into()
+        },
+        p.settings
+            .craft
+            .as_ref()
+            .map(|c| format!(", craft <code>{}</code>", esc(c)))
+            .unwrap_or_default()
+    );
+    for (k, v) in extra {
+        let _ = write!(s, "<br>{}: <code>{}</code>", esc(k), esc(v));
+    }
+    s.push_str("</div>\n");
+    s
+}
+
+/// `index.html`: the summary table of every trial and the list of failures.
+pub fn index(report: &Report, cols: &[Column]) -> String {
+    let n = report.trials.len();
+    let failed: Vec<&TrialRecord> = report.trials.iter().filter(|t| t.error.is_some()).collect();
+    let mut s = head("cobble report");
+    let _ = writeln!(
+        s,
+        "<h1>cobble report</h1><p>{n} trials, {} analysed, {} failed. Click a column heading to sort. \
+Accelerations are the std of the vertical fluctuation; Wk is the ISO 2631-1 comfort weighting; \
+f1 and f2 are the heave/uniform-pressure and the first acoustic resonance, the peaks of the in-phase and \
+the antiphase part of the fore/aft pressure co-spectrum; the phase is that of S(p_aft, p_fwd) over ±0.25 Hz around f2.</p>",
+        n - failed.len(),
+        failed.len()
+    );
+    s.push_str("<div class=\"wide\"><table class=\"sortable\" id=\"summary\"><thead><tr>");
+    let shown: Vec<&Column> = cols
+        .iter()
+        .filter(|c| !c.name.ends_with(":lo95") && !c.name.ends_with(":hi95"))
+        .collect();
+    for c in &shown {
+        let class = if matches!(c.values, Values::Text(_)) {
+            " class=\"t\""
+        } else {
+            ""
+        };
+        let _ = write!(s, "<th{class}>{}</th>", esc(&c.heading));
+    }
+    s.push_str("</tr></thead>\n<tbody>\n");
+    let find = |name: &str| cols.iter().find(|c| c.name == name);
+    for (i, t) in report.trials.iter().enumerate() {
+        let _ = write!(
+            s,
+            "<tr{}>",
+            if t.error.is_some() {
+                " class=\"failed\""
+            } else {
+                ""
+            }
+        );
+        for c in &shown {
+            match &c.values {
+                Values::Text(v) => {
+                    let text = v[i].as_deref().unwrap_or("");
+                    if c.name == "trial" {
+                        let _ = write!(
+                            s,
+                            "<td class=\"t\"><a href=\"{}/index.html\">{}</a></td>",
+                            esc(&t.page),
+                            esc(text)
+                        );
+                    } else if c.name == "status" && t.error.is_some() {
+                        let _ = write!(s, "<td class=\"t failed\">{}</td>", esc(text));
+                    } else {
+                        let _ = write!(s, "<td class=\"t\">{}</td>", esc(text));
+                    }
+                }
+                Values::Number(v) => {
+                    let raw = v[i].map(|x| x.to_string()).unwrap_or_default();
+                    let mut shown = v[i].map(num).unwrap_or_default();
+                    if let (Some(lo), Some(hi)) = (
+                        find(&format!("{}:lo95", c.name)),
+                        find(&format!("{}:hi95", c.name)),
+                    ) {
+                        if let (Values::Number(lo), Values::Number(hi)) = (&lo.values, &hi.values) {
+                            if let (Some(a), Some(b)) = (lo[i], hi[i]) {
+                                shown = format!("{shown} [{}, {}]", num(a), num(b));
+                            }
+                        }
+                    }
+                    let _ = write!(s, "<td data-v=\"{raw}\">{shown}</td>");
+                }
+            }
+        }
+        s.push_str("</tr>\n");
+    }
+    s.push_str("</tbody></table></div>\n");
+    if !failed.is_empty() {
+        s.push_str("<h2>Failed trials</h2><ul>");
+        for t in &failed {
+            let _ = write!(
+                s,
+                "<li><b>{}</b>: {}</li>",
+                esc(&t.name),
+                esc(t.error.as_deref().unwrap_or(""))
+            );
+        }
+        s.push_str("</ul>\n");
+    }
+    s.push_str("<p>Machine-readable: <a href=\"summary.csv\">summary.csv</a>, <a href=\"summary.parquet\">summary.parquet</a>, <a href=\"report.json\">report.json</a>.</p>\n");
+    s.push_str(&provenance_card(&report.provenance, &[]));
+    let _ = write!(s, "<script>\n{SORT_JS}\n</script>\n</body></html>\n");
+    s
+}
+
+fn row(cells: &[String]) -> String {
+    let mut s = String::from("<tr>");
+    for (i, c) in cells.iter().enumerate() {
+        let _ = write!(
+            s,
+            "<td{}>{c}</td>",
+            if i == 0 { " class=\"t\"" } else { "" }
+        );
+    }
+    s.push_str("</tr>");
+    s
+}
+
+fn table(heads: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = String::from("<table>");
+    if heads.iter().any(|h| !h.is_empty()) {
+        s.push_str("<thead><tr>");
+        for (i, h) in heads.iter().enumerate() {
+            let _ = write!(
+                s,
+                "<th{}>{}</th>",
+                if i == 0 { " class=\"t\"" } else { "" },
+                esc(h)
+            );
+        }
+        s.push_str("</tr></thead>");
+    }
+    s.push_str("<tbody>");
+    for r in rows {
+        s.push_str(&row(r));
+    }
+    s.push_str("</tbody></table>\n");
+    s
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(num).unwrap_or_else(|| "–".into())
+}
+
+/// The page of one trial (written to `<page>/index.html`).
+pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
+    let mut s = head(&format!("{} · cobble report", t.name));
+    let _ = writeln!(
+        s,
+        "<p><a href=\"../index.html\">← all trials</a></p><h1>{}</h1>",
+        esc(&t.name)
+    );
+    if let Some(e) = &t.error {
+        let _ = writeln!(
+            s,
+            "<p class=\"flag\"><b>This trial failed:</b> {}</p>",
+            esc(e)
+        );
+    }
+    if let Some(m) = &t.metadata {
+        s.push_str("<h2>Trial</h2>");
+        let mut rows = vec![
+            vec!["craft".into(), esc(m.craft.as_deref().unwrap_or("–"))],
+            vec![
+                "seal".into(),
+                m.seal_type
+                    .map_or("–".into(), |x| format!("{x:?}").to_lowercase()),
+            ],
+            vec!["speed [kn]".into(), opt(m.speed_kn)],
+            vec!["heading [deg] (0 = head seas)".into(), opt(m.heading_deg)],
+            vec!["Hs, estimated [m]".into(), opt(m.hs_m)],
+            vec!["p0 [mmWc]".into(), opt(m.p0_pa.map(super::analysis::mmwc))],
+            vec!["date".into(), esc(m.date.as_deref().unwrap_or("–"))],
+            vec!["notes".into(), esc(m.notes.as_deref().unwrap_or("–"))],
+            vec!["duration [s]".into(), opt(t.duration_s)],
+            vec!["sample rate [Hz]".into(), opt(t.fs_hz)],
+            vec![
+                "samples per channel".into(),
+                t.n_samples.map_or("–".into(), |n| n.to_string()),
+            ],
+        ];
+        for (k, v) in &m.extra {
+            rows.push(vec![esc(k), esc(v)]);
+        }
+        s.push_str(&table(&["", ""], &rows));
+    }
+    if let Some(a) = &t.analysis {
+        s.push_str("<h2>Channels</h2>");
+        let rows: Vec<Vec<String>> = a
+            .channels
+            .iter()
+            .map(|c| {
+                let peaks = c
+                    .peaks
+                    .iter()
+                    .map(|q| match q.coherence {
+                        Some(g) => format!("{:.2} Hz (γ² {:.2})", q.freq_hz, g),
+                        None => format!("{:.2} Hz", q.freq_hz),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                vec![
+                    esc(&c.name),
+                    esc(&c.source_unit),
+                    opt(c.x_m),
+                    format!("{} {}", num(c.mean), esc(&c.unit)),
+                    format!("{} {}", num(c.std), esc(&c.unit)),
+                    format!("{} {}", num(c.std_source_unit), esc(&c.source_unit)),
+                    peaks,
+                ]
+            })
+            .collect();
+        s.push_str(&table(
+            &[
+                "channel",
+                "logged in",
+                "x [m]",
+                "mean",
+                "std",
+                "std (log unit)",
+                "peaks 0.5–12 Hz (coherence with the reference)",
+            ],
+            &rows,
+        ));
+        let _ = writeln!(
+            s,
+            "<p>Reference channel: <b>{}</b>. Resonances (in-phase and antiphase peaks of the fore/aft co-spectrum, or the lowest prominent peaks of the reference): {}. \
+Fore/aft phase of S(p_aft, p_fwd) at the acoustic peak: {}.</p>",
+            esc(a.reference.as_deref().unwrap_or("none")),
+            if a.resonances_hz.is_empty() {
+                "none found".to_string()
+            } else {
+                a.resonances_hz
+                    .iter()
+                    .map(|f| format!("{f:.2} Hz"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
+            a.fore_aft_phase_deg
+                .map_or("–".into(), |d| format!("{d:.0}°"))
+        );
+        if !a.comfort.is_empty() {
+            s.push_str("<h2>Comfort (ISO 2631-1)</h2>");
+            let rows: Vec<Vec<String>> = a
+                .comfort
+                .iter()
+                .map(|c| {
+                    vec![
+                        esc(&c.channel),
+                        esc(c.station.as_deref().unwrap_or("–")),
+                        num(c.a_rms),
+                        num(c.a_wk),
+                        esc(&c.reaction),
+                        num(c.a_wf),
+                        num(c.msdv),
+                    ]
+                })
+                .collect();
+            s.push_str(&table(
+                &[
+                    "accelerometer",
+                    "station",
+                    "rms [m/s²]",
+                    "Wk rms [m/s²]",
+                    "comfort reaction (Wk)",
+                    "Wf rms [m/s²]",
+                    "MSDV over the trial [m/s^1.5]",
+                ],
+                &rows,
+            ));
+            let _ = writeln!(
+                s,
+                "<p class=\"note\">Weighted rms a_w = √∫|W(f)|²S(f) df from Welch spectra with {}-sample segments; \
+W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the trial's duration.</p>",
+                a.comfort_nperseg
+            );
+        }
+    }
+    if !t.figures.is_empty() {
+        s.push_str("<h2>Spectra</h2>");
+        for f in &t.figures {
+            let _ = write!(
+                s,
+                "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1}</figcaption></figure>",
+                esc(&f.file),
+                esc(&f.caption)
+            );
+        }
+        s.push('\n');
+    }
+    if let Some(fit) = &t.fit {
+        let _ = write!(
+            s,
+            "<h2>Calibration</h2><p>Objective {} over {}–{} Hz; χ²/dof {:.2}; {} of {} starts reached the best.</p>",
+            esc(&fit.objective),
+            fit.band_hz.0,
+            fit.band_hz.1,
+            fit.chi2_per_dof,
+            fit.starts.1,
+            fit.starts.0
+        );
+        let rows: Vec<Vec<String>> = fit
+            .parameters
+            .iter()
+            .map(|e| {
+                let mut flags = Vec::new();
+                if e.not_identifiable {
+                    flags.push("not identifiable");
+                }
+                if e.at_bound {
+                    flags.push("at a bound");
+                }
+                vec![
+                    format!("<code>{}</code>", esc(&e.path)),
+                    num(e.value),
+                    num(e.std_error),
+                    format!("[{}, {}]", num(e.ci95.0), num(e.ci95.1)),
+                    format!("<span class=\"flag\">{}</span>", flags.join(", ")),
+                ]
+            })
+            .collect();
+        s.push_str(&table(
+            &["parameter", "value", "std error", "95 % interval", "flags"],
+            &rows,
+        ));
+    } else if let Some(n) = &t.fit_note {
+        let _ = write!(s, "<h2>Calibration</h2><p class=\"note\">{}</p>", esc(n));
+    }
+    if !t.overlays.is_empty() {
+        s.push_str("<h2>Model over measurement</h2>");
+        for f in &t.overlays {
+            let _ = write!(
+                s,
+                "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1}</figcaption></figure>",
+                esc(&f.file),
+                esc(&f.caption)
+            );
+        }
+        s.push('\n');
+    }
+    if let Some(w) = &t.welch {
+        let _ = writeln!(
+            s,
+            "<h2>Estimator</h2><div class=\"card\">Welch: {} window, nperseg {}, overlap {}, nfft {}, Δf {:.4} Hz, detrend {}, {} averaging, fs {} Hz</div>",
+            w.window.name(),
+            w.nperseg,
+            w.noverlap(),
+            w.nfft(),
+            w.df_hz(),
+            w.detrend.name(),
+            w.average.name(),
+            w.fs_hz
+        );
+    }
+    let mut extra = Vec::new();
+    if let Some(l) = &t.log {
+        extra.push(("log".into(), format!("{} SHA-256 {}", l.path, l.sha256)));
+    }
+    if let Some(c) = &t.craft_file {
+        extra.push((
+            "craft file".into(),
+            format!("{} SHA-256 {}", c.path, c.sha256),
+        ));
+    }
+    s.push_str(&provenance_card(p, &extra));
+    s.push_str("</body></html>\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escaping_and_numbers() {
+        assert_eq!(esc("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+        assert_eq!(num(2.04567), "2.046");
+        assert_eq!(num(204.567), "204.6");
+        assert_eq!(num(7.1e-4), "7.100e-4");
+        assert_eq!(num(0.0), "0");
+    }
+}

@@ -1,0 +1,236 @@
+//! Batch reports: what a report holds per trial ([`TrialRecord`]), the trial analysis
+//! ([`analysis`]: statistics, resonances, ISO 2631-1 comfort), the summary table ([`summary`]:
+//! HTML, CSV, Parquet) and the static HTML pages ([`html`]). The batch itself (parallel trials,
+//! progress, the temporary folder renamed into place) is `app::report`.
+//!
+//! Fed by `ingest`, `spectral`, `fit` and `plot`; the last stage of the pipeline.
+
+pub mod analysis;
+pub mod html;
+pub mod summary;
+
+use std::io::Read;
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+
+use crate::fit::Estimate;
+use crate::spectral::WelchConfig;
+use crate::trial::Metadata;
+
+pub use analysis::Analysis;
+
+/// An input file as the provenance records it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct InputFile {
+    /// The path as given (resolved against the manifest's folder).
+    pub path: String,
+    /// SHA-256 of the contents, lower-case hex.
+    pub sha256: String,
+    /// Size [bytes].
+    pub bytes: u64,
+}
+
+impl InputFile {
+    /// Hashes `path`.
+    pub fn of(path: &Path) -> std::io::Result<InputFile> {
+        let mut f = std::fs::File::open(path)?;
+        let mut h = Sha256::new();
+        let mut buf = vec![0u8; 1 << 16];
+        let mut bytes = 0u64;
+        loop {
+            let n = f.read(&mut buf)?;
+            if n == 0 {
+                break;
+            }
+            h.update(&buf[..n]);
+            bytes += n as u64;
+        }
+        let sha256 = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        Ok(InputFile {
+            path: path.display().to_string(),
+            sha256,
+            bytes,
+        })
+    }
+}
+
+/// A figure of a trial page.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Figure {
+    /// File name, relative to the trial's page.
+    pub file: String,
+    /// What it shows.
+    pub caption: String,
+}
+
+/// The calibration of one trial, as the report shows it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FitSummary {
+    /// Objective (`rtf`).
+    pub objective: String,
+    /// Fit band [Hz].
+    pub band_hz: (f64, f64),
+    /// The fitted parameters with their 95 % intervals and flags.
+    pub parameters: Vec<Estimate>,
+    /// Correlation matrix, in the order of `parameters`.
+    pub correlation: Vec<Vec<f64>>,
+    /// χ²/dof at the optimum.
+    pub chi2_per_dof: f64,
+    /// Starts tried and how many reached the best.
+    pub starts: (usize, usize),
+}
+
+/// Everything a report holds about one trial. A failed trial keeps its name and the reason.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TrialRecord {
+    /// Manifest entry name.
+    pub name: String,
+    /// The folder of its page inside the report (a file-system safe form of the name).
+    pub page: String,
+    /// The log.
+    pub log: Option<InputFile>,
+    /// The craft file used for the model stages, if any.
+    pub craft_file: Option<InputFile>,
+    /// Metadata of the trial.
+    pub metadata: Option<Metadata>,
+    /// Sample rate [Hz].
+    pub fs_hz: Option<f64>,
+    /// Duration [s].
+    pub duration_s: Option<f64>,
+    /// Samples per channel.
+    pub n_samples: Option<usize>,
+    /// The Welch settings of the spectra and figures.
+    pub welch: Option<WelchConfig>,
+    /// Statistics, resonances, comfort.
+    pub analysis: Option<Analysis>,
+    /// Chapter 2-style figures.
+    pub figures: Vec<Figure>,
+    /// The calibration, when asked for and possible.
+    pub fit: Option<FitSummary>,
+    /// Why there is no calibration, when one was asked for.
+    pub fit_note: Option<String>,
+    /// Model-over-measurement figures after the fit.
+    pub overlays: Vec<Figure>,
+    /// Why the trial failed (the batch went on).
+    pub error: Option<String>,
+    /// Wall time of this trial [s].
+    pub elapsed_s: f64,
+}
+
+impl TrialRecord {
+    /// `ok` or `failed`.
+    pub fn status(&self) -> &'static str {
+        if self.error.is_some() {
+            "failed"
+        } else {
+            "ok"
+        }
+    }
+}
+
+/// The settings of a report run, recorded in `report.json` and on every page.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Settings {
+    /// The command line that made the report.
+    pub command: String,
+    /// Parallel jobs.
+    pub jobs: usize,
+    /// Whether trials were calibrated.
+    pub fit: bool,
+    /// Free parameters of the calibration (by seal type when not given).
+    pub free: Option<Vec<String>>,
+    /// Craft file forced for every trial, if any.
+    pub craft: Option<String>,
+    /// Welch settings (nperseg; the rest are scipy's defaults).
+    pub nperseg: usize,
+    /// Band of the resonance search [Hz].
+    pub resonance_band_hz: (f64, f64),
+    /// Fit band [Hz].
+    pub fit_band_hz: (f64, f64),
+}
+
+/// Where a report came from.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Provenance {
+    /// cobble's version.
+    pub cobble_version: String,
+    /// The git commit cobble was built from (with `-dirty` for uncommitted changes), if known.
+    pub git_commit: Option<String>,
+    /// The manifest.
+    pub manifest: InputFile,
+    /// Settings.
+    pub settings: Settings,
+    /// When the report was made [s since 1970, UTC].
+    pub created_unix_s: u64,
+}
+
+impl Provenance {
+    /// Provenance for a run over `manifest` now.
+    pub fn new(manifest: InputFile, settings: Settings) -> Provenance {
+        let commit = env!("COBBLE_GIT_COMMIT");
+        Provenance {
+            cobble_version: env!("CARGO_PKG_VERSION").into(),
+            git_commit: (!commit.is_empty()).then(|| commit.to_string()),
+            manifest,
+            settings,
+            created_unix_s: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+        }
+    }
+}
+
+/// The whole report as `report.json` holds it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Report {
+    /// Provenance.
+    pub provenance: Provenance,
+    /// Trials in manifest order.
+    pub trials: Vec<TrialRecord>,
+}
+
+/// A file-system safe folder name for a trial: ASCII letters, digits, `-`, `_` and `.` kept,
+/// anything else `_`; a leading dot too.
+pub fn page_name(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with('.') {
+        s.insert(0, '_');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sha256_of_a_known_string() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("abc");
+        std::fs::write(&p, b"abc").unwrap();
+        let f = InputFile::of(&p).unwrap();
+        // FIPS 180-2 example
+        assert_eq!(
+            f.sha256,
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+        assert_eq!(f.bytes, 3);
+    }
+
+    #[test]
+    fn page_names_are_safe() {
+        assert_eq!(page_name("bag 45kn/run#2"), "bag_45kn_run_2");
+        assert_eq!(page_name("..x"), "_..x");
+        assert_eq!(page_name("cal_bag_01"), "cal_bag_01");
+    }
+}

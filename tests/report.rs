@@ -1,0 +1,262 @@
+//! `cobble report` (issue 7): the batch over a manifest, its tables and pages, the comfort
+//! figures against an independent evaluation of the ISO 2631-1 weighting, failures that do not
+//! stop the batch, and the folder that is replaced only when the new report is complete.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn cobble() -> Command {
+    Command::cargo_bin("cobble").unwrap()
+}
+
+/// A manifest of bundled trials (absolute paths) plus extra entries.
+fn manifest(dir: &Path, names: &[&str], extra: &str) -> PathBuf {
+    let bundled = std::fs::read_to_string(root().join("trials/trials.toml")).unwrap();
+    let table: toml::Table = toml::from_str(&bundled).unwrap();
+    let mut text = String::from("[defaults]\nprefilter = { order = 4, cutoff_hz = 40.0 }\n");
+    for t in table["trial"].as_array().unwrap() {
+        let mut t = t.as_table().unwrap().clone();
+        if !names.contains(&t["name"].as_str().unwrap()) {
+            continue;
+        }
+        for key in ["path", "craft_file"] {
+            if let Some(p) = t.get(key).and_then(|v| v.as_str()) {
+                let abs = root().join("trials").join(p);
+                t.insert(key.into(), toml::Value::String(abs.display().to_string()));
+            }
+        }
+        text.push_str("\n[[trial]]\n");
+        text.push_str(
+            &toml::to_string(&t)
+                .unwrap()
+                .replace("[truth]", "[trial.truth]"),
+        );
+    }
+    text.push_str(extra);
+    let p = dir.join("trials.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Every `src="…"` and `href="…"` of a page that points at a local file.
+fn local_links(html: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for attr in ["src=\"", "href=\""] {
+        let mut rest = html;
+        while let Some(i) = rest.find(attr) {
+            rest = &rest[i + attr.len()..];
+            let end = rest.find('"').unwrap();
+            let link = &rest[..end];
+            if !link.starts_with("http") && !link.starts_with('#') {
+                out.push(link.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// |W(f)|² of an ISO 2631-1 weighting in real arithmetic, written independently of
+/// `cobble::comfort`: band limits |H|² = 1/(1 + (f/f_c)^{±4}), transition and upward step as
+/// ratios of |second-order polynomials|², the step normalised to 1 above f6.
+fn w2(f: f64, c: [f64; 9]) -> f64 {
+    let [f1, f2, f3, f4, q4, f5, q5, f6, q6] = c;
+    let hp = 1.0 / (1.0 + (f1 / f).powi(4));
+    let lp = 1.0 / (1.0 + (f / f2).powi(4));
+    let quad = |fc: f64, q: f64| (1.0 - (f / fc).powi(2)).powi(2) + (f / (q * fc)).powi(2);
+    let trans = (1.0 + (f / f3).powi(2)) / quad(f4, q4);
+    let step = quad(f5, q5) / quad(f6, q6) * (f5 / f6).powi(4);
+    hp * lp * trans * step
+}
+
+const WK: [f64; 9] = [0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91];
+
+#[test]
+fn report_tables_pages_and_comfort() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(dir.path(), &["bag_45kn", "panel_45kn", "demo_two_mode"], "");
+    let out = dir.path().join("report");
+    cobble()
+        .args([
+            "report",
+            m.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--jobs", "2"])
+        .assert()
+        .success();
+    // no temporary folder left beside the report
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with(".cobble"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let body = &index[index.find("<tbody>").unwrap()..index.find("</tbody>").unwrap()];
+    assert_eq!(body.matches("<tr").count(), 3, "one row per trial");
+    assert!(
+        !index.contains("http://") && !index.contains("https://"),
+        "no network"
+    );
+    for page in ["index.html", "bag_45kn/index.html", "panel_45kn/index.html"] {
+        let html = std::fs::read_to_string(out.join(page)).unwrap();
+        let base = out.join(page).parent().unwrap().to_path_buf();
+        for link in local_links(&html) {
+            assert!(
+                base.join(&link).is_file(),
+                "{page}: {link} does not resolve"
+            );
+        }
+        assert!(html.contains("SHA-256"), "{page}: provenance");
+    }
+    let bag_page = std::fs::read_to_string(out.join("bag_45kn/index.html")).unwrap();
+    assert!(
+        bag_page.matches("<img").count() >= 9,
+        "Chapter 2-style figures"
+    );
+
+    // summary.csv and summary.parquet hold the same table
+    let mut rdr = csv::Reader::from_path(out.join("summary.csv")).unwrap();
+    let heads: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 3);
+    let file = std::fs::File::open(out.join("summary.parquet")).unwrap();
+    let reader =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+    let schema = reader.schema().clone();
+    let n: usize = reader.build().unwrap().map(|b| b.unwrap().num_rows()).sum();
+    assert_eq!(n, 3);
+    let pq_names: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
+    assert_eq!(pq_names, heads);
+    let col = |row: &csv::StringRecord, name: &str| -> f64 {
+        let i = heads.iter().position(|h| h == name).unwrap();
+        row[i].parse().unwrap()
+    };
+    let bag = rows.iter().find(|r| &r[0] == "bag_45kn").unwrap();
+    let panel = rows.iter().find(|r| &r[0] == "panel_45kn").unwrap();
+    // the heave/uniform resonance near 2 Hz, the first acoustic mode near 5 (bag) and 5.5–6 Hz
+    // (panel) with the ends in antiphase (MODEL.md §16 roots: bag 1.45/5.00, panel 1.50/5.95)
+    let f1 = col(bag, "f1_hz");
+    assert!((1.6..2.4).contains(&f1), "bag f1 {f1}");
+    let f2 = col(bag, "f2_hz");
+    assert!((4.0..5.6).contains(&f2), "bag f2 {f2}");
+    let f2p = col(panel, "f2_hz");
+    assert!((5.0..6.5).contains(&f2p) && f2p > f2, "panel f2 {f2p}");
+    for r in [bag, panel] {
+        let ph = col(r, "fore_aft_phase_deg");
+        assert!(ph.abs() > 145.0, "fore/aft antiphase at f2: {ph}");
+    }
+
+    // report.json: comfort of acc_cg against the weighting evaluated independently here
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let t = json["trials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == "bag_45kn")
+        .unwrap();
+    let comfort = t["analysis"]["comfort"].as_array().unwrap();
+    let cg = comfort.iter().find(|c| c["station"] == "cg").unwrap();
+    let trial = cobble::ingest::Manifest::load(&m)
+        .unwrap()
+        .load_trial("bag_45kn", None)
+        .unwrap();
+    let acc = trial.select(&["acc_cg".to_string()]).unwrap();
+    let mut cfg = cobble::spectral::WelchConfig::new(100.0);
+    cfg.nperseg = t["analysis"]["comfort_nperseg"].as_u64().unwrap() as usize;
+    let s = cobble::spectral::estimate(&acc, &cfg, &cobble::spectral::Pairs::AutoOnly).unwrap();
+    let p = s.auto(0);
+    let df = s.config.df_hz();
+    let a_wk: f64 = (1..p.len())
+        .map(|k| w2(s.freqs_hz[k], WK) * p[k])
+        .sum::<f64>()
+        .mul_add(df, 0.0)
+        .sqrt();
+    let got = cg["a_wk"].as_f64().unwrap();
+    assert!((got / a_wk - 1.0).abs() < 1e-9, "{got} vs {a_wk}");
+    assert_eq!(col(bag, "acc_cg_wk_mps2"), got);
+    assert!(got < cg["a_rms"].as_f64().unwrap(), "Wk attenuates 2 Hz");
+    assert_eq!(
+        cg["reaction"].as_str().unwrap(),
+        cobble::comfort::comfort_reaction(got)
+    );
+    assert_eq!(
+        json["provenance"]["cobble_version"],
+        env!("CARGO_PKG_VERSION")
+    );
+    assert_eq!(
+        t["log"]["sha256"].as_str().unwrap().len(),
+        64,
+        "input file hash"
+    );
+}
+
+#[test]
+fn failing_trials_are_listed_and_the_batch_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "time,p_aft\n0.00,1\n0.01,x\n").unwrap();
+    let extra = format!(
+        "\n[[trial]]\nname = \"missing\"\npath = \"nope.parquet\"\n\n[[trial]]\nname = \"broken\"\npath = \"{}\"\n",
+        bad.display()
+    );
+    let m = manifest(dir.path(), &["bag_45kn"], &extra);
+    let out = dir.path().join("report");
+    // a previous report is replaced only once the new one is complete
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("report.json"), "{}").unwrap();
+    std::fs::write(out.join("stale.txt"), "old").unwrap();
+    let a = cobble()
+        .args([
+            "report",
+            m.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .code(3);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert!(
+        err.contains("2 of 3 trials failed: missing, broken"),
+        "{err}"
+    );
+    assert!(err.contains("nope.parquet"), "{err}");
+    assert!(err.contains("line 3") && err.contains("p_aft"), "{err}");
+    assert!(!out.join("stale.txt").exists());
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert_eq!(index.matches("<tr class=\"failed\"").count(), 2);
+    assert!(out.join("bag_45kn/index.html").is_file());
+
+    // a run that cannot start leaves the report as it was
+    let before = std::fs::read_to_string(out.join("report.json")).unwrap();
+    cobble()
+        .args(["report", "no_such.toml", "--out", out.to_str().unwrap()])
+        .assert()
+        .code(2);
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.json")).unwrap(),
+        before
+    );
+    // and a folder that is not a report is never replaced
+    let other = dir.path().join("photos");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("keep.jpg"), "x").unwrap();
+    let a = cobble()
+        .args([
+            "report",
+            m.to_str().unwrap(),
+            "--out",
+            other.to_str().unwrap(),
+        ])
+        .assert()
+        .code(2);
+    assert!(String::from_utf8_lossy(&a.get_output().stderr).contains("not a cobble report"));
+    assert!(other.join("keep.jpg").is_file());
+}
