@@ -61,11 +61,11 @@ enum Command {
     /// Figures: the thesis's Chapter 2 set from a manifest, or model-over-measurement overlays.
     #[command(subcommand)]
     Figures(FiguresCommand),
-    /// Calibrate craft parameters to a trial by relative transfer functions (first version).
+    /// Calibrate craft parameters to a trial (or several, --joint).
     ///
-    /// Fits T_{y|x} = S_xy/S_xx (every channel against p_aft by default) with the model's,
-    /// weighted by the Bendat–Piersol variance, by bounded Levenberg–Marquardt from several
-    /// starts. Writes fitted.toml (usable by simulate), fit.json (values, standard errors, 95 %
+    /// rtf: fits T_{y|x} = S_xy/S_xx (every channel against p_aft by default) with the model's,
+    /// weighted by the Bendat–Piersol variance; psd: fits log auto-spectra (weight n_d), which
+    /// also see the sea state. Bounded Levenberg–Marquardt from several starts. Writes fitted.toml (usable by simulate), fit.json (values, standard errors, 95 %
     /// intervals, correlations, singular values, flags) and overlay figures.
     Fit(FitArgs),
     /// A report over every trial of a manifest: statistics, comfort, figures, optional fits.
@@ -234,9 +234,12 @@ struct ReportArgs {
 
 #[derive(Debug, Args)]
 struct FitArgs {
-    /// Log file or MANIFEST.toml#NAME.
-    #[arg(value_name = "TRIAL")]
-    trial: String,
+    /// Log file or MANIFEST.toml#NAME (several with --joint).
+    #[arg(value_name = "TRIAL", required = true, num_args = 1..)]
+    trials: Vec<String>,
+    /// Fit several trials of one craft together: craft parameters shared, `sea.*` per trial.
+    #[arg(long)]
+    joint: bool,
     /// Craft file (starting values and fixed parameters).
     #[arg(long, value_name = "CRAFT.toml")]
     craft: PathBuf,
@@ -246,8 +249,9 @@ struct FitArgs {
     /// Bounds NAME=LO:HI (default: half and twice the craft value).
     #[arg(long = "bound", value_name = "NAME=LO:HI", value_parser = parse_bound)]
     bounds: Vec<(String, f64, f64)>,
-    /// Objective (only rtf so far).
-    #[arg(long, default_value = "rtf", value_parser = ["rtf"])]
+    /// Objective: rtf (relative transfer functions, no wave data needed) or psd (log
+    /// auto-spectra, which also fit the sea state: free sea.hs, sea.tp).
+    #[arg(long, default_value = "rtf", value_parser = ["rtf", "psd"])]
     objective: String,
     /// Fit band LO:HI.
     #[arg(long, value_name = "LO:HI", default_value = "0.5:12", value_parser = parse_band)]
@@ -474,12 +478,19 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             eprintln!("drew {} overlay files in {}", files.len(), out.display());
         }
         Command::Fit(a) => {
-            let _ = a.objective;
+            if a.trials.len() > 1 && !a.joint {
+                return Err(Error::Usage(format!(
+                    "{} trials given: fit one, or several together with --joint",
+                    a.trials.len()
+                )));
+            }
             let (r, files) = app::fit::run(&app::fit::FitOptions {
-                trial: TrialRef::parse(&a.trial),
+                trials: a.trials.iter().map(|t| TrialRef::parse(t)).collect(),
                 craft: a.craft,
                 free: a.free,
                 bounds: a.bounds,
+                objective: app::fit::Objective::parse(&a.objective)
+                    .ok_or_else(|| Error::Usage(format!("unknown objective '{}'", a.objective)))?,
                 band: a.band,
                 pairs: a.pairs,
                 starts: a.starts,
@@ -500,6 +511,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                         ""
                     }
                 );
+                if !p.correlated_with.is_empty() {
+                    eprintln!(
+                        "{:<28} correlated (|rho| > 0.95) with {}",
+                        "",
+                        p.correlated_with.join(", ")
+                    );
+                }
             }
             eprintln!(
                 "chi2/dof {:.2}; {} of {} starts reached the best; wrote {} files to {}",

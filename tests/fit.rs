@@ -1,81 +1,377 @@
-//! Calibration by relative transfer functions (issue 6, first part): on a synthetic trial with
-//! known truth the rtf fit recovers the bag compliance, β∞ and the pitch inertia within 10 % from
-//! starts 30–40 % off, inside its 95 % intervals. (Interval honesty over many seeds is still open.)
+//! Calibration (issue 6) on synthetic trials with known truth: the rtf fit recovers what
+//! MODEL.md §17.2 marks as identifiable on both crafts from starts ±50 % off, inside its 95 %
+//! intervals; confounded pairs come back flagged; the psd fit recovers H_s; a joint fit shares
+//! the craft and gives each trial its sea; the intervals hold the truth in ≥ 17 of 20 seeds; on a
+//! noise-dominated trial the intervals grow and the estimates stay within them.
 
+use cobble::app::fit::{run, FitOptions, Objective};
 use cobble::craft::{set_number, Craft};
-use cobble::fit::{fit_rtf, free_params, RtfData};
-use cobble::ingest::{read_trial, IngestOptions};
+use cobble::fit::{Estimate, FitResult};
+use cobble::ingest::TrialRef;
 use cobble::model::channels::{craft_channels, map_channels};
 use cobble::model::Condition;
-use cobble::spectral::{estimate, Pairs, WelchConfig};
 use cobble::synth::{synthesise, SynthSpec};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-#[test]
-fn rtf_fit_recovers_the_bag_parameters() {
+fn craft(name: &str) -> Craft {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let base = Craft::load(&root.join("trials/crafts/ses35_bag.toml")).unwrap();
-    // truth: a stiffer bag, less bag-volume coupling, lighter in pitch; no seal flutter, so the
-    // sea is the only input and T = H_y/H_x exactly
-    let mut truth = base.clone();
-    for (k, v) in [
-        ("bag.dvc_dpc", 6.0e-4),
-        ("bag.dvb_dpc", -1.5e-4),
-        ("mass.pitch_inertia", 9.0e6),
-        ("synth.flutter_area_rms.0", 0.0),
-        ("synth.flutter_area_rms.1", 0.0),
-    ] {
-        truth = set_number(&truth, k, v).unwrap();
+    Craft::load(&root.join(format!("trials/crafts/{name}.toml"))).unwrap()
+}
+
+fn with(base: &Craft, sets: &[(&str, f64)]) -> Craft {
+    let mut c = base.clone();
+    for (k, v) in sets {
+        c = set_number(&c, k, *v).unwrap();
     }
-    let channels = map_channels(&truth, &craft_channels(&truth)).unwrap();
-    let cond = Condition::of_craft(&truth);
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("t.parquet");
+    c
+}
+
+/// A 120 s synthetic trial of `truth` (seal flutter, sensor noise and the 12-bit ADC of its
+/// `[synth]` table included).
+fn synth(dir: &Path, truth: &Craft, seed: u64, duration_s: f64) -> PathBuf {
+    let log = dir.join(format!("t{seed}.parquet"));
     let spec = SynthSpec {
         craft: truth.clone(),
-        condition: cond,
-        channels: channels.clone(),
-        duration_s: 600.0,
-        seed: 11,
+        condition: Condition::of_craft(truth),
+        channels: map_channels(truth, &craft_channels(truth)).unwrap(),
+        duration_s,
+        seed,
         extra: vec![],
-        name: None,
+        name: Some(format!("t{seed}")),
     };
     synthesise(&spec, &log).unwrap();
-    let trial = read_trial(&log, &IngestOptions::default()).unwrap();
-    let s = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::All).unwrap();
-    let reference = trial.channel_index("p_aft").unwrap();
-    let pairs: Vec<(usize, usize)> = (0..trial.channels.len())
-        .filter(|&i| i != reference)
-        .map(|i| (reference, i))
-        .collect();
-    let data = RtfData::new(&s, &pairs, (0.5, 12.0)).unwrap();
-    let names: Vec<String> = ["bag.dvc_dpc", "bag.dvb_dpc", "mass.pitch_inertia"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let free = free_params(&base, &names, &[("bag.dvb_dpc".into(), -4e-4, -5e-5)]).unwrap();
-    let starts = vec![
-        vec![7.109e-4 * 1.3, -1.697e-4 * 1.4, 10.7e6 * 1.4],
-        vec![4.5e-4, -0.9e-4, 6.0e6],
-    ];
-    let r = fit_rtf(&base, cond, &free, &channels, &data, &starts, 2).unwrap();
-    for (e, want) in r.parameters.iter().zip([6.0e-4, -1.5e-4, 9.0e6]) {
+    log
+}
+
+struct Setup<'a> {
+    objective: Objective,
+    free: &'a [&'a str],
+    bounds: Vec<(String, f64, f64)>,
+    starts: usize,
+}
+
+/// Fits `logs` with `start` as the craft file (its free values are the first start).
+fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult {
+    let craft_file = dir.join("start.toml");
+    std::fs::write(&craft_file, start.to_toml()).unwrap();
+    let out = dir.join("fit");
+    let (r, files) = run(&FitOptions {
+        trials: logs.iter().map(|l| TrialRef::File(l.clone())).collect(),
+        craft: craft_file,
+        free: s.free.iter().map(|f| f.to_string()).collect(),
+        bounds: s.bounds.clone(),
+        objective: s.objective,
+        band: (0.5, 12.0),
+        pairs: None,
+        starts: s.starts,
+        out,
+    })
+    .unwrap();
+    assert!(files.iter().all(|f| f.is_file()));
+    r
+}
+
+fn est<'a>(r: &'a FitResult, path: &str) -> &'a Estimate {
+    r.parameters.iter().find(|e| e.path == path).unwrap()
+}
+
+fn bounds(sets: &[(&str, f64)]) -> Vec<(String, f64, f64)> {
+    sets.iter()
+        .map(|&(k, v)| {
+            let (a, b) = (v / 3.0, v * 3.0);
+            (k.to_string(), a.min(b), a.max(b))
+        })
+        .collect()
+}
+
+/// Truth recovered within 10 % and inside the 95 % interval, with no flag.
+fn assert_recovered(r: &FitResult, truth: &[(&str, f64)]) {
+    for &(k, want) in truth {
+        let e = est(r, k);
         assert!(
             (e.value / want - 1.0).abs() < 0.10,
-            "{}: {} vs {want}",
-            e.path,
+            "{k}: {} vs {want}",
             e.value
         );
-        assert!(!e.not_identifiable && !e.at_bound, "{}", e.path);
         assert!(
             e.ci95.0 <= want && want <= e.ci95.1,
-            "{}: {want} outside {:?}",
-            e.path,
+            "{k}: {want} outside {:?}",
             e.ci95
         );
-        assert!(e.std_error.is_finite() && e.std_error > 0.0);
+        assert!(
+            !e.not_identifiable && !e.at_bound && e.correlated_with.is_empty(),
+            "{k} flagged: {e:?}"
+        );
     }
-    assert_eq!(r.starts_at_best, 2, "both starts reach the same optimum");
-    assert!(r.chi2_per_dof.is_finite());
-    assert_eq!(r.correlation.len(), 3);
+}
+
+#[test]
+fn rtf_recovers_the_identifiable_parameters_of_both_crafts_from_50_percent_off() {
+    let dir = tempfile::tempdir().unwrap();
+    // bag: compliance, β∞ (through ∂V_b/∂p_c), the stern leakage (its gap), pitch inertia
+    let truth = [
+        ("bag.dvc_dpc", 6.4e-4),
+        ("bag.dvb_dpc", -1.9e-4),
+        ("seals.stern.mean_gap", 0.036),
+        ("mass.pitch_inertia", 9.6e6),
+    ];
+    let bag = with(&craft("ses35_bag"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
+    let log = synth(dir.path(), &with(&bag, &truth), 3, 120.0);
+    let off: Vec<(&str, f64)> = truth
+        .iter()
+        .zip([1.5, 0.5, 1.5, 0.5])
+        .map(|(&(k, v), m)| (k, v * m))
+        .collect();
+    let setup = Setup {
+        objective: Objective::Rtf,
+        free: &truth.map(|t| t.0),
+        bounds: bounds(&truth),
+        starts: 2,
+    };
+    let r = fit(dir.path(), &[log], &with(&bag, &off), &setup);
+    assert_recovered(&r, &truth);
+    assert!(r.chi2_per_dof < 2.0, "χ²/dof {}", r.chi2_per_dof);
+    assert!(r.starts_at_best >= 1 && r.starts == 2);
+
+    // panel: pitch inertia, the stern leakage (panel submergence), the fan slope
+    let truth = [
+        ("mass.pitch_inertia", 9.5e6),
+        ("seals.stern.mean_gap", -0.08),
+        ("fans.0.dq_dp", -0.012),
+    ];
+    let panel = with(&craft("ses35_panel"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
+    let log = synth(dir.path(), &with(&panel, &truth), 5, 120.0);
+    let off: Vec<(&str, f64)> = truth
+        .iter()
+        .zip([0.5, 1.5, 1.5])
+        .map(|(&(k, v), m)| (k, v * m))
+        .collect();
+    let setup = Setup {
+        objective: Objective::Rtf,
+        free: &truth.map(|t| t.0),
+        bounds: bounds(&truth),
+        starts: 2,
+    };
+    let r = fit(dir.path(), &[log], &with(&panel, &off), &setup);
+    assert_recovered(&r, &truth);
+}
+
+#[test]
+fn confounded_parameters_are_flagged_not_reported_with_confidence() {
+    let dir = tempfile::tempdir().unwrap();
+    let panel = with(&craft("ses35_panel"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
+    let log = synth(dir.path(), &panel, 7, 120.0);
+    // relative transfer functions see the stern gap only through z_m/σ, and σ through H_s
+    let setup = Setup {
+        objective: Objective::Rtf,
+        free: &["sea.hs", "seals.stern.mean_gap", "mass.pitch_inertia"],
+        bounds: bounds(&[("sea.hs", 0.3), ("seals.stern.mean_gap", -0.1)]),
+        starts: 1,
+    };
+    let start = with(&panel, &[("sea.hs", 0.2), ("seals.stern.mean_gap", -0.13)]);
+    let r = fit(dir.path(), std::slice::from_ref(&log), &start, &setup);
+    for (k, truth) in [("sea.hs", 0.3), ("seals.stern.mean_gap", -0.1)] {
+        let e = est(&r, k);
+        let confident_and_wrong = !(e.ci95.0 <= truth && truth <= e.ci95.1)
+            && e.correlated_with.is_empty()
+            && !e.not_identifiable;
+        assert!(!confident_and_wrong, "{k}: {e:?}");
+        assert!(
+            !e.correlated_with.is_empty() || e.not_identifiable,
+            "{k} not flagged: {e:?}"
+        );
+    }
+    assert!(!est(&r, "mass.pitch_inertia").not_identifiable);
+
+    // only the products K2·Ā are identifiable: the fan flow Q0 against the bow discharge
+    // coefficient c_n (the bow gap balances the flow whatever c_n is)
+    let setup = Setup {
+        objective: Objective::Rtf,
+        free: &["fans.0.q0", "seals.bow.discharge_coefficient"],
+        bounds: bounds(&[
+            ("fans.0.q0", 150.0),
+            ("seals.bow.discharge_coefficient", 0.61),
+        ]),
+        starts: 1,
+    };
+    let start = with(
+        &panel,
+        &[
+            ("fans.0.q0", 110.0),
+            ("seals.bow.discharge_coefficient", 0.8),
+        ],
+    );
+    let r = fit(dir.path(), &[log], &start, &setup);
+    for (k, truth) in [
+        ("fans.0.q0", 150.0),
+        ("seals.bow.discharge_coefficient", 0.61),
+    ] {
+        let e = est(&r, k);
+        let inside = e.ci95.0 <= truth && truth <= e.ci95.1;
+        assert!(
+            inside || !e.correlated_with.is_empty() || e.not_identifiable,
+            "{k}: confident and wrong: {e:?}"
+        );
+    }
+}
+
+#[test]
+fn psd_fit_recovers_the_sea_state_and_a_joint_fit_shares_the_craft() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = with(&craft("ses35_bag"), &[("sea.tp", 2.4)]);
+    let truth = with(&bag, &[("sea.hs", 0.3)]);
+    let log = synth(dir.path(), &truth, 11, 120.0);
+    let setup = Setup {
+        objective: Objective::Psd,
+        free: &["sea.hs"],
+        bounds: vec![("sea.hs".into(), 0.05, 1.0)],
+        starts: 2,
+    };
+    // the trial's metadata says 0.3 m: start from a craft with 0.15 m and no metadata used
+    let r = fit(dir.path(), std::slice::from_ref(&log), &bag, &setup);
+    let hs = est(&r, "sea.hs");
+    assert!((hs.value / 0.3 - 1.0).abs() < 0.10, "Hs {}", hs.value);
+    assert!(hs.ci95.0 <= 0.3 && 0.3 <= hs.ci95.1, "{hs:?}");
+
+    // joint: two trials of one craft in different seas; the bag compliance is shared
+    let truth_c = with(&bag, &[("bag.dvc_dpc", 6.2e-4)]);
+    let logs = [
+        synth(dir.path(), &with(&truth_c, &[("sea.hs", 0.2)]), 12, 120.0),
+        synth(dir.path(), &with(&truth_c, &[("sea.hs", 0.4)]), 13, 120.0),
+    ];
+    let setup = Setup {
+        objective: Objective::Psd,
+        free: &["bag.dvc_dpc", "sea.hs"],
+        bounds: vec![
+            ("bag.dvc_dpc".into(), 3e-4, 1.5e-3),
+            ("sea.hs".into(), 0.05, 1.0),
+        ],
+        starts: 1,
+    };
+    let start = with(&bag, &[("bag.dvc_dpc", 9.0e-4)]);
+    let r = fit(dir.path(), &logs, &start, &setup);
+    assert_eq!(r.parameters.len(), 3, "one shared, one sea per trial");
+    let c = est(&r, "bag.dvc_dpc");
+    assert!((c.value / 6.2e-4 - 1.0).abs() < 0.10, "{c:?}");
+    for (name, want) in [("sea.hs@t12", 0.2), ("sea.hs@t13", 0.4)] {
+        let e = est(&r, name);
+        assert!((e.value / want - 1.0).abs() < 0.10, "{name}: {e:?}");
+    }
+    // fitted.toml carries the shared value (the seas stay per trial, in fit.json)
+    let fitted = Craft::load(&dir.path().join("fit/fitted.toml")).unwrap();
+    let v = cobble::craft::get_number(&fitted, "bag.dvc_dpc").unwrap();
+    assert_eq!(v, c.value);
+}
+
+#[test]
+fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = [
+        ("bag.dvc_dpc", 6.4e-4),
+        ("bag.dvb_dpc", -1.9e-4),
+        ("seals.stern.mean_gap", 0.036),
+        ("mass.pitch_inertia", 9.6e6),
+    ];
+    let bag = with(&craft("ses35_bag"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
+    let truth_craft = with(&bag, &truth);
+    let setup = Setup {
+        objective: Objective::Rtf,
+        free: &truth.map(|t| t.0),
+        bounds: bounds(&truth),
+        starts: 1,
+    };
+    let mut inside = [0usize; 4];
+    let mut z2 = [0.0f64; 4];
+    let mut z1 = [0.0f64; 4];
+    for seed in 0..20 {
+        let log = synth(dir.path(), &truth_craft, 1000 + seed, 120.0);
+        let r = fit(dir.path(), &[log], &truth_craft, &setup);
+        for (i, &(k, want)) in truth.iter().enumerate() {
+            let e = est(&r, k);
+            if e.ci95.0 <= want && want <= e.ci95.1 {
+                inside[i] += 1;
+            }
+            z2[i] += ((e.value - want) / e.std_error).powi(2);
+            z1[i] += (e.value - want) / e.std_error;
+        }
+    }
+    for (i, &(k, _)) in truth.iter().enumerate() {
+        eprintln!(
+            "{k}: truth inside the 95 % interval {}/20, mean z {:.2}, mean z² {:.2}",
+            inside[i],
+            z1[i] / 20.0,
+            z2[i] / 20.0
+        );
+    }
+    for (i, &(k, _)) in truth.iter().enumerate() {
+        assert!(inside[i] >= 17, "{k}: {}/20", inside[i]);
+    }
+}
+
+#[test]
+fn a_noise_dominated_trial_gets_wider_intervals() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = [
+        ("bag.dvc_dpc", 6.4e-4),
+        ("bag.dvb_dpc", -1.9e-4),
+        ("seals.stern.mean_gap", 0.036),
+        ("mass.pitch_inertia", 9.6e6),
+    ];
+    let bag = with(&craft("ses35_bag"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
+    let clean = with(&bag, &truth);
+    // sensor noise about as large as the signals (std 1.6–2.7 kPa, 2–3 m/s²): coherence low
+    // over most of the band
+    let noisy = with(
+        &clean,
+        &[
+            ("synth.noise_pressure_pa", 2500.0),
+            ("synth.noise_acceleration", 3.0),
+        ],
+    );
+    let setup = Setup {
+        objective: Objective::Rtf,
+        free: &truth.map(|t| t.0),
+        bounds: bounds(&truth),
+        starts: 1,
+    };
+    let a = fit(
+        dir.path(),
+        &[synth(dir.path(), &clean, 21, 120.0)],
+        &clean,
+        &setup,
+    );
+    let b = fit(
+        dir.path(),
+        &[synth(dir.path(), &noisy, 21, 120.0)],
+        &noisy,
+        &setup,
+    );
+    assert!(
+        b.n_residuals < a.n_residuals,
+        "incoherent bins are left out"
+    );
+    for &(k, want) in &truth {
+        let (ea, eb) = (est(&a, k), est(&b, k));
+        eprintln!(
+            "{k}: clean ±{:.3e}, noisy {:.4e} ±{:.3e}{}",
+            ea.std_error,
+            eb.value,
+            eb.std_error,
+            if eb.not_identifiable {
+                " (not identifiable)"
+            } else {
+                ""
+            }
+        );
+        assert!(
+            eb.std_error > 3.0 * ea.std_error,
+            "{k}: interval did not grow"
+        );
+        // no false precision: within 3 standard errors (one seed; 95 % intervals miss 1 in 20)
+        let z = (eb.value - want) / eb.std_error;
+        assert!(
+            z.abs() < 3.0 || eb.not_identifiable || !eb.correlated_with.is_empty(),
+            "{k}: false precision, z = {z:.1}: {eb:?}"
+        );
+    }
 }

@@ -1,30 +1,65 @@
-//! `cobble fit`: calibrate craft parameters to a trial by relative transfer functions.
+//! `cobble fit`: calibrate craft parameters to one trial, or jointly to several trials of one
+//! craft (`--joint`), by relative transfer functions (`rtf`) or log auto-spectra (`psd`).
 
 use std::path::PathBuf;
 
-use crate::craft::{get_number, Craft};
-use crate::fit::{fit_rtf, free_params, set_all, FitError, FitResult, RtfData};
+use crate::craft::{get_number, set_number, Craft};
+use crate::fit::{
+    expand_joint, fit, free_params, FitError, FitResult, FitTrial, FreeParam, Measured, PsdData,
+    RtfData,
+};
 use crate::ingest::TrialRef;
 use crate::spectral::{estimate, Pairs, WelchConfig};
+use crate::trial::Trial;
 
-use super::figures::{condition_of, overlay, OverlayOptions};
+use super::figures::{overlay, OverlayOptions};
 use super::simulate::model_channels;
 use super::Error;
+
+/// The objective of a fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    /// Relative transfer functions (needs no wave data).
+    Rtf,
+    /// Log auto-spectra (sees the sea state).
+    Psd,
+}
+
+impl Objective {
+    /// `rtf` or `psd`.
+    pub fn parse(s: &str) -> Option<Objective> {
+        match s {
+            "rtf" => Some(Objective::Rtf),
+            "psd" => Some(Objective::Psd),
+            _ => None,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Objective::Rtf => "rtf",
+            Objective::Psd => "psd",
+        }
+    }
+}
 
 /// What `cobble fit` is asked to do.
 #[derive(Debug, Clone)]
 pub struct FitOptions {
-    /// The trial.
-    pub trial: TrialRef,
+    /// The trials (one, or several of one craft for a joint fit).
+    pub trials: Vec<TrialRef>,
     /// The craft file (starting values, fixed parameters).
     pub craft: PathBuf,
-    /// Free parameters by key path.
+    /// Free parameters by key path (`sea.*` ones are per trial in a joint fit).
     pub free: Vec<String>,
     /// Bounds overriding the defaults [v/2, 2v].
     pub bounds: Vec<(String, f64, f64)>,
+    /// Objective.
+    pub objective: Objective,
     /// Fit band [Hz].
     pub band: (f64, f64),
-    /// Pairs (reference, channel); default every channel against `p_aft`.
+    /// `rtf`: pairs (reference, channel), default every channel against `p_aft`; `psd`: the
+    /// channels are the second of each pair, default every channel.
     pub pairs: Option<Vec<(String, String)>>,
     /// Number of starts (the craft's values first, then spread over the bounds).
     pub starts: usize,
@@ -35,24 +70,42 @@ pub struct FitOptions {
 /// The JSON written beside `fitted.toml`.
 #[derive(Debug, serde::Serialize)]
 struct FitReport<'a> {
-    trial: Option<String>,
+    trials: Vec<String>,
     craft: String,
     objective: &'static str,
     band_hz: (f64, f64),
+    channels: Vec<String>,
     pairs: Vec<(String, String)>,
     #[serde(flatten)]
     result: &'a FitResult,
 }
 
-/// Runs the fit; returns the result and the files written.
-pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
-    let trial = opts.trial.load(None)?;
-    let craft = Craft::load(&opts.craft)?;
-    let free = free_params(&craft, &opts.free, &opts.bounds)?;
-    if free.is_empty() {
-        return Err(Error::Usage("--free names no parameter".into()));
+/// The craft at a trial's condition: its speed and estimated H_s (and `tp_s`) where the trial
+/// gives them, else the craft's.
+pub fn craft_at_trial(craft: &Craft, trial: &Trial) -> Result<Craft, Error> {
+    let md = &trial.metadata;
+    let mut c = craft.clone();
+    let tp = md.extra.get("tp_s").and_then(|v| v.parse::<f64>().ok());
+    for (key, v) in [
+        ("operation.speed_kn", md.speed_kn),
+        ("sea.hs", md.hs_m),
+        ("sea.tp", tp),
+    ] {
+        if let Some(v) = v {
+            c = set_number(&c, key, v).map_err(|e| Error::Internal(e.to_string()))?;
+        }
     }
-    let channels = model_channels(&craft, Some(&opts.trial))?;
+    Ok(c)
+}
+
+fn prepare(
+    opts: &FitOptions,
+    craft: &Craft,
+    tref: &TrialRef,
+) -> Result<(FitTrial, Vec<(String, String)>), Error> {
+    let trial = tref.load(None)?;
+    let base = craft_at_trial(craft, &trial)?;
+    let channels = model_channels(&base, Some(tref))?;
     let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
     let idx = |n: &str| {
         names
@@ -63,9 +116,9 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
                 present: names.join(", "),
             })
     };
-    let pairs: Vec<(String, String)> = match &opts.pairs {
-        Some(p) => p.clone(),
-        None => {
+    let pairs: Vec<(String, String)> = match (&opts.pairs, opts.objective) {
+        (Some(p), _) => p.clone(),
+        (None, Objective::Rtf) => {
             idx("p_aft")?;
             names
                 .iter()
@@ -73,6 +126,10 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
                 .map(|n| ("p_aft".to_string(), n.to_string()))
                 .collect()
         }
+        (None, Objective::Psd) => names
+            .iter()
+            .map(|n| (n.to_string(), n.to_string()))
+            .collect(),
     };
     let pair_idx: Vec<(usize, usize)> = pairs
         .iter()
@@ -83,19 +140,45 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
         &WelchConfig::new(trial.fs_hz),
         &Pairs::Some(pair_idx.clone()),
     )?;
-    let data = RtfData::new(&spectra, &pair_idx, opts.band)?;
-    let cond = condition_of(&craft, &trial);
-    let mut starts = vec![free
+    let data = match opts.objective {
+        Objective::Rtf => Measured::Rtf(RtfData::new(&spectra, &pair_idx, opts.band)?),
+        Objective::Psd => {
+            let mut ch: Vec<usize> = pair_idx.iter().map(|p| p.1).collect();
+            ch.dedup();
+            Measured::Psd(PsdData::new(&spectra, &ch, opts.band)?)
+        }
+    };
+    let name = trial
+        .metadata
+        .name
+        .clone()
+        .unwrap_or_else(|| trial.source.display().to_string());
+    Ok((
+        FitTrial {
+            name,
+            data,
+            channels,
+            base,
+            fs_hz: trial.fs_hz,
+        },
+        pairs,
+    ))
+}
+
+/// Start vectors: the trial-condition craft values first, then points spread over the bounds.
+fn starts(free: &[FreeParam], trials: &[FitTrial], n: usize) -> Vec<Vec<f64>> {
+    let mut out = vec![free
         .iter()
         .map(|f| {
-            get_number(&craft, &f.path)
+            let t = f.trial.unwrap_or(0);
+            get_number(&trials[t].base, &f.path)
                 .unwrap_or(0.5 * (f.lo + f.hi))
                 .clamp(f.lo, f.hi)
         })
         .collect::<Vec<f64>>()];
-    for s in 1..opts.starts.max(1) {
-        let q = s as f64 / opts.starts.max(2) as f64;
-        starts.push(
+    for s in 1..n.max(1) {
+        let q = s as f64 / n.max(2) as f64;
+        out.push(
             free.iter()
                 .enumerate()
                 .map(|(i, f)| {
@@ -106,16 +189,47 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
                 .collect(),
         );
     }
-    let result = fit_rtf(&craft, cond, &free, &channels, &data, &starts, 3)?;
-    let values: Vec<f64> = result.parameters.iter().map(|p| p.value).collect();
-    let fitted = set_all(&craft, &free, &values)?;
+    out
+}
+
+/// Runs the fit; returns the result and the files written.
+pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
+    if opts.trials.is_empty() {
+        return Err(Error::Usage("no trial to fit".into()));
+    }
+    let craft = Craft::load(&opts.craft)?;
+    let free0 = free_params(&craft, &opts.free, &opts.bounds)?;
+    if free0.is_empty() {
+        return Err(Error::Usage("--free names no parameter".into()));
+    }
+    let mut trials = Vec::new();
+    let mut pairs = Vec::new();
+    for t in &opts.trials {
+        let (ft, p) = prepare(opts, &craft, t)?;
+        trials.push(ft);
+        pairs = p;
+    }
+    let free = expand_joint(&free0, trials.len());
+    let result = fit(&trials, &free, &starts(&free, &trials, opts.starts), 3)?;
+    // fitted.toml: the craft file with the shared parameters (and, for one trial, its sea)
+    let mut fitted = craft.clone();
+    for (f, e) in free.iter().zip(&result.parameters) {
+        if f.trial.is_none() {
+            fitted = set_number(&fitted, &f.path, e.value)
+                .map_err(|_| FitError::UnknownParameter(f.path.clone()))?;
+        }
+    }
     let toml_path = opts.out.join("fitted.toml");
     let json_path = opts.out.join("fit.json");
     let header = format!(
         "# Fitted by cobble {} to {} ({} objective, {}–{} Hz); free: {}\n",
         env!("CARGO_PKG_VERSION"),
-        trial.source.display(),
-        "rtf",
+        trials
+            .iter()
+            .map(|t| t.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        opts.objective.name(),
         opts.band.0,
         opts.band.1,
         opts.free.join(", ")
@@ -124,10 +238,11 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
         std::io::Write::write_all(w, (header + &fitted.to_toml()).as_bytes())
     })?;
     let report = FitReport {
-        trial: trial.metadata.name.clone(),
+        trials: trials.iter().map(|t| t.name.clone()).collect(),
         craft: opts.craft.display().to_string(),
-        objective: "rtf",
+        objective: opts.objective.name(),
         band_hz: opts.band,
+        channels: trials[0].channels.iter().map(|c| c.name.clone()).collect(),
         pairs,
         result: &result,
     };
@@ -136,12 +251,14 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
         std::io::Write::write_all(w, json.as_bytes())
     })?;
     let mut files = vec![toml_path.clone(), json_path];
-    files.extend(overlay(&OverlayOptions {
-        trial: opts.trial.clone(),
-        craft: opts.craft.clone(),
-        params: Some(toml_path),
-        x_max: opts.band.1,
-        out: opts.out.clone(),
-    })?);
+    if opts.trials.len() == 1 {
+        files.extend(overlay(&OverlayOptions {
+            trial: opts.trials[0].clone(),
+            craft: opts.craft.clone(),
+            params: Some(toml_path),
+            x_max: opts.band.1,
+            out: opts.out.clone(),
+        })?);
+    }
     Ok((result, files))
 }

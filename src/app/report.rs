@@ -295,13 +295,14 @@ fn fill(
         }
     };
     let fit_opts = FitOptions {
-        trial: TrialRef::Entry {
+        trials: vec![TrialRef::Entry {
             manifest: manifest.path.clone(),
             name: entry.name.clone(),
-        },
+        }],
         craft,
         free,
         bounds: Vec::new(),
+        objective: super::fit::Objective::Rtf,
         band: FIT_BAND_HZ,
         pairs: None,
         starts: 2,

@@ -374,6 +374,28 @@ impl Default for SynthSettings {
     }
 }
 
+impl SynthSettings {
+    /// The one-sided noise floor of a recorded channel of `quantity` at sample rate `fs_hz`
+    /// [SI²/Hz]: white sensor noise plus the A/D quantisation (LSB²/12), both spread evenly over
+    /// 0 … fs/2. Zero for quantities without a noise setting.
+    pub fn noise_floor_psd(&self, quantity: crate::units::Quantity, fs_hz: f64) -> f64 {
+        use crate::units::Quantity;
+        let (noise, lsb) = match quantity {
+            Quantity::Pressure => (
+                self.noise_pressure_pa,
+                2.0 * self.range_pressure_mmwc / 2f64.powi(self.adc_bits as i32)
+                    * crate::units::PA_PER_MMWC,
+            ),
+            Quantity::Acceleration => (
+                self.noise_acceleration,
+                2.0 * self.range_acceleration / 2f64.powi(self.adc_bits as i32),
+            ),
+            _ => (0.0, 0.0),
+        };
+        2.0 * (noise * noise + lsb * lsb / 12.0) / fs_hz
+    }
+}
+
 /// A craft file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,26 +1,36 @@
-//! Calibration: fitting craft parameters to a trial by the relative transfer functions
-//! (MODEL.md §17), with Levenberg–Marquardt (the `levenberg-marquardt` crate) and honest
-//! uncertainties. First version: the `rtf` objective only (see `issues` for what is open).
+//! Calibration: fitting craft parameters to one or several trials (MODEL.md §17) by bounded
+//! Levenberg–Marquardt (the `levenberg-marquardt` crate), with honest uncertainties.
 //!
-//! Measured T_{y|x} = S_xy/S_xx against the model's, with both formed the way a Welch estimate
-//! forms them: the model cross- and auto-spectra are averaged over each bin (MODEL.md §11.5)
-//! before the ratio. Residuals are the real and imaginary parts of T_meas − T_model divided by
-//! the Bendat–Piersol standard deviation |T|·√((1 − γ²)/(2γ²n_d)); bins whose coherence is below
-//! the 95 % significance level are left out. Parameters are bounded by the map
-//! p = lo + (hi − lo)(1 + tanh u)/2; the describing functions are frozen inside each LM run and
-//! re-converged in an outer loop (MODEL.md §17.4). The covariance (JᵀJ)⁻¹ (residuals already
-//! weighted) is scaled by the reduced χ².
+//! Objectives ([`data`]): `rtf` compares the measured relative transfer functions
+//! T_{y|x} = S_xy/S_xx with the model's, both formed as a Welch estimate forms them (model cross-
+//! and auto-spectra of every modelled input, sea and seal flutter, averaged over each bin with the
+//! window kernel, MODEL.md §11.5, before the ratio); residuals are the real and imaginary parts
+//! of the difference over the Bendat–Piersol standard deviation, bins below the coherence
+//! significance left out. `psd` compares log auto-spectra (weight √n_d), which also sees the sea
+//! state. A joint fit shares the craft parameters over several trials and gives each trial its
+//! own `sea.*` parameters.
+//!
+//! Parameters are bounded by the map p = lo + (hi − lo)(1 + tanh u)/2. The gap rms σ is frozen
+//! inside each LM run and re-converged in an outer loop (MODEL.md §17.4); the describing
+//! functions themselves follow the parameters at the frozen σ. The covariance is the sandwich
+//! (JᵀJ)⁻¹ M (JᵀJ)⁻¹ over the total-derivative Jacobian (σ re-converged), with M summing the
+//! residual scores over all pairs of a bin and neighbouring bins (they share the reference's
+//! error and the window kernel), each variance floored at the classical (JᵀJ)⁻¹·χ²/dof.
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{DMatrix, DVector, Dyn, Owned};
-use num_complex::Complex64;
+pub mod data;
+pub mod problem;
+
+pub use data::{BinGrid, Measured, PsdData, RtfData};
+pub use problem::{FitTrial, Problem};
+
+use levenberg_marquardt::LevenbergMarquardt;
+use nalgebra::DMatrix;
 
 use crate::craft::{get_number, set_number, Craft};
-use crate::model::spectra::ModelChannel;
-use crate::model::{Condition, Linearisation, Model};
-use crate::spectral::CrossSpectra;
+use crate::model::{Condition, Model};
 
-/// A free parameter: a craft key path and its bounds.
+/// A free parameter: a craft key path, its bounds, and for per-trial parameters of a joint fit
+/// (`sea.*`) the trial it belongs to.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FreeParam {
     /// Key path, e.g. `bag.dvc_dpc`.
@@ -29,8 +39,10 @@ pub struct FreeParam {
     pub lo: f64,
     /// Upper bound.
     pub hi: f64,
+    /// The trial (index) of a per-trial parameter; none for shared ones.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trial: Option<usize>,
 }
-
 /// Errors of a fit setup.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FitError {
@@ -80,247 +92,6 @@ pub fn default_bounds(path: &str, v: f64) -> Result<(f64, f64), FitError> {
     }
 }
 
-/// The measured relative transfer functions T_{y|x} on the fit band.
-#[derive(Debug, Clone)]
-pub struct RtfData {
-    /// Bin frequencies used [Hz].
-    pub bins: Vec<f64>,
-    /// (reference, other) indices into the model channels.
-    pub pairs: Vec<(usize, usize)>,
-    /// Measured T per pair and bin (NaN where the bin is excluded).
-    pub t: Vec<Vec<Complex64>>,
-    /// Standard deviation per real component, per pair and bin.
-    pub sigma: Vec<Vec<f64>>,
-    /// Frequency offsets of the model sub-grid around each bin [Hz] and their weights (the
-    /// estimate's window kernel |W|², normalised).
-    pub kernel: (Vec<f64>, Vec<f64>),
-}
-
-impl RtfData {
-    /// T_{y|x} of `pairs` (indices of the spectra's channels) over [f_lo, f_hi].
-    pub fn new(
-        s: &CrossSpectra,
-        pairs: &[(usize, usize)],
-        band: (f64, f64),
-    ) -> Result<RtfData, FitError> {
-        let idx: Vec<usize> = (0..s.freqs_hz.len())
-            .filter(|&k| (band.0..=band.1).contains(&s.freqs_hz[k]))
-            .collect();
-        let n_d = s.n_effective();
-        let sig = s.coherence_significance(0.05);
-        let mut t = Vec::new();
-        let mut sigma = Vec::new();
-        for &(x, y) in pairs {
-            let h = s.h1(x, y).expect("estimated");
-            let g = s.coherence(x, y).expect("estimated");
-            let mut tv = Vec::with_capacity(idx.len());
-            let mut sv = Vec::with_capacity(idx.len());
-            for &k in &idx {
-                if g[k] > sig && g[k] < 1.0 {
-                    tv.push(h[k]);
-                    sv.push(h[k].norm() * ((1.0 - g[k]) / (2.0 * g[k] * n_d)).sqrt());
-                } else {
-                    tv.push(Complex64::new(f64::NAN, f64::NAN));
-                    sv.push(f64::NAN);
-                }
-            }
-            t.push(tv);
-            sigma.push(sv);
-        }
-        let used: usize = sigma
-            .iter()
-            .map(|v| v.iter().filter(|x| x.is_finite()).count())
-            .sum();
-        if used < 10 {
-            return Err(FitError::Data(format!(
-                "only {used} bins with significant coherence in {}–{} Hz",
-                band.0, band.1
-            )));
-        }
-        let offsets = crate::spectral::bin_offsets(s.config.df_hz(), 2, 6);
-        let weights = crate::spectral::spectral_weights(
-            &s.config.window.periodic(s.config.nperseg),
-            s.config.fs_hz,
-            &offsets,
-        );
-        Ok(RtfData {
-            bins: idx.iter().map(|&k| s.freqs_hz[k]).collect(),
-            pairs: pairs.to_vec(),
-            t,
-            sigma,
-            kernel: (offsets, weights),
-        })
-    }
-}
-
-/// The least-squares problem of an `rtf` fit.
-pub struct RtfProblem<'a> {
-    base: Craft,
-    cond: Condition,
-    free: Vec<FreeParam>,
-    channels: &'a [ModelChannel],
-    data: &'a RtfData,
-    lin: Linearisation,
-    u: DVector<f64>,
-}
-
-fn to_p(u: f64, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * 0.5 * (1.0 + u.tanh())
-}
-
-fn to_u(p: f64, lo: f64, hi: f64) -> f64 {
-    let z = (2.0 * (p - lo) / (hi - lo) - 1.0).clamp(-0.999_999, 0.999_999);
-    z.atanh()
-}
-
-impl<'a> RtfProblem<'a> {
-    /// A problem starting at parameter values `p0`.
-    pub fn new(
-        base: &Craft,
-        cond: Condition,
-        free: &[FreeParam],
-        channels: &'a [ModelChannel],
-        data: &'a RtfData,
-        lin: Linearisation,
-        p0: &[f64],
-    ) -> RtfProblem<'a> {
-        let u = DVector::from_iterator(
-            free.len(),
-            free.iter().zip(p0).map(|(f, &p)| to_u(p, f.lo, f.hi)),
-        );
-        RtfProblem {
-            base: base.clone(),
-            cond,
-            free: free.to_vec(),
-            channels,
-            data,
-            lin,
-            u,
-        }
-    }
-
-    /// Current parameter values.
-    pub fn values(&self) -> Vec<f64> {
-        self.free
-            .iter()
-            .zip(self.u.iter())
-            .map(|(f, &u)| to_p(u, f.lo, f.hi))
-            .collect()
-    }
-
-    /// The craft at parameter values `p`.
-    pub fn craft_at(&self, p: &[f64]) -> Option<Craft> {
-        let mut c = self.base.clone();
-        for (f, &v) in self.free.iter().zip(p) {
-            c = set_number(&c, &f.path, v).ok()?;
-        }
-        Some(c)
-    }
-
-    /// dp/du at the current point.
-    pub fn dp_du(&self) -> Vec<f64> {
-        self.free
-            .iter()
-            .zip(self.u.iter())
-            .map(|(f, &u)| (f.hi - f.lo) * 0.5 * (1.0 - u.tanh().powi(2)))
-            .collect()
-    }
-
-    fn residuals_at(&self, p: &[f64]) -> Option<DVector<f64>> {
-        let craft = self.craft_at(p)?;
-        let model = Model::new(&craft, &self.cond);
-        let fz = model.freeze(&self.lin);
-        let d = self.data;
-        let (offs, wts) = &d.kernel;
-        let m = offs.len();
-        let grid: Vec<f64> = d
-            .bins
-            .iter()
-            .flat_map(|&b| offs.iter().map(move |&o| (b + o).max(1e-3)))
-            .collect();
-        // Σ over the independent inputs (sea, seal flutter) of the kernel-weighted cross- and
-        // auto-spectra, then the ratio: T as a Welch estimate of the multi-input process forms it.
-        let np = d.pairs.len();
-        let nb = d.bins.len();
-        let mut sxy = vec![Complex64::new(0.0, 0.0); np * nb];
-        let mut sxx = vec![0.0; np * nb];
-        for (input, spec) in crate::model::excitation::excitations(&model, &craft.synth) {
-            let rao = model.response(&fz, &grid, input).ok()?;
-            let s: Vec<f64> = grid.iter().map(|&f| spec(f)).collect();
-            let h: Vec<Vec<Complex64>> = self
-                .channels
-                .iter()
-                .map(|c| model.transfer(&rao, &c.output))
-                .collect();
-            for (pi, &(x, y)) in d.pairs.iter().enumerate() {
-                for k in 0..nb {
-                    for (j, w) in wts.iter().enumerate() {
-                        let i = k * m + j;
-                        sxy[pi * nb + k] += h[x][i].conj() * h[y][i] * (s[i] * w);
-                        sxx[pi * nb + k] += h[x][i].norm_sqr() * s[i] * w;
-                    }
-                }
-            }
-        }
-        let mut out = Vec::new();
-        for pi in 0..np {
-            for k in 0..nb {
-                let (tm, sd) = (d.t[pi][k], d.sigma[pi][k]);
-                if !sd.is_finite() {
-                    continue;
-                }
-                let xx = sxx[pi * nb + k];
-                let t = if xx > 0.0 {
-                    sxy[pi * nb + k] / xx
-                } else {
-                    Complex64::new(0.0, 0.0)
-                };
-                let r = (tm - t) / sd;
-                out.push(r.re);
-                out.push(r.im);
-            }
-        }
-        Some(DVector::from_vec(out))
-    }
-}
-
-impl LeastSquaresProblem<f64, Dyn, Dyn> for RtfProblem<'_> {
-    type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, Dyn>;
-    type ParameterStorage = Owned<f64, Dyn>;
-
-    fn set_params(&mut self, u: &DVector<f64>) {
-        self.u.copy_from(u);
-    }
-
-    fn params(&self) -> DVector<f64> {
-        self.u.clone()
-    }
-
-    fn residuals(&self) -> Option<DVector<f64>> {
-        self.residuals_at(&self.values())
-    }
-
-    fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let r0 = self.residuals()?;
-        let mut j = DMatrix::zeros(r0.len(), self.free.len());
-        for c in 0..self.free.len() {
-            let h = 1e-5;
-            let mut u = self.u.clone();
-            u[c] += h;
-            let p: Vec<f64> = self
-                .free
-                .iter()
-                .zip(u.iter())
-                .map(|(f, &v)| to_p(v, f.lo, f.hi))
-                .collect();
-            let r1 = self.residuals_at(&p)?;
-            j.set_column(c, &((r1 - &r0) / h));
-        }
-        Some(j)
-    }
-}
-
 /// One fitted parameter.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Estimate {
@@ -337,6 +108,9 @@ pub struct Estimate {
     /// Whether the data cannot determine it: a standard error above 50 % of the value (a
     /// direction of the scaled Jacobian with a vanishing singular value gets one).
     pub not_identifiable: bool,
+    /// Parameters it is correlated with beyond |ρ| = 0.95: the data fix a combination, not
+    /// each (e.g. Q0 with c_n, the stern gap with H_s).
+    pub correlated_with: Vec<String>,
 }
 
 /// The outcome of a fit.
@@ -362,54 +136,131 @@ pub struct FitResult {
     pub starts_at_best: usize,
 }
 
-/// Fits `free` to `data` from each of `starts` (parameter vectors); the describing functions are
-/// re-converged `outer` times at the current estimate.
-pub fn fit_rtf(
-    base: &Craft,
-    cond: Condition,
+/// The name of a parameter in results: its key path, with `@trial` for per-trial ones.
+pub fn display_name(f: &FreeParam, trials: &[FitTrial]) -> String {
+    match f.trial {
+        Some(t) => format!("{}@{}", f.path, trials[t].name),
+        None => f.path.clone(),
+    }
+}
+
+/// Fits `free` to `trials` from each of `starts` (parameter vectors); σ is re-converged at most
+/// `outer` times at the current estimate (fewer once the parameters stop moving).
+pub fn fit(
+    trials: &[FitTrial],
     free: &[FreeParam],
-    channels: &[ModelChannel],
-    data: &RtfData,
     starts: &[Vec<f64>],
     outer: usize,
 ) -> Result<FitResult, FitError> {
-    let mut best: Option<(f64, Vec<f64>, Linearisation)> = None;
+    if trials.is_empty() || free.is_empty() {
+        return Err(FitError::Data("nothing to fit".into()));
+    }
+    let mut best: Option<(f64, Vec<f64>, Vec<[f64; 2]>)> = None;
     let mut chis = Vec::new();
     let mut evaluations = 0;
     let mut termination = String::new();
+    let mut sigma: Vec<Option<[f64; 2]>> = vec![None; trials.len()];
     for p0 in starts {
         let mut p = p0.clone();
-        let mut lin: Option<Linearisation> = None;
         let mut chi2 = f64::INFINITY;
+        let mut frozen = Vec::new();
         for _ in 0..outer.max(1) {
-            let craft = set_all(base, free, &p)?;
-            let model = Model::new(&craft, &cond);
-            let l = model.linearise(&craft.solver, lin.as_ref())?;
-            let problem = RtfProblem::new(base, cond, free, channels, data, l.clone(), &p);
+            frozen = converge_sigma(trials, free, &p, &mut sigma)?;
+            let problem = Problem::new(trials, free, frozen.clone(), &p);
             let (problem, report) = LevenbergMarquardt::new()
-                .with_patience(60)
+                .with_ftol(1e-7)
+                .with_xtol(1e-7)
+                .with_patience(40)
                 .minimize(problem);
             evaluations += report.number_of_evaluations;
             termination = format!("{:?}", report.termination);
-            p = problem.values();
+            let new = problem.values();
+            let moved = new
+                .iter()
+                .zip(&p)
+                .map(|(a, b)| ((a - b) / b.abs().max(1e-300)).abs())
+                .fold(0.0, f64::max);
+            p = new;
             chi2 = 2.0 * report.objective_function;
-            lin = Some(l);
+            if moved < 1e-3 {
+                break;
+            }
         }
         chis.push(chi2);
         if best.as_ref().is_none_or(|b| chi2 < b.0) {
-            best = Some((chi2, p, lin.expect("at least one outer iteration")));
+            best = Some((chi2, p, frozen));
         }
     }
-    let (chi2, p, lin) = best.ok_or_else(|| FitError::Data("no starts".into()))?;
-    let problem = RtfProblem::new(base, cond, free, channels, data, lin, &p);
-    let r = problem
-        .residuals()
-        .ok_or_else(|| FitError::Data("the model failed at the optimum".into()))?;
-    let ju = problem
-        .jacobian()
-        .ok_or_else(|| FitError::Data("the model failed at the optimum".into()))?;
-    let dp = problem.dp_du();
-    let jp = DMatrix::from_fn(ju.nrows(), ju.ncols(), |i, c| ju[(i, c)] / dp[c]);
+    let (chi2, p, frozen) = best.ok_or_else(|| FitError::Data("no starts".into()))?;
+    let problem = Problem::new(trials, free, frozen, &p);
+    summarise(
+        &problem,
+        trials,
+        free,
+        &p,
+        chi2,
+        &chis,
+        evaluations,
+        termination,
+        starts.len(),
+    )
+}
+
+/// σ (AP, FP) of each trial converged at parameter values `p`, warm-started from `prev`.
+fn converge_sigma(
+    trials: &[FitTrial],
+    free: &[FreeParam],
+    p: &[f64],
+    prev: &mut [Option<[f64; 2]>],
+) -> Result<Vec<[f64; 2]>, FitError> {
+    let mut out = Vec::new();
+    for (t, trial) in trials.iter().enumerate() {
+        let craft = problem::craft_of(trial, free, t, p)
+            .ok_or_else(|| FitError::Data("a parameter cannot be set".into()))?;
+        let model = Model::new(&craft, &Condition::of_craft(&craft));
+        let start = prev[t].and_then(|s| model.linearisation_at(s).ok());
+        let lin = model.linearise(&craft.solver, start.as_ref())?;
+        prev[t] = Some(lin.sigma);
+        out.push(lin.sigma);
+    }
+    Ok(out)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarise(
+    problem: &Problem<'_>,
+    trials: &[FitTrial],
+    free: &[FreeParam],
+    p: &[f64],
+    chi2: f64,
+    chis: &[f64],
+    evaluations: usize,
+    termination: String,
+    starts: usize,
+) -> Result<FitResult, FitError> {
+    use levenberg_marquardt::LeastSquaresProblem;
+    let failed = || FitError::Data("the model failed at the optimum".into());
+    let r = problem.residuals().ok_or_else(failed)?;
+    // The Jacobian in p itself (not through the tanh map, whose slope vanishes at a bound), as
+    // total derivatives: σ re-converged at every perturbed point, so that couplings through the
+    // describing functions (the stern gap with H_s through z_m/σ) show in the covariance.
+    // Central differences with steps of 1e-3 of the value (or of the bound range near zero),
+    // large against the 1e-6 tolerance of σ.
+    let mut jp = DMatrix::zeros(r.len(), free.len());
+    let mut warm: Vec<Option<[f64; 2]>> = problem.sigma.iter().map(|s| Some(*s)).collect();
+    for (c, f) in free.iter().enumerate() {
+        let h = 1e-3 * p[c].abs().max(1e-3 * (f.hi - f.lo));
+        let mut side = |sign: f64| -> Result<nalgebra::DVector<f64>, FitError> {
+            let mut q = p.to_vec();
+            q[c] += sign * h;
+            let sig = converge_sigma(trials, free, &q, &mut warm)?;
+            Problem::new(trials, free, sig, &q)
+                .residuals_at(&q)
+                .ok_or_else(failed)
+        };
+        let (plus, minus) = (side(1.0)?, side(-1.0)?);
+        jp.set_column(c, &((plus - minus) / (2.0 * h)));
+    }
     let n = r.len();
     let k = free.len();
     let dof = n.saturating_sub(k).max(1);
@@ -423,30 +274,86 @@ pub fn fit_rtf(
     for c in 0..k {
         a[(c, c)] += ridge;
     }
-    let cov = a
-        .try_inverse()
-        .map(|inv| DMatrix::from_fn(k, k, |i, j| inv[(i, j)] * red * scale[i] * scale[j]));
+    // Sandwich (Newey–West) covariance A⁻¹ M A⁻¹ with A = JᵀJ. M sums the residual scores
+    // g_i = J_iᵀ r_i per trial and bin over every block (all pairs share the reference channel's
+    // estimation error at a bin, so their residuals are correlated), then over bins up to LAG
+    // apart with Bartlett weights (the Hann kernel spans ±2 bins). Counting every residual as
+    // independent made the intervals too narrow by a factor of about 2 in a 20-seed study.
+    // For independent residuals this is (JᵀJ)⁻¹ scaled by the reduced χ².
+    const LAG: usize = 3;
+    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = Vec::new();
+    let mut i = 0;
+    for tr in trials {
+        let layout = problem::residual_layout(tr);
+        let nb = tr.data.grid().bins.len();
+        let mut by_bin = vec![nalgebra::DVector::<f64>::zeros(k); nb];
+        for &(_, bin) in &layout {
+            if i < n {
+                by_bin[bin] += scaled.row(i).transpose() * r[i];
+            }
+            i += 1;
+        }
+        scores.push(by_bin);
+    }
+    let mut meat = DMatrix::<f64>::zeros(k, k);
+    for by_bin in &scores {
+        for (b, gb) in by_bin.iter().enumerate() {
+            meat += gb * gb.transpose();
+            for l in 1..=LAG {
+                if let Some(gl) = by_bin.get(b + l) {
+                    let w = 1.0 - l as f64 / (LAG + 1) as f64;
+                    let cross = gb * gl.transpose();
+                    meat += (&cross + cross.transpose()) * w;
+                }
+            }
+        }
+    }
+    if i != n {
+        // layout and residuals disagree (cannot happen): fall back to the χ²-scaled form
+        meat = &a * red;
+    }
+    let small = n as f64 / dof as f64;
+    // The variance of each parameter is the larger of the sandwich's and the classical
+    // χ²-scaled one (the sandwich's meat is itself estimated from ~100 bins and can come out
+    // low); the correlations are the sandwich's.
+    let cov = a.try_inverse().map(|inv| {
+        let sw = &inv * &meat * &inv * small;
+        let f: Vec<f64> = (0..k)
+            .map(|c| {
+                let classic = inv[(c, c)] * red;
+                (classic / sw[(c, c)]).max(1.0).sqrt()
+            })
+            .collect();
+        DMatrix::from_fn(k, k, |i, j| sw[(i, j)] * f[i] * f[j] * scale[i] * scale[j])
+    });
     let sv = scaled.svd(false, false).singular_values;
-    let mut parameters = Vec::new();
+    let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
     let mut correlation = vec![vec![f64::NAN; k]; k];
+    if let Some(m) = &cov {
+        for c in 0..k {
+            for d in 0..k {
+                correlation[c][d] = m[(c, d)] / (m[(c, c)] * m[(d, d)]).sqrt();
+            }
+        }
+    }
+    let mut parameters = Vec::new();
     for c in 0..k {
         let var = cov.as_ref().map_or(f64::INFINITY, |m| m[(c, c)]);
         let se = var.max(0.0).sqrt();
         let f = &free[c];
         parameters.push(Estimate {
-            path: f.path.clone(),
+            path: names[c].clone(),
             value: p[c],
             std_error: se,
             ci95: (p[c] - 1.96 * se, p[c] + 1.96 * se),
             at_bound: (p[c] - f.lo).abs() < 1e-3 * (f.hi - f.lo)
                 || (f.hi - p[c]).abs() < 1e-3 * (f.hi - f.lo),
             not_identifiable: !se.is_finite() || se > 0.5 * p[c].abs(),
+            correlated_with: (0..k)
+                .filter(|&d| d != c && correlation[c][d].abs() > 0.95)
+                .map(|d| names[d].clone())
+                .collect(),
         });
-        if let Some(m) = &cov {
-            for d in 0..k {
-                correlation[c][d] = m[(c, d)] / (m[(c, c)] * m[(d, d)]).sqrt();
-            }
-        }
     }
     let at_best = chis.iter().filter(|&&x| x <= chi2 * 1.001 + 1e-9).count();
     Ok(FitResult {
@@ -457,7 +364,7 @@ pub fn fit_rtf(
         n_residuals: n,
         evaluations,
         termination,
-        starts: starts.len(),
+        starts,
         starts_at_best: at_best,
     })
 }
@@ -476,6 +383,7 @@ pub fn default_free(craft: &Craft) -> &'static [&'static str] {
 
 /// `base` with every free parameter set to `p`.
 pub fn set_all(base: &Craft, free: &[FreeParam], p: &[f64]) -> Result<Craft, FitError> {
+    // (per-trial parameters are set by the caller only on their own trial's craft)
     let mut c = base.clone();
     for (f, &v) in free.iter().zip(p) {
         c = set_number(&c, &f.path, v).map_err(|_| FitError::UnknownParameter(f.path.clone()))?;
@@ -508,7 +416,27 @@ pub fn free_params(
                 path: n.clone(),
                 lo,
                 hi,
+                trial: None,
             })
         })
         .collect()
+}
+
+/// The free parameters of a joint fit over `n_trials` trials: `sea.*` parameters are repeated
+/// once per trial (each trial has its own sea), the rest are shared.
+pub fn expand_joint(free: &[FreeParam], n_trials: usize) -> Vec<FreeParam> {
+    let mut out = Vec::new();
+    for f in free {
+        if f.path.starts_with("sea.") && n_trials > 1 {
+            for t in 0..n_trials {
+                out.push(FreeParam {
+                    trial: Some(t),
+                    ..f.clone()
+                });
+            }
+        } else {
+            out.push(f.clone());
+        }
+    }
+    out
 }

@@ -60,6 +60,17 @@ impl Updater {
 }
 
 impl Model {
+    /// The describing functions of this model's parameters at a given σ (AP, FP) [m], without
+    /// iterating σ: the mean-flow closure solved and N_R, Ā evaluated at z_m/σ. A fit freezes σ
+    /// inside each Levenberg–Marquardt run (MODEL.md §17.4), so parameters that act through the
+    /// describing functions (gaps, leakage areas, fan flow) still move the residuals.
+    ///
+    /// # Errors
+    /// [`ModelError::MeanFlow`] if the closure has no solution.
+    pub fn linearisation_at(&self, sigma: [f64; 2]) -> Result<Linearisation, ModelError> {
+        close(&self.k, self.k.closure, sigma)
+    }
+
     /// Converges the describing functions for the model's sea state. `start` warm-starts σ.
     ///
     /// # Errors

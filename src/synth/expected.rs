@@ -9,7 +9,6 @@ use super::SynthSpec;
 use crate::model::excitation::{excitations, Excitation};
 use crate::model::{Frozen, Model, ModelError};
 use crate::prefilter::cross_gain;
-use crate::units::Quantity;
 
 /// The expected recorded spectra of a synthetic trial.
 pub struct Expected<'a> {
@@ -78,20 +77,7 @@ impl<'a> Expected<'a> {
             m += 1.0;
         }
         if x == y {
-            let q = self.spec.channels[x].output.quantity();
-            let (noise, lsb) = match q {
-                Quantity::Pressure => (
-                    set.noise_pressure_pa,
-                    2.0 * set.range_pressure_mmwc / 2f64.powi(set.adc_bits as i32)
-                        * crate::units::PA_PER_MMWC,
-                ),
-                Quantity::Acceleration => (
-                    set.noise_acceleration,
-                    2.0 * set.range_acceleration / 2f64.powi(set.adc_bits as i32),
-                ),
-                _ => (0.0, 0.0),
-            };
-            let floor = 2.0 * (noise * noise + lsb * lsb / 12.0) / fs;
+            let floor = set.noise_floor_psd(self.spec.channels[x].output.quantity(), fs);
             out.iter_mut().for_each(|v| *v += floor);
         }
         Ok(out)
