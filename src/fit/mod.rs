@@ -371,13 +371,18 @@ fn summarise(
 
 /// The parameters a calibration frees when none are named: those MODEL.md §17.2 marks as
 /// identifiable from relative transfer functions. Bag craft: the bag compliance ∂V_c/∂p_c, β∞
-/// through ∂V_b/∂p_c, and the pitch inertia; panel craft: the pitch inertia and the stern gap
-/// (through N_R = z_m/σ at the trial's sea state).
+/// through ∂V_b/∂p_c, the stern leakage (its gap, at the trial's sea state) and the pitch
+/// inertia; panel craft: the pitch inertia, the stern gap and the fan slope ∂Q/∂p.
 pub fn default_free(craft: &Craft) -> &'static [&'static str] {
     if craft.seal_type == "bag" {
-        &["bag.dvc_dpc", "bag.dvb_dpc", "mass.pitch_inertia"]
+        &[
+            "bag.dvc_dpc",
+            "bag.dvb_dpc",
+            "seals.stern.mean_gap",
+            "mass.pitch_inertia",
+        ]
     } else {
-        &["mass.pitch_inertia", "seals.stern.mean_gap"]
+        &["mass.pitch_inertia", "seals.stern.mean_gap", "fans.0.dq_dp"]
     }
 }
 
