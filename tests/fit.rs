@@ -227,8 +227,9 @@ fn psd_fit_recovers_the_sea_state_and_a_joint_fit_shares_the_craft() {
         bounds: vec![("sea.hs".into(), 0.05, 1.0)],
         starts: 2,
     };
-    // the trial's metadata says 0.3 m: start from a craft with 0.15 m and no metadata used
+    // the first start is the log's own estimate (0.3 m); the best of the starts is reported
     let r = fit(dir.path(), std::slice::from_ref(&log), &bag, &setup);
+    assert!(r.starts_at_best >= 1);
     let hs = est(&r, "sea.hs");
     assert!((hs.value / 0.3 - 1.0).abs() < 0.10, "Hs {}", hs.value);
     assert!(hs.ci95.0 <= 0.3 && 0.3 <= hs.ci95.1, "{hs:?}");

@@ -260,3 +260,49 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
     assert!(String::from_utf8_lossy(&a.get_output().stderr).contains("not a cobble report"));
     assert!(other.join("keep.jpg").is_file());
 }
+
+#[test]
+fn fit_adds_the_calibration_to_the_summary_and_the_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(dir.path(), &["cal_bag_03", "demo_two_mode"], "");
+    let out = dir.path().join("report");
+    cobble()
+        .args([
+            "report",
+            m.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--fit",
+        ])
+        .assert()
+        .success();
+    let mut rdr = csv::Reader::from_path(out.join("summary.csv")).unwrap();
+    let heads: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let col = |name: &str| heads.iter().position(|h| h == name).unwrap();
+    let row = rows.iter().find(|r| &r[0] == "cal_bag_03").unwrap();
+    // the bundled trial's truth (trials/trials.toml): bag compliance 8.0e-4, I55 1.18e7
+    for (k, truth) in [("bag.dvc_dpc", 8.0e-4), ("mass.pitch_inertia", 1.18e7)] {
+        let v: f64 = row[col(&format!("fit:{k}"))].parse().unwrap();
+        let lo: f64 = row[col(&format!("fit:{k}:lo95"))].parse().unwrap();
+        let hi: f64 = row[col(&format!("fit:{k}:hi95"))].parse().unwrap();
+        assert!(
+            (v / truth - 1.0).abs() < 0.10 && lo < v && v < hi,
+            "{k}: {v}"
+        );
+    }
+    let demo = rows.iter().find(|r| &r[0] == "demo_two_mode").unwrap();
+    assert_eq!(
+        &demo[col("status")],
+        "ok",
+        "no craft file: not fitted, not failed"
+    );
+    let page = std::fs::read_to_string(out.join("cal_bag_03/index.html")).unwrap();
+    assert!(page.contains("<h2>Calibration</h2>") && page.contains("95 % interval"));
+    assert!(page.contains("overlay_p_aft.svg"));
+    for link in local_links(&page) {
+        assert!(out.join("cal_bag_03").join(&link).is_file(), "{link}");
+    }
+    let demo_page = std::fs::read_to_string(out.join("demo_two_mode/index.html")).unwrap();
+    assert!(demo_page.contains("not calibrated"));
+}
