@@ -13,6 +13,15 @@ use cobble::model::Condition;
 use cobble::synth::{synthesise, SynthSpec};
 use std::path::{Path, PathBuf};
 
+/// The bag craft's truth in the synthetic tests: compliance, β∞ (through ∂V_b/∂p_c), the stern
+/// leakage (its gap) and pitch inertia, all away from the craft file's values.
+const BAG_TRUTH: [(&str, f64); 4] = [
+    ("bag.dvc_dpc", 6.4e-4),
+    ("bag.dvb_dpc", -1.9e-4),
+    ("seals.stern.mean_gap", 0.036),
+    ("mass.pitch_inertia", 9.6e6),
+];
+
 fn craft(name: &str) -> Craft {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     Craft::load(&root.join(format!("trials/crafts/{name}.toml"))).unwrap()
@@ -108,13 +117,7 @@ fn assert_recovered(r: &FitResult, truth: &[(&str, f64)]) {
 #[test]
 fn rtf_recovers_the_identifiable_parameters_of_both_crafts_from_50_percent_off() {
     let dir = tempfile::tempdir().unwrap();
-    // bag: compliance, β∞ (through ∂V_b/∂p_c), the stern leakage (its gap), pitch inertia
-    let truth = [
-        ("bag.dvc_dpc", 6.4e-4),
-        ("bag.dvb_dpc", -1.9e-4),
-        ("seals.stern.mean_gap", 0.036),
-        ("mass.pitch_inertia", 9.6e6),
-    ];
+    let truth = BAG_TRUTH;
     let bag = with(&craft("ses35_bag"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
     let log = synth(dir.path(), &with(&bag, &truth), 3, 120.0);
     let off: Vec<(&str, f64)> = truth
@@ -267,12 +270,7 @@ fn psd_fit_recovers_the_sea_state_and_a_joint_fit_shares_the_craft() {
 #[test]
 fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
     let dir = tempfile::tempdir().unwrap();
-    let truth = [
-        ("bag.dvc_dpc", 6.4e-4),
-        ("bag.dvb_dpc", -1.9e-4),
-        ("seals.stern.mean_gap", 0.036),
-        ("mass.pitch_inertia", 9.6e6),
-    ];
+    let truth = BAG_TRUTH;
     let bag = with(&craft("ses35_bag"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
     let truth_craft = with(&bag, &truth);
     let setup = Setup {
@@ -312,12 +310,7 @@ fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
 #[test]
 fn a_noise_dominated_trial_gets_wider_intervals() {
     let dir = tempfile::tempdir().unwrap();
-    let truth = [
-        ("bag.dvc_dpc", 6.4e-4),
-        ("bag.dvb_dpc", -1.9e-4),
-        ("seals.stern.mean_gap", 0.036),
-        ("mass.pitch_inertia", 9.6e6),
-    ];
+    let truth = BAG_TRUTH;
     let bag = with(&craft("ses35_bag"), &[("sea.hs", 0.3), ("sea.tp", 2.4)]);
     let clean = with(&bag, &truth);
     // sensor noise about as large as the signals (std 1.6–2.7 kPa, 2–3 m/s²): coherence low

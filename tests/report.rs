@@ -13,6 +13,17 @@ fn cobble() -> Command {
     Command::cargo_bin("cobble").unwrap()
 }
 
+/// `cobble report MANIFEST --out OUT EXTRA…`.
+fn report(manifest: &Path, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+    cobble()
+        .arg("report")
+        .arg(manifest)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .assert()
+}
+
 /// A manifest of bundled trials (absolute paths) plus extra entries.
 fn manifest(dir: &Path, names: &[&str], extra: &str) -> PathBuf {
     let bundled = std::fs::read_to_string(root().join("trials/trials.toml")).unwrap();
@@ -79,16 +90,7 @@ fn report_tables_pages_and_comfort() {
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(dir.path(), &["bag_45kn", "panel_45kn", "demo_two_mode"], "");
     let out = dir.path().join("report");
-    cobble()
-        .args([
-            "report",
-            m.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args(["--jobs", "2"])
-        .assert()
-        .success();
+    report(&m, &out, &["--jobs", "2"]).success();
     // no temporary folder left beside the report
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -213,15 +215,7 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("report.json"), "{}").unwrap();
     std::fs::write(out.join("stale.txt"), "old").unwrap();
-    let a = cobble()
-        .args([
-            "report",
-            m.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .assert()
-        .code(3);
+    let a = report(&m, &out, &[]).code(3);
     let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
     assert!(
         err.contains("2 of 3 trials failed: missing, broken"),
@@ -236,10 +230,7 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
 
     // a run that cannot start leaves the report as it was
     let before = std::fs::read_to_string(out.join("report.json")).unwrap();
-    cobble()
-        .args(["report", "no_such.toml", "--out", out.to_str().unwrap()])
-        .assert()
-        .code(2);
+    report(Path::new("no_such.toml"), &out, &[]).code(2);
     assert_eq!(
         std::fs::read_to_string(out.join("report.json")).unwrap(),
         before
@@ -248,15 +239,7 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
     let other = dir.path().join("photos");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("keep.jpg"), "x").unwrap();
-    let a = cobble()
-        .args([
-            "report",
-            m.to_str().unwrap(),
-            "--out",
-            other.to_str().unwrap(),
-        ])
-        .assert()
-        .code(2);
+    let a = report(&m, &other, &[]).code(2);
     assert!(String::from_utf8_lossy(&a.get_output().stderr).contains("not a cobble report"));
     assert!(other.join("keep.jpg").is_file());
 }
@@ -266,16 +249,7 @@ fn fit_adds_the_calibration_to_the_summary_and_the_page() {
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(dir.path(), &["cal_bag_03", "demo_two_mode"], "");
     let out = dir.path().join("report");
-    cobble()
-        .args([
-            "report",
-            m.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--fit",
-        ])
-        .assert()
-        .success();
+    report(&m, &out, &["--fit"]).success();
     let mut rdr = csv::Reader::from_path(out.join("summary.csv")).unwrap();
     let heads: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
     let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();

@@ -2,14 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::craft::Craft;
+use crate::craft::{set_number, Craft};
 use crate::ingest::TrialRef;
 use crate::model::{Condition, Model};
 use crate::plot::{chapter2, overlay, render};
-use crate::sea::{Spectrum, MPS_PER_KNOT};
 use crate::spectral::{estimate, Pairs, WelchConfig};
 
-use super::simulate::model_channels;
+use super::simulate::trial_channels;
 use super::Error;
 
 /// Draws the Chapter 2 catalogue; returns the drawn ids and the skipped ones with reasons.
@@ -32,24 +31,22 @@ pub struct OverlayOptions {
     pub out: PathBuf,
 }
 
-/// The condition of a trial: its speed and estimated H_s where it gives them, else the craft's.
-pub fn condition_of(craft: &Craft, trial: &crate::trial::Trial) -> Condition {
+/// The craft at a trial's condition: its speed and estimated H_s (and `tp_s`) where the trial
+/// gives them, else the craft's. `Condition::of_craft` of it is the trial's condition.
+pub fn craft_at_trial(craft: &Craft, trial: &crate::trial::Trial) -> Result<Craft, Error> {
     let md = &trial.metadata;
-    let hs = md.hs_m.unwrap_or(craft.sea.hs);
-    let tp = md
-        .extra
-        .get("tp_s")
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(craft.sea.tp);
-    Condition {
-        u_mps: md.speed_kn.unwrap_or(craft.operation.speed_kn) * MPS_PER_KNOT,
-        sea: match craft.sea.spectrum {
-            crate::craft::SpectrumKind::Pm => Spectrum::pm(hs, tp),
-            crate::craft::SpectrumKind::Jonswap => {
-                Spectrum::jonswap(hs, tp, craft.sea.jonswap_gamma)
-            }
-        },
+    let mut c = craft.clone();
+    let tp = md.extra.get("tp_s").and_then(|v| v.parse::<f64>().ok());
+    for (key, v) in [
+        ("operation.speed_kn", md.speed_kn),
+        ("sea.hs", md.hs_m),
+        ("sea.tp", tp),
+    ] {
+        if let Some(v) = v {
+            c = set_number(&c, key, v).map_err(|e| Error::Internal(e.to_string()))?;
+        }
     }
+    Ok(c)
 }
 
 /// Draws one overlay figure (PNG and SVG) per channel the model can produce; returns the files.
@@ -76,10 +73,10 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
         crafts[0].0 = "model before fit".into();
         crafts.push(("model after fit".into(), Craft::load(p)?));
     }
-    let channels = model_channels(&crafts[0].1, Some(&opts.trial))?;
+    let channels = trial_channels(&crafts[0].1, &trial)?;
     let mut curves: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); channels.len()];
     for (label, craft) in &crafts {
-        let model = Model::new(craft, &condition_of(craft, &trial));
+        let model = Model::new(craft, &Condition::of_craft(&craft_at_trial(craft, &trial)?));
         let lin = model.linearise(&craft.solver, None)?;
         for (c, ch) in channels.iter().enumerate() {
             curves[c].push((

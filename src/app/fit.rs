@@ -10,10 +10,9 @@ use crate::fit::{
 };
 use crate::ingest::TrialRef;
 use crate::spectral::{estimate, Pairs, WelchConfig};
-use crate::trial::Trial;
 
-use super::figures::{overlay, OverlayOptions};
-use super::simulate::model_channels;
+use super::figures::{craft_at_trial, overlay, OverlayOptions};
+use super::simulate::trial_channels;
 use super::Error;
 
 /// The objective of a fit.
@@ -80,24 +79,6 @@ struct FitReport<'a> {
     result: &'a FitResult,
 }
 
-/// The craft at a trial's condition: its speed and estimated H_s (and `tp_s`) where the trial
-/// gives them, else the craft's.
-pub fn craft_at_trial(craft: &Craft, trial: &Trial) -> Result<Craft, Error> {
-    let md = &trial.metadata;
-    let mut c = craft.clone();
-    let tp = md.extra.get("tp_s").and_then(|v| v.parse::<f64>().ok());
-    for (key, v) in [
-        ("operation.speed_kn", md.speed_kn),
-        ("sea.hs", md.hs_m),
-        ("sea.tp", tp),
-    ] {
-        if let Some(v) = v {
-            c = set_number(&c, key, v).map_err(|e| Error::Internal(e.to_string()))?;
-        }
-    }
-    Ok(c)
-}
-
 fn prepare(
     opts: &FitOptions,
     craft: &Craft,
@@ -105,7 +86,7 @@ fn prepare(
 ) -> Result<(FitTrial, Vec<(String, String)>), Error> {
     let trial = tref.load(None)?;
     let base = craft_at_trial(craft, &trial)?;
-    let channels = model_channels(&base, Some(tref))?;
+    let channels = trial_channels(&base, &trial)?;
     let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
     let idx = |n: &str| {
         names

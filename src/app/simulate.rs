@@ -74,19 +74,26 @@ pub struct SimulateOptions {
 
 /// The model channels for a craft and an optional trial.
 pub fn model_channels(craft: &Craft, trial: Option<&TrialRef>) -> Result<Vec<ModelChannel>, Error> {
-    let specs = match trial {
-        None => craft_channels(craft),
-        Some(t) => t
-            .load(None)?
-            .channels
-            .iter()
-            .map(|c| ChannelSpec {
-                name: c.name.clone(),
-                x_m: c.x_m,
-                prefilter: c.prefilter,
-            })
-            .collect(),
-    };
+    match trial {
+        None => Ok(map_channels(craft, &craft_channels(craft))?),
+        Some(t) => trial_channels(craft, &t.load(None)?),
+    }
+}
+
+/// The model channels of a loaded trial: its channel names, positions and prefilters.
+pub fn trial_channels(
+    craft: &Craft,
+    trial: &crate::trial::Trial,
+) -> Result<Vec<ModelChannel>, Error> {
+    let specs: Vec<ChannelSpec> = trial
+        .channels
+        .iter()
+        .map(|c| ChannelSpec {
+            name: c.name.clone(),
+            x_m: c.x_m,
+            prefilter: c.prefilter,
+        })
+        .collect();
     Ok(map_channels(craft, &specs)?)
 }
 

@@ -24,7 +24,8 @@ pub struct BinGrid {
 }
 
 impl BinGrid {
-    fn new(s: &CrossSpectra, band: (f64, f64)) -> BinGrid {
+    /// The grid of the bins of `s` in `band`, and their indices into `s`.
+    fn new(s: &CrossSpectra, band: (f64, f64)) -> (BinGrid, Vec<usize>) {
         let (half_width, per_bin) = (2, 6);
         let df = s.config.df_hz();
         let offsets = crate::spectral::bin_offsets(df, half_width, per_bin);
@@ -33,18 +34,17 @@ impl BinGrid {
             s.config.fs_hz,
             &offsets,
         );
-        BinGrid {
-            bins: s
-                .freqs_hz
-                .iter()
-                .copied()
-                .filter(|f| (band.0..=band.1).contains(f))
-                .collect(),
+        let idx: Vec<usize> = (0..s.freqs_hz.len())
+            .filter(|&k| (band.0..=band.1).contains(&s.freqs_hz[k]))
+            .collect();
+        let grid = BinGrid {
+            bins: idx.iter().map(|&k| s.freqs_hz[k]).collect(),
             df_hz: df,
             per_bin,
             half_width,
             weights,
-        }
+        };
+        (grid, idx)
     }
 
     /// The shared sub-grid [Hz] (kept above 1 mHz: the model needs f > 0). Bin k's kernel is
@@ -83,10 +83,7 @@ impl RtfData {
         pairs: &[(usize, usize)],
         band: (f64, f64),
     ) -> Result<RtfData, FitError> {
-        let grid = BinGrid::new(s, band);
-        let idx: Vec<usize> = (0..s.freqs_hz.len())
-            .filter(|&k| (band.0..=band.1).contains(&s.freqs_hz[k]))
-            .collect();
+        let (grid, idx) = BinGrid::new(s, band);
         let n_d = s.n_effective();
         let sig = s.coherence_significance(0.05);
         let mut t = Vec::new();
@@ -151,7 +148,7 @@ impl PsdData {
         channels: &[usize],
         band: (f64, f64),
     ) -> Result<PsdData, FitError> {
-        let grid = BinGrid::new(s, band);
+        let (grid, idx) = BinGrid::new(s, band);
         if grid.bins.len() < 5 {
             return Err(FitError::Data(format!(
                 "only {} bins in {}–{} Hz",
@@ -164,9 +161,8 @@ impl PsdData {
             .iter()
             .map(|&c| {
                 let p = s.auto(c);
-                (0..s.freqs_hz.len())
-                    .filter(|&k| (band.0..=band.1).contains(&s.freqs_hz[k]))
-                    .map(|k| if p[k] > 0.0 { p[k].ln() } else { f64::NAN })
+                idx.iter()
+                    .map(|&k| if p[k] > 0.0 { p[k].ln() } else { f64::NAN })
                     .collect()
             })
             .collect();

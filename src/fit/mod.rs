@@ -26,7 +26,7 @@ pub use problem::{FitTrial, Problem};
 use levenberg_marquardt::LevenbergMarquardt;
 use nalgebra::DMatrix;
 
-use crate::craft::{get_number, set_number, Craft};
+use crate::craft::{get_number, Craft};
 use crate::model::{Condition, Model};
 
 /// A free parameter: a craft key path, its bounds, and for per-trial parameters of a joint fit
@@ -238,9 +238,8 @@ fn summarise(
     termination: String,
     starts: usize,
 ) -> Result<FitResult, FitError> {
-    use levenberg_marquardt::LeastSquaresProblem;
     let failed = || FitError::Data("the model failed at the optimum".into());
-    let r = problem.residuals().ok_or_else(failed)?;
+    let (r, bins) = problem.residuals_with_bins(p).ok_or_else(failed)?;
     // The Jacobian in p itself (not through the tanh map, whose slope vanishes at a bound), as
     // total derivatives: σ re-converged at every perturbed point, so that couplings through the
     // describing functions (the stern gap with H_s through z_m/σ) show in the covariance.
@@ -281,19 +280,12 @@ fn summarise(
     // independent made the intervals too narrow by a factor of about 2 in a 20-seed study.
     // For independent residuals this is (JᵀJ)⁻¹ scaled by the reduced χ².
     const LAG: usize = 3;
-    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = Vec::new();
-    let mut i = 0;
-    for tr in trials {
-        let layout = problem::residual_layout(tr);
-        let nb = tr.data.grid().bins.len();
-        let mut by_bin = vec![nalgebra::DVector::<f64>::zeros(k); nb];
-        for &(_, bin) in &layout {
-            if i < n {
-                by_bin[bin] += scaled.row(i).transpose() * r[i];
-            }
-            i += 1;
-        }
-        scores.push(by_bin);
+    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = trials
+        .iter()
+        .map(|tr| vec![nalgebra::DVector::<f64>::zeros(k); tr.data.grid().bins.len()])
+        .collect();
+    for (i, &(t, bin)) in bins.iter().enumerate() {
+        scores[t][bin] += scaled.row(i).transpose() * r[i];
     }
     let mut meat = DMatrix::<f64>::zeros(k, k);
     for by_bin in &scores {
@@ -307,10 +299,6 @@ fn summarise(
                 }
             }
         }
-    }
-    if i != n {
-        // layout and residuals disagree (cannot happen): fall back to the χ²-scaled form
-        meat = &a * red;
     }
     let small = n as f64 / dof as f64;
     // The variance of each parameter is the larger of the sandwich's and the classical
@@ -384,16 +372,6 @@ pub fn default_free(craft: &Craft) -> &'static [&'static str] {
     } else {
         &["mass.pitch_inertia", "seals.stern.mean_gap", "fans.0.dq_dp"]
     }
-}
-
-/// `base` with every free parameter set to `p`.
-pub fn set_all(base: &Craft, free: &[FreeParam], p: &[f64]) -> Result<Craft, FitError> {
-    // (per-trial parameters are set by the caller only on their own trial's craft)
-    let mut c = base.clone();
-    for (f, &v) in free.iter().zip(p) {
-        c = set_number(&c, &f.path, v).map_err(|_| FitError::UnknownParameter(f.path.clone()))?;
-    }
-    Ok(c)
 }
 
 /// Checks the free parameters against the craft and fills default bounds.

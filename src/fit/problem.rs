@@ -8,7 +8,8 @@ use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use num_complex::Complex64;
 
 use super::data::{BinGrid, Measured};
-use super::{set_all, FreeParam};
+use super::FreeParam;
+use crate::craft::set_number;
 use crate::craft::Craft;
 use crate::model::spectra::ModelChannel;
 use crate::model::{Condition, Frozen, Model, ModelError};
@@ -95,12 +96,15 @@ pub fn model_spectra(
     Ok(out)
 }
 
-/// Weighted residuals of one trial at `craft` with the gap rms `sigma` frozen.
+/// Weighted residuals of one trial at `craft` with the gap rms `sigma` frozen, appended to
+/// `out`, and the fit-band bin each comes from appended to `bins` (residuals of one bin and of
+/// nearby bins are correlated, which the covariance accounts for).
 pub fn trial_residuals(
     trial: &FitTrial,
     craft: &Craft,
     sigma: [f64; 2],
     out: &mut Vec<f64>,
+    bins: &mut Vec<usize>,
 ) -> Result<(), ModelError> {
     let model = Model::new(craft, &Condition::of_craft(craft));
     let lin = model.linearisation_at(sigma)?;
@@ -130,8 +134,8 @@ pub fn trial_residuals(
                         Complex64::new(0.0, 0.0)
                     };
                     let r = (d.t[pi][k] - t) / sd;
-                    out.push(r.re);
-                    out.push(r.im);
+                    out.extend([r.re, r.im]);
+                    bins.extend([k, k]);
                 }
             }
         }
@@ -143,40 +147,12 @@ pub fn trial_residuals(
                     }
                     let s = sp[ci][k].re.max(1e-300);
                     out.push((ls - s.ln()) * d.weight);
+                    bins.push(k);
                 }
             }
         }
     }
     Ok(())
-}
-
-/// Where each residual of [`trial_residuals`] comes from, in the same order: (block, bin), a
-/// block being one channel pair (rtf) or one channel (psd). Residuals of nearby bins of one block
-/// are correlated (the window's kernel spans ±2 bins), which the covariance accounts for.
-pub fn residual_layout(trial: &FitTrial) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
-    match &trial.data {
-        Measured::Rtf(d) => {
-            for (pi, row) in d.sigma.iter().enumerate() {
-                for (k, sd) in row.iter().enumerate() {
-                    if sd.is_finite() {
-                        out.push((pi, k));
-                        out.push((pi, k));
-                    }
-                }
-            }
-        }
-        Measured::Psd(d) => {
-            for (ci, row) in d.log_s.iter().enumerate() {
-                for (k, ls) in row.iter().enumerate() {
-                    if ls.is_finite() {
-                        out.push((ci, k));
-                    }
-                }
-            }
-        }
-    }
-    out
 }
 
 /// The parameter vector's map p = lo + (hi − lo)(1 + tanh u)/2, which keeps every step inside
@@ -190,6 +166,9 @@ pub fn to_u(p: f64, lo: f64, hi: f64) -> f64 {
     let z = (2.0 * (p - lo) / (hi - lo) - 1.0).clamp(-0.999_999, 0.999_999);
     z.atanh()
 }
+
+/// Residuals and the (trial, bin) each comes from.
+pub type BinnedResiduals = (DVector<f64>, Vec<(usize, usize)>);
 
 /// A fit over `trials` with σ frozen at `sigma` (one per trial).
 pub struct Problem<'a> {
@@ -235,41 +214,35 @@ impl<'a> Problem<'a> {
             .collect()
     }
 
-    /// dp/du at the current point.
-    pub fn dp_du(&self) -> Vec<f64> {
-        self.free
-            .iter()
-            .zip(self.u.iter())
-            .map(|(f, &u)| (f.hi - f.lo) * 0.5 * (1.0 - u.tanh().powi(2)))
-            .collect()
-    }
-
-    /// The craft of trial `t` at parameter values `p`.
-    pub fn craft_of(&self, t: usize, p: &[f64]) -> Option<Craft> {
-        craft_of(&self.trials[t], self.free, t, p)
-    }
-
     /// Residuals at parameter values `p` (None when the model fails there).
     pub fn residuals_at(&self, p: &[f64]) -> Option<DVector<f64>> {
+        self.residuals_with_bins(p).map(|(r, _)| r)
+    }
+
+    /// Residuals at `p` and, for each, its (trial, bin).
+    pub fn residuals_with_bins(&self, p: &[f64]) -> Option<BinnedResiduals> {
         let mut out = Vec::new();
-        for t in 0..self.trials.len() {
-            let craft = self.craft_of(t, p)?;
-            trial_residuals(&self.trials[t], &craft, self.sigma[t], &mut out).ok()?;
+        let mut where_ = Vec::new();
+        let mut bins = Vec::new();
+        for (t, trial) in self.trials.iter().enumerate() {
+            let craft = craft_of(trial, self.free, t, p)?;
+            bins.clear();
+            trial_residuals(trial, &craft, self.sigma[t], &mut out, &mut bins).ok()?;
+            where_.extend(bins.iter().map(|&k| (t, k)));
         }
-        Some(DVector::from_vec(out))
+        Some((DVector::from_vec(out), where_))
     }
 }
 
 /// The craft of trial `t` with the shared parameters and `t`'s own set to `p`.
 pub fn craft_of(trial: &FitTrial, free: &[FreeParam], t: usize, p: &[f64]) -> Option<Craft> {
-    let mine: Vec<(FreeParam, f64)> = free
-        .iter()
-        .zip(p)
-        .filter(|(f, _)| f.trial.is_none_or(|k| k == t))
-        .map(|(f, &v)| (f.clone(), v))
-        .collect();
-    let (fs, vs): (Vec<FreeParam>, Vec<f64>) = mine.into_iter().unzip();
-    set_all(&trial.base, &fs, &vs).ok()
+    let mut c = trial.base.clone();
+    for (f, &v) in free.iter().zip(p) {
+        if f.trial.is_none_or(|k| k == t) {
+            c = set_number(&c, &f.path, v).ok()?;
+        }
+    }
+    Some(c)
 }
 
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
