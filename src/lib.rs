@@ -30,6 +30,7 @@ pub mod craft;
 pub mod fit;
 pub mod ingest;
 pub mod model;
+pub mod output;
 pub mod plot;
 pub mod prefilter;
 pub mod report;
@@ -37,6 +38,7 @@ pub mod sea;
 pub mod spectral;
 pub mod synth;
 pub mod table;
+pub mod text;
 pub mod trial;
 pub mod units;
 

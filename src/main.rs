@@ -35,7 +35,7 @@ enum Command {
         #[arg(value_name = "TRIAL")]
         trial: String,
         /// Sample rate for logs without a time column.
-        #[arg(long, value_name = "HZ")]
+        #[arg(long, value_name = "HZ", value_parser = parse_positive)]
         fs: Option<f64>,
     },
     /// Auto- and cross-spectra and coherence of a trial, as a tidy table.
@@ -82,7 +82,7 @@ enum Command {
         #[command(flatten)]
         condition: ConditionFlags,
         /// Highest damped frequency listed.
-        #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+        #[arg(long, value_name = "HZ", default_value_t = 20.0, value_parser = parse_positive)]
         fmax: f64,
         /// Print JSON instead of the table.
         #[arg(long)]
@@ -121,7 +121,7 @@ enum FiguresCommand {
         #[arg(long, value_name = "FIT.toml")]
         params: Option<PathBuf>,
         /// Highest frequency shown.
-        #[arg(long, value_name = "HZ", default_value_t = 12.0)]
+        #[arg(long, value_name = "HZ", default_value_t = 12.0, value_parser = parse_positive)]
         fmax: f64,
         /// Output folder.
         #[arg(long, value_name = "DIR")]
@@ -132,13 +132,13 @@ enum FiguresCommand {
 #[derive(Debug, Args)]
 struct ConditionFlags {
     /// Speed (default: the craft file's [operation]).
-    #[arg(long, value_name = "KN")]
+    #[arg(long, value_name = "KN", value_parser = parse_non_negative)]
     speed_kn: Option<f64>,
     /// Significant wave height (default: the craft file's [sea]); 0 for calm water.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = parse_non_negative)]
     hs: Option<f64>,
     /// Peak period (default: the craft file's [sea]).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
     tp: Option<f64>,
     /// Sea spectrum: pm (Pierson–Moskowitz/ITTC) or jonswap.
     #[arg(long, value_parser = parse_spectrum)]
@@ -167,13 +167,13 @@ struct SimulateArgs {
     #[command(flatten)]
     condition: ConditionFlags,
     /// Lowest encounter frequency.
-    #[arg(long, value_name = "HZ", default_value_t = 0.1)]
+    #[arg(long, value_name = "HZ", default_value_t = 0.1, value_parser = parse_positive)]
     fmin: f64,
     /// Highest encounter frequency.
-    #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+    #[arg(long, value_name = "HZ", default_value_t = 20.0, value_parser = parse_positive)]
     fmax: f64,
     /// Frequency step.
-    #[arg(long, value_name = "HZ", default_value_t = 0.01)]
+    #[arg(long, value_name = "HZ", default_value_t = 0.01, value_parser = parse_positive)]
     df: f64,
     /// Write transfer functions per metre of wave (channel,freq_hz,re,im,abs,deg,unit).
     #[arg(long)]
@@ -191,7 +191,7 @@ struct SynthArgs {
     #[command(flatten)]
     condition: ConditionFlags,
     /// Duration of the record.
-    #[arg(long, value_name = "S", default_value_t = 120.0)]
+    #[arg(long, value_name = "S", default_value_t = 120.0, value_parser = parse_positive)]
     duration_s: f64,
     /// Seed of every random stream.
     #[arg(long, default_value_t = 1)]
@@ -227,7 +227,7 @@ struct ReportArgs {
     /// Free parameters of --fit, comma-separated (default by seal type).
     #[arg(long, value_name = "KEY,…", value_delimiter = ',', requires = "fit")]
     free: Option<Vec<String>>,
-    /// Trials processed in parallel (default: one per core).
+    /// Trials processed in parallel (0: one per core; never more than the trials).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
 }
@@ -267,6 +267,22 @@ struct FitArgs {
     out: PathBuf,
 }
 
+/// A finite number > 0 (a rate, a frequency, a duration).
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a positive finite number, found '{s}'")),
+    }
+}
+
+/// A finite number ≥ 0 (a speed, a wave height).
+fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("expected a finite number ≥ 0, found '{s}'")),
+    }
+}
+
 fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
     let (k, r) = s
         .split_once('=')
@@ -279,10 +295,9 @@ fn parse_band(s: &str) -> Result<(f64, f64), String> {
     let (a, b) = s
         .split_once(':')
         .ok_or_else(|| format!("expected LO:HI, found '{s}'"))?;
-    let p = |x: &str| {
-        x.trim()
-            .parse::<f64>()
-            .map_err(|_| format!("'{x}' is not a number"))
+    let p = |x: &str| match x.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("'{x}' is not a finite number")),
     };
     Ok((p(a)?, p(b)?))
 }
@@ -294,7 +309,9 @@ fn parse_set(s: &str) -> Result<(String, f64), String> {
     let v: f64 = v
         .trim()
         .parse()
-        .map_err(|_| format!("'{v}' in --set {s} is not a number"))?;
+        .ok()
+        .filter(|x: &f64| x.is_finite())
+        .ok_or_else(|| format!("'{v}' in --set {s} is not a finite number"))?;
     Ok((k.trim().to_string(), v))
 }
 
@@ -343,10 +360,10 @@ struct SpectraArgs {
     #[arg(long)]
     correct_prefilter: bool,
     /// Highest frequency written.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     fmax: Option<f64>,
     /// Sample rate for logs without a time column.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     fs: Option<f64>,
     /// Print a JSON summary (per-channel statistics and spectral peaks) to stdout.
     #[arg(long)]
@@ -447,7 +464,10 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             }
             if !o.skipped.is_empty() {
                 for (id, why) in &o.skipped {
-                    eprintln!("cobble: skipped {id}: {why}");
+                    eprintln!(
+                        "cobble: skipped {id}: {}",
+                        cobble::text::escape_controls(why)
+                    );
                 }
                 eprintln!(
                     "cobble: {} figure(s) skipped: {}",
@@ -546,7 +566,11 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             );
             if !o.failed.is_empty() {
                 for (name, why) in &o.failed {
-                    eprintln!("cobble: trial {name} failed: {why}");
+                    eprintln!(
+                        "cobble: trial {} failed: {}",
+                        cobble::text::escape_controls(name),
+                        cobble::text::escape_controls(why)
+                    );
                 }
                 eprintln!(
                     "cobble: {} of {} trials failed: {}",
@@ -596,12 +620,32 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
+        Err(e) if e.use_stderr() => {
+            // one line, as every other error: clap's first line without its "error: " label
+            let text = e.render().to_string();
+            let parts: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| {
+                    !l.is_empty()
+                        && !l.starts_with("Usage:")
+                        && !l.starts_with("For more information")
+                })
+                .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+                .collect();
+            eprintln!(
+                "cobble: {} (see --help)",
+                cobble::text::escape_controls(&parts.join(" "))
+            );
+            return ExitCode::from(2);
+        }
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
         }
     };
+    // An interrupted run removes its temporary files and folders, then exits 130.
+    cobble::atomic::install_signal_cleanup();
     // A panic is a bug, never the user's fault: report it as an internal error (exit 1).
     std::panic::set_hook(Box::new(|info| {
         eprintln!("cobble: internal error (please report): {info}");
@@ -609,7 +653,7 @@ fn main() -> ExitCode {
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(code)) => code,
         Ok(Err(e)) => {
-            eprintln!("cobble: {e}");
+            eprintln!("cobble: {}", cobble::text::escape_controls(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
         Err(_) => ExitCode::from(1),

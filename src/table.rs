@@ -104,9 +104,32 @@ pub fn rows(
     out
 }
 
+/// The output extensions [`write`] knows (lower case, without the dot).
+pub const EXTENSIONS: &[&str] = &["csv", "parquet", "pq"];
+
 /// Writes rows as CSV (17 significant digits) or Parquet, by the extension of `path`,
-/// atomically.
+/// atomically. A non-finite value is refused (nothing is written): the message names the row.
 pub fn write(path: &Path, rows: &[SpectraRow]) -> Result<(), WriteError> {
+    if let Some(r) = rows.iter().find(|r| {
+        ![
+            r.freq_hz,
+            r.pxy_re,
+            r.pxy_im,
+            r.pxy_abs,
+            r.pxy_deg,
+            r.coherence,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+    }) {
+        return Err(WriteError::new(
+            path,
+            format!(
+                "refused: the row ({}, {}, {} Hz) holds a non-finite value (S = {} + {}i, coherence {}); nothing written",
+                r.x, r.y, r.freq_hz, r.pxy_re, r.pxy_im, r.coherence
+            ),
+        ));
+    }
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -117,17 +140,25 @@ pub fn write(path: &Path, rows: &[SpectraRow]) -> Result<(), WriteError> {
     }
 }
 
-/// Writes rows as CSV to `w`.
+/// Writes rows as CSV to `w`; names holding a delimiter, a quote or a line break are quoted
+/// (RFC 4180).
 pub fn write_csv(rows: &[SpectraRow], w: &mut dyn std::io::Write) -> std::io::Result<()> {
-    writeln!(w, "{}", COLUMNS.join(","))?;
+    let mut out = csv::WriterBuilder::new().from_writer(w);
+    out.write_record(COLUMNS)?;
     for r in rows {
-        writeln!(
-            w,
-            "{},{},{},{:e},{:e},{:e},{},{},{}",
-            r.x, r.y, r.freq_hz, r.pxy_re, r.pxy_im, r.pxy_abs, r.pxy_deg, r.coherence, r.unit
-        )?;
+        out.write_record([
+            r.x.as_str(),
+            r.y.as_str(),
+            &r.freq_hz.to_string(),
+            &format!("{:e}", r.pxy_re),
+            &format!("{:e}", r.pxy_im),
+            &format!("{:e}", r.pxy_abs),
+            &r.pxy_deg.to_string(),
+            &r.coherence.to_string(),
+            r.unit.as_str(),
+        ])?;
     }
-    Ok(())
+    out.flush()
 }
 
 /// The Arrow schema of the table.

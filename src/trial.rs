@@ -24,8 +24,12 @@ pub const STANDARD_CHANNELS: [&str; 9] = [
 ];
 
 /// The analog anti-alias prefilter of a channel's recording chain: a Butterworth low-pass.
+///
+/// Checked where it is read ([`PrefilterSpec::check`]): order 1 to [`PrefilterSpec::MAX_ORDER`],
+/// cutoff finite and positive. Against the sample rate it is checked when the trial is built
+/// ([`PrefilterSpec::check_against_rate`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, try_from = "RawPrefilterSpec")]
 pub struct PrefilterSpec {
     /// Filter order (the thesis chain: 4).
     pub order: u32,
@@ -33,7 +37,81 @@ pub struct PrefilterSpec {
     pub cutoff_hz: f64,
 }
 
+/// A prefilter as written in a manifest, before [`PrefilterSpec::check`].
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPrefilterSpec {
+    order: i64,
+    cutoff_hz: f64,
+}
+
+impl TryFrom<RawPrefilterSpec> for PrefilterSpec {
+    type Error = String;
+    fn try_from(r: RawPrefilterSpec) -> Result<Self, String> {
+        let order = u32::try_from(r.order).map_err(|_| {
+            format!(
+                "prefilter order {} is not in 1..={}",
+                r.order,
+                PrefilterSpec::MAX_ORDER
+            )
+        })?;
+        let spec = PrefilterSpec {
+            order,
+            cutoff_hz: r.cutoff_hz,
+        };
+        spec.check()?;
+        Ok(spec)
+    }
+}
+
 impl PrefilterSpec {
+    /// The highest order accepted. Analog anti-alias filters of DAQs are 2nd to 8th order;
+    /// beyond ~12 the response at the corner is numerically meaningless in double precision
+    /// (|H|² spans more than the f64 range over one decade).
+    pub const MAX_ORDER: u32 = 12;
+    /// The highest cutoff accepted, as a multiple of the sample rate. A prefilter above this is
+    /// flat over the whole recorded band (and more likely a unit mistake, kHz for Hz).
+    pub const MAX_CUTOFF_PER_FS: f64 = 100.0;
+    /// The lowest cutoff accepted, as a fraction of the sample rate: a corner this far below
+    /// Nyquist would leave nothing but the filter's own roll-off to analyse.
+    pub const MIN_CUTOFF_PER_FS: f64 = 1e-3;
+
+    /// Checks the order and cutoff on their own: order in 1..=[`Self::MAX_ORDER`], cutoff
+    /// finite and positive. The message says what was expected.
+    pub fn check(&self) -> Result<(), String> {
+        if !(1..=Self::MAX_ORDER).contains(&self.order) {
+            return Err(format!(
+                "prefilter order {} is not in 1..={}",
+                self.order,
+                Self::MAX_ORDER
+            ));
+        }
+        if !(self.cutoff_hz.is_finite() && self.cutoff_hz > 0.0) {
+            return Err(format!(
+                "prefilter cutoff_hz {} is not a positive finite frequency",
+                self.cutoff_hz
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks the cutoff against the sample rate `fs_hz`: between
+    /// [`Self::MIN_CUTOFF_PER_FS`] and [`Self::MAX_CUTOFF_PER_FS`] times the rate.
+    pub fn check_against_rate(&self, fs_hz: f64) -> Result<(), String> {
+        self.check()?;
+        let lo = Self::MIN_CUTOFF_PER_FS * fs_hz;
+        let hi = Self::MAX_CUTOFF_PER_FS * fs_hz;
+        if !(lo..=hi).contains(&self.cutoff_hz) {
+            return Err(format!(
+                "prefilter cutoff_hz {} is outside {lo} … {hi} Hz ({} … {} × the {fs_hz} Hz sample rate)",
+                self.cutoff_hz,
+                Self::MIN_CUTOFF_PER_FS,
+                Self::MAX_CUTOFF_PER_FS
+            ));
+        }
+        Ok(())
+    }
+
     /// The thesis recording chain: 4th order, 40 Hz [Steen 1993, §2.1].
     pub const THESIS: PrefilterSpec = PrefilterSpec {
         order: 4,
@@ -68,7 +146,7 @@ impl PrefilterSpec {
             order: order?,
             cutoff_hz: cutoff?,
         };
-        (spec.order >= 1 && spec.cutoff_hz.is_finite() && spec.cutoff_hz > 0.0).then_some(spec)
+        spec.check().is_ok().then_some(spec)
     }
 }
 

@@ -263,3 +263,24 @@ mod tests {
         assert_eq!(spectrum_unit(Pressure, Acceleration, false), "Pa*(m/s^2)");
     }
 }
+
+/// `x` rounded to 7 significant digits and printed in its shortest form (`0.11`, not
+/// `0.10999999999999943`), for messages.
+pub fn short(x: f64) -> String {
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    format!("{x:.6e}")
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |v| v.to_string())
+}
+
+#[cfg(test)]
+mod short_tests {
+    #[test]
+    fn short_numbers() {
+        assert_eq!(super::short(0.10999999999999943), "0.11");
+        assert_eq!(super::short(100.0), "100");
+        assert_eq!(super::short(1.5e-9), "0.0000000015");
+    }
+}

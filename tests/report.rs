@@ -209,12 +209,13 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
         "\n[[trial]]\nname = \"missing\"\npath = \"nope.parquet\"\n\n[[trial]]\nname = \"broken\"\npath = \"{}\"\n",
         bad.display()
     );
-    let m = manifest(dir.path(), &["bag_45kn"], &extra);
     let out = dir.path().join("report");
-    // a previous report is replaced only once the new one is complete
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("report.json"), "{}").unwrap();
-    std::fs::write(out.join("stale.txt"), "old").unwrap();
+    // a previous report (of another trial) is replaced only once the new one is complete,
+    // and its files that the new one does not write are gone
+    let m0 = manifest(dir.path(), &["bag_0kn_calm"], "");
+    report(&m0, &out, &[]).success();
+    assert!(out.join("bag_0kn_calm/index.html").is_file());
+    let m = manifest(dir.path(), &["bag_45kn"], &extra);
     let a = report(&m, &out, &[]).code(3);
     let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
     assert!(
@@ -223,7 +224,7 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
     );
     assert!(err.contains("nope.parquet"), "{err}");
     assert!(err.contains("line 3") && err.contains("p_aft"), "{err}");
-    assert!(!out.join("stale.txt").exists());
+    assert!(!out.join("bag_0kn_calm").exists());
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert_eq!(index.matches("<tr class=\"failed\"").count(), 2);
     assert!(out.join("bag_45kn/index.html").is_file());

@@ -247,6 +247,6 @@ fn too_short_is_an_error_not_a_guess() {
     let e = estimate(&t, &WelchConfig::new(100.0), &Pairs::All).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "100 samples is shorter than one segment of nperseg = 512; lower --nperseg"
+        "mem: 100 samples is shorter than one segment of nperseg = 512; lower --nperseg"
     );
 }

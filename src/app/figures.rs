@@ -43,7 +43,12 @@ pub fn craft_at_trial(craft: &Craft, trial: &crate::trial::Trial) -> Result<Craf
         ("sea.tp", tp),
     ] {
         if let Some(v) = v {
-            c = set_number(&c, key, v).map_err(|e| Error::Internal(e.to_string()))?;
+            c = set_number(&c, key, v).map_err(|e| {
+                Error::Usage(format!(
+                    "{}: the trial's condition {key} = {v} does not fit the craft: {e}",
+                    trial.source.display()
+                ))
+            })?;
         }
     }
     Ok(c)
@@ -51,6 +56,16 @@ pub fn craft_at_trial(craft: &Craft, trial: &crate::trial::Trial) -> Result<Craf
 
 /// Draws one overlay figure (PNG and SVG) per channel the model can produce; returns the files.
 pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
+    if !(opts.x_max.is_finite() && opts.x_max > 0.0) {
+        return Err(Error::Usage(format!(
+            "--fmax {}: expected a positive frequency in Hz",
+            opts.x_max
+        )));
+    }
+    let mut inputs = vec![opts.craft.clone()];
+    inputs.extend(opts.params.iter().cloned());
+    inputs.extend(opts.trial.input_paths());
+    let mut folder = crate::output::OutputFolder::open(&opts.out, &inputs)?;
     let trial = opts.trial.load(None)?;
     let name = trial
         .metadata
@@ -74,10 +89,15 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
         crafts.push(("model after fit".into(), Craft::load(p)?));
     }
     let channels = trial_channels(&crafts[0].1, &trial)?;
+    let file_names = |ch: &str| ["png", "svg"].map(|ext| format!("overlay_{ch}.{ext}"));
+    let names: Vec<String> = channels.iter().flat_map(|c| file_names(&c.name)).collect();
+    folder.check(&names)?;
     let mut curves: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); channels.len()];
     for (label, craft) in &crafts {
         let model = Model::new(craft, &Condition::of_craft(&craft_at_trial(craft, &trial)?));
-        let lin = model.linearise(&craft.solver, None)?;
+        let lin = model
+            .linearise(&craft.solver, None)
+            .map_err(|e| Error::Model(e).in_craft(&opts.craft))?;
         for (c, ch) in channels.iter().enumerate() {
             curves[c].push((
                 label.clone(),
@@ -91,8 +111,8 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
             .channel_index(&ch.name)
             .expect("channels come from the trial");
         let chart = overlay::chart(&name, &measured, i, opts.x_max, &curves[c]);
-        for ext in ["png", "svg"] {
-            let p = opts.out.join(format!("overlay_{}.{ext}", ch.name));
+        for file in file_names(&ch.name) {
+            let p = folder.file(&file)?;
             render(&chart, &p)?;
             files.push(p);
         }

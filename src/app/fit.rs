@@ -124,8 +124,12 @@ fn prepare(
     let data = match opts.objective {
         Objective::Rtf => Measured::Rtf(RtfData::new(&spectra, &pair_idx, opts.band)?),
         Objective::Psd => {
-            let mut ch: Vec<usize> = pair_idx.iter().map(|p| p.1).collect();
-            ch.dedup();
+            let mut ch: Vec<usize> = Vec::new();
+            for &(_, y) in &pair_idx {
+                if !ch.contains(&y) {
+                    ch.push(y);
+                }
+            }
             Measured::Psd(PsdData::new(&spectra, &ch, opts.band)?)
         }
     };
@@ -178,6 +182,35 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
     if opts.trials.is_empty() {
         return Err(Error::Usage("no trial to fit".into()));
     }
+    if opts.starts == 0 {
+        return Err(Error::Usage("--starts 0: expected at least 1 start".into()));
+    }
+    let (lo, hi) = opts.band;
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+        return Err(Error::Usage(format!(
+            "--band {lo}:{hi}: expected 0 <= LO < HI, both finite (Hz)"
+        )));
+    }
+    for (i, t) in opts.trials.iter().enumerate() {
+        let same = opts.trials[..i].iter().find(|u| {
+            *u == t || {
+                let (a, b) = (u.input_paths(), t.input_paths());
+                a.last()
+                    .zip(b.last())
+                    .is_some_and(|(x, y)| crate::output::same_file(x, y))
+            }
+        });
+        if let Some(u) = same {
+            return Err(Error::Usage(format!(
+                "trial {} is given twice (also as {}): a joint fit would count its data twice",
+                t, u
+            )));
+        }
+    }
+    let mut inputs = vec![opts.craft.clone()];
+    inputs.extend(opts.trials.iter().flat_map(TrialRef::input_paths));
+    let mut folder = crate::output::OutputFolder::open(&opts.out, &inputs)?;
+    folder.check(&["fitted.toml".into(), "fit.json".into()])?;
     let craft = Craft::load(&opts.craft)?;
     let free0 = free_params(&craft, &opts.free, &opts.bounds)?;
     if free0.is_empty() {
@@ -200,8 +233,8 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
                 .map_err(|_| FitError::UnknownParameter(f.path.clone()))?;
         }
     }
-    let toml_path = opts.out.join("fitted.toml");
-    let json_path = opts.out.join("fit.json");
+    let toml_path = folder.file("fitted.toml")?;
+    let json_path = folder.file("fit.json")?;
     let header = format!(
         "# Fitted by cobble {} to {} ({} objective, {}–{} Hz); free: {}\n",
         env!("CARGO_PKG_VERSION"),

@@ -35,12 +35,23 @@ pub enum Error {
     /// The model cannot be evaluated for this input.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// The model cannot be evaluated for this craft file.
+    #[error("{}: {source}", craft.display())]
+    CraftModel {
+        /// The craft file.
+        craft: std::path::PathBuf,
+        /// What the model said.
+        source: crate::model::ModelError,
+    },
     /// An argument that makes no sense.
     #[error("{0}")]
     Usage(String),
     /// An output that could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// An output target cobble refuses (it would replace an input or a user's file).
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// A fit that cannot be set up.
     #[error(transparent)]
     Fit(#[from] crate::fit::FitError),
@@ -53,19 +64,37 @@ pub enum Error {
 }
 
 impl Error {
-    /// The process exit code for this error: 2 for bad input or usage, 1 otherwise.
+    /// Names the craft file in a model error (other errors already name their file).
+    pub fn in_craft(self, craft: &std::path::Path) -> Error {
+        match self {
+            Error::Model(source) => Error::CraftModel {
+                craft: craft.to_path_buf(),
+                source,
+            },
+            other => other,
+        }
+    }
+
+    /// The process exit code for this error: 2 for bad input, usage or an output that cannot
+    /// be written (a full disk, a read-only folder), 1 for bugs.
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Ingest(_)
             | Error::Spectral(_)
             | Error::Prefilter(_)
             | Error::Usage(_)
+            | Error::Output(_)
+            | Error::Write(_)
             | Error::Craft(_) => 2,
             Error::Fit(crate::fit::FitError::Model(_)) => 1,
             Error::Fit(_) => 2,
-            Error::Model(crate::model::ModelError::Singular { .. }) => 1,
-            Error::Model(_) => 2,
-            Error::Write(_) | Error::Draw(_) | Error::Internal(_) => 1,
+            Error::Model(crate::model::ModelError::Singular { .. })
+            | Error::CraftModel {
+                source: crate::model::ModelError::Singular { .. },
+                ..
+            } => 1,
+            Error::Model(_) | Error::CraftModel { .. } => 2,
+            Error::Draw(_) | Error::Internal(_) => 1,
         }
     }
 }

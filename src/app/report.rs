@@ -68,26 +68,14 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
             opts.manifest.display()
         )));
     }
-    check_target(&opts.out)?;
-    let write_err = |p: &Path, e: std::io::Error| crate::atomic::WriteError {
-        path: p.to_path_buf(),
-        detail: e.to_string(),
-    };
-    let manifest_file = InputFile::of(&opts.manifest).map_err(|e| write_err(&opts.manifest, e))?;
-    let parent = match opts.out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&parent).map_err(|e| write_err(&parent, e))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".cobble-report-")
-        .tempdir_in(&parent)
-        .map_err(|e| write_err(&parent, e))?;
-    let jobs = if opts.jobs == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        opts.jobs
-    };
+    let old_files = crate::output::check_report_folder(&opts.out)?;
+    if let Some(c) = &opts.craft {
+        Craft::load(c)?;
+    }
+    let manifest_file = InputFile::of(&opts.manifest)
+        .map_err(|e| crate::ingest::IngestError::io(&opts.manifest, e))?;
+    let tmp = crate::atomic::temp_dir_beside(&opts.out)?;
+    let jobs = effective_jobs(opts.jobs, manifest.trials.len());
     let settings = Settings {
         command: opts.command.clone(),
         jobs,
@@ -123,9 +111,12 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
         trials,
     };
     write_report(&report, tmp.path())?;
-    crate::atomic::make_dir_readable(tmp.path());
+    crate::output::mark_report_folder(tmp.path())?;
     let dir = tmp.keep();
-    replace_dir(&dir, &opts.out)?;
+    if let Err(e) = crate::output::replace_report_folder(&dir, &opts.out, &old_files) {
+        let _ = std::fs::remove_dir_all(&dir);
+        return Err(e.into());
+    }
     Ok(ReportOutcome {
         trials: n,
         failed: report
@@ -137,37 +128,14 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
     })
 }
 
-/// Refuses to replace a folder that is not a previous cobble report (it would be deleted).
-fn check_target(out: &Path) -> Result<(), Error> {
-    if !out.exists() {
-        return Ok(());
-    }
-    let empty = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_none());
-    if out.is_dir() && (empty || out.join("report.json").is_file()) {
-        return Ok(());
-    }
-    Err(Error::Usage(format!(
-        "{}: exists and is not a cobble report (no report.json); choose another --out",
-        out.display()
-    )))
-}
-
-/// Renames the finished report `dir` to `out`, moving a previous report aside first and deleting
-/// it only once the new one is in place.
-fn replace_dir(dir: &Path, out: &Path) -> Result<(), Error> {
-    let err = |e: std::io::Error| crate::atomic::WriteError {
-        path: out.to_path_buf(),
-        detail: e.to_string(),
-    };
-    if out.exists() {
-        let old = dir.with_extension("old");
-        std::fs::rename(out, &old).map_err(err)?;
-        std::fs::rename(dir, out).map_err(err)?;
-        std::fs::remove_dir_all(&old).map_err(err)?;
+/// The worker count: `jobs` (0: one per core), never more than the trials.
+fn effective_jobs(jobs: usize, trials: usize) -> usize {
+    let jobs = if jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
-        std::fs::rename(dir, out).map_err(err)?;
-    }
-    Ok(())
+        jobs
+    };
+    jobs.clamp(1, trials.max(1))
 }
 
 /// Folder names for the trial pages, unique even when two names sanitise alike.

@@ -97,6 +97,9 @@ pub fn trial_channels(
     Ok(map_channels(craft, &specs)?)
 }
 
+/// The most frequencies `simulate` solves for (a few hundred MB of transfer functions).
+pub const MAX_FREQUENCIES: usize = 200_000;
+
 /// The frequency grid fmin, fmin + df, … ≤ fmax.
 pub fn grid(fmin: f64, fmax: f64, df: f64) -> Result<Vec<f64>, Error> {
     if !(fmin > 0.0 && fmax > fmin && df > 0.0 && fmin.is_finite() && fmax.is_finite()) {
@@ -104,10 +107,13 @@ pub fn grid(fmin: f64, fmax: f64, df: f64) -> Result<Vec<f64>, Error> {
             "frequency grid --fmin {fmin} --fmax {fmax} --df {df}: expected 0 < fmin < fmax and df > 0 (the model needs f > 0)"
         )));
     }
-    let n = ((fmax - fmin) / df + 1e-9).floor() as usize;
-    if n > 10_000_000 {
-        return Err(Error::Usage(format!("{n} frequencies: raise --df")));
+    let n = ((fmax - fmin) / df + 1e-9).floor();
+    if n > MAX_FREQUENCIES as f64 {
+        return Err(Error::Usage(format!(
+            "--fmin {fmin} --fmax {fmax} --df {df} gives {n:.0} frequencies; at most {MAX_FREQUENCIES} (raise --df)"
+        )));
     }
+    let n = n as usize;
     Ok((0..=n).map(|i| fmin + i as f64 * df).collect())
 }
 
@@ -120,10 +126,18 @@ pub fn converge(craft: &Craft, cond: &ConditionArgs) -> Result<(Model, Linearisa
 
 /// Runs `cobble simulate`; returns the describing-function state for the summary.
 pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
+    let mut inputs = vec![opts.craft.clone()];
+    inputs.extend(opts.channels_from.iter().flat_map(TrialRef::input_paths));
+    let extensions = if opts.rao {
+        &["csv"][..]
+    } else {
+        crate::table::EXTENSIONS
+    };
+    crate::output::check_file(&opts.out, extensions, &inputs)?;
     let craft = Craft::load(&opts.craft)?;
     let channels = model_channels(&craft, opts.channels_from.as_ref())?;
     let f = grid(opts.grid.0, opts.grid.1, opts.grid.2)?;
-    let (model, lin) = converge(&craft, &opts.condition)?;
+    let (model, lin) = converge(&craft, &opts.condition).map_err(|e| e.in_craft(&opts.craft))?;
     let rao = model.rao(&lin, &f)?;
     let h: Vec<_> = channels
         .iter()
@@ -265,7 +279,7 @@ pub fn modes(
     fmax_hz: f64,
 ) -> Result<(String, Vec<Root>), Error> {
     let craft = Craft::load(craft_path)?;
-    let (model, lin) = converge(&craft, cond)?;
+    let (model, lin) = converge(&craft, cond).map_err(|e| e.in_craft(craft_path))?;
     let roots = resonances(&model, &model.freeze(&lin), fmax_hz);
     let mut s = String::new();
     let _ = writeln!(

@@ -173,6 +173,11 @@ fn parse_pairs(trial: &Trial, pairs: &[(String, String)]) -> Result<Vec<(usize, 
 
 /// Runs `cobble spectra`: reads the trial, estimates, writes the table, returns the summary.
 pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
+    crate::output::check_file(
+        &opts.out,
+        crate::table::EXTENSIONS,
+        &opts.trial.input_paths(),
+    )?;
     let mut trial = opts.trial.load(opts.fs_hz)?;
     // With --pairs and no --channels, analyse just the channels the pairs name.
     let wanted: Option<Vec<String>> = opts.channels.clone().or_else(|| {

@@ -39,8 +39,25 @@ pub fn apply_sets(craft: &Craft, sets: &[(String, f64)]) -> Result<Craft, Error>
     Ok(c)
 }
 
+/// The longest record `synth` makes [s] (1000 h: streamed, so a bound on run time, not memory).
+pub const MAX_DURATION_S: f64 = 3.6e6;
+
 /// Runs `cobble synth`.
 pub fn run(opts: &SynthOptions) -> Result<String, Error> {
+    let mut inputs = vec![opts.craft.clone()];
+    inputs.extend(opts.channels_from.iter().flat_map(TrialRef::input_paths));
+    crate::output::check_file(
+        &opts.out,
+        &["csv", "tsv", "txt", "parquet", "pq", "mcap"],
+        &inputs,
+    )?;
+    if !(opts.duration_s.is_finite() && opts.duration_s > 0.0 && opts.duration_s <= MAX_DURATION_S)
+    {
+        return Err(Error::Usage(format!(
+            "--duration-s {}: expected a positive duration of at most {MAX_DURATION_S} s (1000 h)",
+            opts.duration_s
+        )));
+    }
     let base = Craft::load(&opts.craft)?;
     let craft = apply_sets(&base, &opts.set)?;
     let condition = opts.condition.condition(&craft)?;
@@ -66,7 +83,7 @@ pub fn run(opts: &SynthOptions) -> Result<String, Error> {
         name: opts.name.clone(),
     };
     let lin = synthesise(&spec, &opts.out).map_err(|e| match e {
-        crate::synth::SynthError::Model(m) => Error::Model(m),
+        crate::synth::SynthError::Model(m) => Error::Model(m).in_craft(&opts.craft),
         crate::synth::SynthError::Write(w) => Error::Write(w),
         crate::synth::SynthError::Settings(s) => Error::Usage(s),
     })?;

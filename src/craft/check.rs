@@ -5,6 +5,13 @@ use std::path::Path;
 
 use super::{Closure, Craft, CraftError, MeanGap, SensorPos, SCHEMA};
 
+/// The most acoustic modes a craft may ask for (`cushion.n_modes`).
+pub const MAX_N_MODES: usize = 200;
+/// The most frequencies of the describing-function grid (`solver`).
+pub const MAX_SOLVER_POINTS: usize = 100_000;
+/// The most describing-function iterations (`solver.max_iterations`).
+pub const MAX_ITERATIONS: usize = 10_000;
+
 struct Checker<'a> {
     path: &'a Path,
 }
@@ -106,8 +113,14 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
     k.positive("cushion.height", cu.height)?;
     k.finite("cushion.x_centre_from_cg", cu.x_centre_from_cg)?;
     k.positive("cushion.p0", cu.p0)?;
-    if cu.n_modes == 0 {
-        return Err(k.fail("cushion.n_modes", 0, "must be at least 1"));
+    if !(1..=MAX_N_MODES).contains(&cu.n_modes) {
+        return Err(k.fail(
+            "cushion.n_modes",
+            cu.n_modes,
+            &format!(
+                "must be 1 to {MAX_N_MODES} (mode {MAX_N_MODES} of a 35 m cushion is near 1 kHz)"
+            ),
+        ));
     }
     k.non_negative("cushion.extra_modal_damping", cu.extra_modal_damping)?;
     k.positive("mass.mass", c.mass.mass)?;
@@ -237,6 +250,13 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
         ));
     }
     k.non_negative("sea.hs", c.sea.hs)?;
+    if c.sea.hs > 30.0 {
+        return Err(k.fail(
+            "sea.hs",
+            c.sea.hs,
+            "must be at most 30 m (no sea is higher)",
+        ));
+    }
     k.positive("sea.tp", c.sea.tp)?;
     if !(c.sea.jonswap_gamma >= 1.0 && c.sea.jonswap_gamma.is_finite()) {
         return Err(k.fail(
@@ -298,12 +318,26 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
         return Err(k.fail("solver.f_max_hz", s.f_max_hz, "must exceed solver.f_min_hz"));
     }
     k.positive("solver.df_hz", s.df_hz)?;
+    let points = (s.f_max_hz - s.f_min_hz) / s.df_hz;
+    if points > MAX_SOLVER_POINTS as f64 {
+        return Err(k.fail(
+            "solver.df_hz",
+            s.df_hz,
+            &format!(
+                "gives {points:.0} frequencies between f_min_hz and f_max_hz; at most {MAX_SOLVER_POINTS} (raise df_hz)"
+            ),
+        ));
+    }
     k.positive("solver.df_tolerance", s.df_tolerance)?;
     if !(s.relaxation > 0.0 && s.relaxation <= 1.0) {
         return Err(k.fail("solver.relaxation", s.relaxation, "must be in (0, 1]"));
     }
-    if s.max_iterations == 0 {
-        return Err(k.fail("solver.max_iterations", 0, "must be at least 1"));
+    if !(1..=MAX_ITERATIONS).contains(&s.max_iterations) {
+        return Err(k.fail(
+            "solver.max_iterations",
+            s.max_iterations,
+            &format!("must be 1 to {MAX_ITERATIONS}"),
+        ));
     }
     Ok(())
 }

@@ -10,7 +10,7 @@
 mod check;
 mod paths;
 
-pub use paths::{get_number, set_number};
+pub use paths::{get_number, is_integer, set_number};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -25,6 +25,14 @@ pub fn get_number(craft: &Craft, path: &str) -> Option<f64> {
     }
 }
 
+/// Whether the value at `path` is a whole-number key (a count such as `cushion.n_modes`), which
+/// no fit can vary continuously.
+pub fn is_integer(craft: &Craft, path: &str) -> bool {
+    toml::Value::try_from(craft)
+        .ok()
+        .is_some_and(|mut v| matches!(walk(&mut v, path), Some(toml::Value::Integer(_))))
+}
+
 /// A copy of `craft` with the number at `path` set to `value`. `Err` names what is wrong: no
 /// such key, not a number there, or a value the craft checks reject.
 pub fn set_number(craft: &Craft, path: &str, value: f64) -> Result<Craft, String> {

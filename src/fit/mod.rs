@@ -72,6 +72,9 @@ pub enum FitError {
     /// Too little data.
     #[error("{0}")]
     Data(String),
+    /// Fit settings that contradict each other (a parameter twice, a bound for no parameter).
+    #[error("{0}")]
+    Setup(String),
     /// The model failed.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
@@ -380,6 +383,27 @@ pub fn free_params(
     names: &[String],
     bounds: &[(String, f64, f64)],
 ) -> Result<Vec<FreeParam>, FitError> {
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(FitError::Setup(format!(
+                "free parameter '{n}' is named twice in --free"
+            )));
+        }
+        if crate::craft::is_integer(craft, n) {
+            return Err(FitError::Setup(format!(
+                "free parameter '{n}' is a whole number (a count), which a fit cannot vary; hold it and fit a real-valued parameter"
+            )));
+        }
+    }
+    if let Some(b) = bounds.iter().find(|b| !names.contains(&b.0)) {
+        return Err(FitError::Setup(format!(
+            "--bound {}={}:{} names no free parameter (free: {})",
+            b.0,
+            b.1,
+            b.2,
+            names.join(", ")
+        )));
+    }
     names
         .iter()
         .map(|n| {

@@ -5,11 +5,34 @@
 //! file; `# key: value` comments are metadata (see [`super::meta`]). Blank lines are skipped.
 
 use std::fs::File;
-use std::io::{BufReader, Read};
+use std::io::BufReader;
 use std::path::Path;
 
 use super::error::{IngestError, Location};
 use super::table::{parse_unit, split_header, RawColumn, RawTable, RowLocations, TIME_COLUMNS};
+
+/// The first line that is neither blank nor a `#` comment (the header), however many comment
+/// lines come first; `None` for a file of comments only.
+fn first_content_line(path: &Path) -> Result<Option<String>, IngestError> {
+    use std::io::BufRead;
+    let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
+    let mut r = BufReader::new(file);
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        let n = r
+            .read_until(b'\n', &mut line)
+            .map_err(|e| IngestError::io(path, e))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        let text = String::from_utf8_lossy(&line);
+        let t = text.trim();
+        if !t.is_empty() && !t.starts_with('#') {
+            return Ok(Some(t.to_string()));
+        }
+    }
+}
 
 /// Picks the delimiter from the first non-comment line of `head`.
 fn sniff_delimiter(head: &str) -> u8 {
@@ -36,14 +59,7 @@ fn metadata_comment(text: &str) -> Option<(String, String)> {
 /// Reads a CSV log into a [`RawTable`].
 pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     let io = |e| IngestError::io(path, e);
-    let mut head = Vec::with_capacity(65536);
-    File::open(path)
-        .map_err(io)?
-        .take(65536)
-        .read_to_end(&mut head)
-        .map_err(io)?;
-    let delimiter = sniff_delimiter(&String::from_utf8_lossy(&head));
-    drop(head);
+    let delimiter = sniff_delimiter(&first_content_line(path)?.unwrap_or_default());
 
     let file = File::open(path).map_err(io)?;
     let mut reader = csv::ReaderBuilder::new()
@@ -55,7 +71,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
 
     let mut pairs = Vec::new();
     let mut header: Option<Vec<String>> = None;
-    let mut time_idx = None;
+    let mut time_idx: Option<usize> = None;
     let mut columns: Vec<RawColumn> = Vec::new();
     let mut col_of_field: Vec<Option<usize>> = Vec::new();
     let mut time = Vec::new();
@@ -81,6 +97,13 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
             break;
         }
         let line = record.position().map_or(0, |p| p.line());
+        if let Some(byte) = non_utf8(&record) {
+            return Err(IngestError::NotUtf8 {
+                path: path.to_path_buf(),
+                location: Location::Line(line),
+                byte,
+            });
+        }
         let first = record.get(0).unwrap_or(b"");
         if first.starts_with(b"#") {
             let text = record
@@ -112,6 +135,24 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                         location: Location::Line(line),
                         detail: format!("column {} has no name", i + 1),
                     });
+                }
+                if unit.as_deref().is_some_and(str::is_empty) {
+                    return Err(IngestError::BadHeader {
+                        path: path.to_path_buf(),
+                        location: Location::Line(line),
+                        detail: format!(
+                            "column '{name}' has empty unit brackets; write the unit, or no brackets for the default"
+                        ),
+                    });
+                }
+                if TIME_COLUMNS.contains(&name.as_str()) {
+                    if let Some(t) = time_idx {
+                        return Err(IngestError::AmbiguousTime {
+                            path: path.to_path_buf(),
+                            first: split_header(cells[t].as_str()).0,
+                            second: name,
+                        });
+                    }
                 }
                 if time_idx.is_none() && TIME_COLUMNS.contains(&name.as_str()) {
                     if let Some(u) = &unit {
@@ -202,6 +243,16 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         columns,
         pairs,
     })
+}
+
+/// The first byte of `record` that is not part of valid UTF-8, if any.
+fn non_utf8(record: &csv::ByteRecord) -> Option<u8> {
+    record
+        .iter()
+        .find_map(|cell| match std::str::from_utf8(cell) {
+            Ok(_) => None,
+            Err(e) => Some(cell[e.valid_up_to()]),
+        })
 }
 
 #[cfg(test)]

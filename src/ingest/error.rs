@@ -159,7 +159,7 @@ pub enum IngestError {
         t: f64,
     },
     /// Sample spacing off the median by more than 1 %.
-    #[error("{}: {location}: sampling not uniform at t = {t} s: step {dt} s against the median {median_dt} s (tolerance 1 %)", path.display())]
+    #[error("{}: {location}: sampling not uniform at t = {} s: step {} s against the median {} s (tolerance 1 %)", path.display(), crate::units::short(*t), crate::units::short(*dt), crate::units::short(*median_dt))]
     NonUniform {
         /// The file.
         path: PathBuf,
@@ -173,7 +173,7 @@ pub enum IngestError {
         median_dt: f64,
     },
     /// Missing samples.
-    #[error("{}: {location}: gap of {missing} samples at t = {t} s (step {dt} s, median {median_dt} s)", path.display())]
+    #[error("{}: {location}: gap of {missing} samples at t = {} s (step {} s, median {} s)", path.display(), crate::units::short(*t), crate::units::short(*dt), crate::units::short(*median_dt))]
     Gap {
         /// The file.
         path: PathBuf,
@@ -283,6 +283,61 @@ pub enum IngestError {
         location: Location,
         /// What is wrong.
         detail: String,
+    },
+    /// A prefilter that does not fit the channel or its sample rate.
+    #[error("{}: channel '{channel}': {detail}", path.display())]
+    BadPrefilter {
+        /// The file.
+        path: PathBuf,
+        /// The channel.
+        channel: String,
+        /// What is wrong and what was expected.
+        detail: String,
+    },
+    /// A sample whose magnitude no physical channel reaches (and whose square would overflow
+    /// the spectral sums).
+    #[error("{}: {location}, channel '{channel}': sample {value:e} is outside ±{limit:e}; expected a physical value in the channel's unit", path.display(), limit = crate::ingest::MAX_ABS_SAMPLE)]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// Where.
+        location: Location,
+        /// Column name.
+        channel: String,
+        /// The value.
+        value: f64,
+    },
+    /// Text that is not UTF-8 (a Latin-1 or UTF-16 export).
+    #[error("{}: {location}: not UTF-8 text (byte 0x{byte:02x}); save the log as UTF-8", path.display())]
+    NotUtf8 {
+        /// The file.
+        path: PathBuf,
+        /// Where.
+        location: Location,
+        /// The first byte that is not UTF-8.
+        byte: u8,
+    },
+    /// Two columns that could both be the time column.
+    #[error("{}: columns '{first}' and '{second}' could both be the time column; keep one (or rename the other)", path.display())]
+    AmbiguousTime {
+        /// The file.
+        path: PathBuf,
+        /// The first candidate.
+        first: String,
+        /// The second candidate.
+        second: String,
+    },
+    /// A metadata key given twice with different values.
+    #[error("{}: metadata '{key}' is given twice ('{first}', then '{second}'); keep one", path.display())]
+    RepeatedKey {
+        /// The file.
+        path: PathBuf,
+        /// Key.
+        key: String,
+        /// First value.
+        first: String,
+        /// Second value.
+        second: String,
     },
     /// A manifest that cannot be read.
     #[error("{}: bad manifest: {detail}", path.display())]

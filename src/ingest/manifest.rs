@@ -128,6 +128,38 @@ impl Manifest {
         };
         let mut names = std::collections::HashSet::new();
         for t in &m.trials {
+            if t.name.trim().is_empty() || t.name.chars().any(char::is_control) {
+                return Err(bad(format!(
+                    "trial name {:?}: expected a non-empty name without control characters",
+                    t.name
+                )));
+            }
+            let numbers = [
+                ("speed_kn", t.speed_kn),
+                ("heading_deg", t.heading_deg),
+                ("hs_m", t.hs_m),
+                ("p0_pa", t.p0_pa),
+                ("p0_mmwc", t.p0_mmwc),
+                ("fs_hz", t.fs_hz),
+            ];
+            for (key, x) in numbers {
+                if let Some(x) = x {
+                    super::meta::check_range(key, x).map_err(|expected| {
+                        bad(format!(
+                            "trial '{}': {key} = {x}: expected {expected}",
+                            t.name
+                        ))
+                    })?;
+                }
+            }
+            for (ch, c) in t.channels.iter().chain(&m.defaults.channels) {
+                if let Some(x) = c.x_m.filter(|x| !x.is_finite()) {
+                    return Err(bad(format!(
+                        "trial '{}', channel '{ch}': x_m = {x}: expected a finite position in m",
+                        t.name
+                    )));
+                }
+            }
             if !names.insert(t.name.as_str()) {
                 return Err(bad(format!("trial name '{}' appears twice", t.name)));
             }

@@ -34,11 +34,47 @@ struct Stream {
     unit: Option<String>,
 }
 
+/// The largest record, and the largest decompressed chunk, cobble reads [bytes] (256 MiB;
+/// loggers write chunks of a few MiB).
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
+/// A JSON object that refuses a key given twice (serde_json keeps the last silently).
+struct UniqueObject(serde_json::Map<String, serde_json::Value>);
+
+impl<'de> serde::Deserialize<'de> for UniqueObject {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = UniqueObject;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<UniqueObject, A::Error> {
+                let mut m = serde_json::Map::new();
+                while let Some((k, v)) = a.next_entry::<String, serde_json::Value>()? {
+                    if m.contains_key(&k) {
+                        return Err(serde::de::Error::custom(format!("key '{k}' appears twice")));
+                    }
+                    m.insert(k, v);
+                }
+                Ok(UniqueObject(m))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
 /// Reads an MCAP log into a [`RawTable`].
 pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let mut source = BufReader::with_capacity(1 << 20, file);
+    // Lengths in the file are claims: no record, and no chunk once decompressed, may exceed
+    // MAX_RECORD_BYTES, so a damaged length field cannot make the reader allocate more.
     let options = LinearReaderOptions::default()
+        .with_record_length_limit(MAX_RECORD_BYTES)
         .with_prevalidate_chunk_crcs(true)
         .with_validate_data_section_crc(true)
         .with_validate_summary_section_crc(true);
@@ -75,6 +111,19 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                             continue;
                         }
                         let sensor = ch.topic.strip_prefix("/sensors/").map(str::to_string);
+                        if sensor
+                            .as_deref()
+                            .is_some_and(|n| n.is_empty() || n.contains('/'))
+                        {
+                            return Err(IngestError::McapMessage {
+                                path: path.to_path_buf(),
+                                topic: ch.topic.clone(),
+                                location: Location::Message(0),
+                                detail:
+                                    "expected a sensor topic /sensors/<channel> with a channel name"
+                                        .into(),
+                            });
+                        }
                         let unit = ch
                             .metadata
                             .get("unit")
@@ -131,7 +180,7 @@ fn push_message(
         location: Location::Message(index),
         detail,
     };
-    let obj: serde_json::Map<String, serde_json::Value> =
+    let UniqueObject(obj) =
         serde_json::from_slice(data).map_err(|e| bad(format!("expected a JSON object: {e}")))?;
     let t = match obj.get("t") {
         Some(v) => v
@@ -216,16 +265,29 @@ fn assemble(
     let mut columns = Vec::new();
     let mut time = None;
     for s in streams {
-        let tb = validate_time(path, &s.time, &|i| Location::Message(i)).map_err(|e| match e {
-            IngestError::NonMonotonicTime { .. }
-            | IngestError::NonUniform { .. }
-            | IngestError::Gap { .. } => IngestError::McapMessage {
+        let tb = validate_time(path, &s.time, &|i| Location::Message(i)).map_err(|e| {
+            // name the topic; the message is the time-base error without its leading file name
+            let text = e.to_string();
+            let prefix = format!("{}: ", path.display());
+            let detail = text.strip_prefix(&prefix).unwrap_or(&text).to_string();
+            let location = match &e {
+                IngestError::NonMonotonicTime { location, .. }
+                | IngestError::NonUniform { location, .. }
+                | IngestError::Gap { location, .. } => *location,
+                _ => Location::Message(0),
+            };
+            let detail = match location {
+                Location::Message(_) => detail
+                    .split_once(": ")
+                    .map_or(detail.clone(), |(_, rest)| rest.to_string()),
+                _ => detail,
+            };
+            IngestError::McapMessage {
                 path: path.to_path_buf(),
                 topic: s.topic.clone(),
-                location: Location::Message(0),
-                detail: e.to_string(),
-            },
-            other => other,
+                location,
+                detail,
+            }
         })?;
         let name = s.channels.first().map(|c| c.0.clone()).unwrap_or_default();
         match reference {

@@ -39,7 +39,7 @@ pub struct ParsedMeta {
 }
 
 fn number(path: &Path, key: &str, value: &str) -> Result<f64, IngestError> {
-    value
+    let x = value
         .trim()
         .parse::<f64>()
         .ok()
@@ -49,7 +49,34 @@ fn number(path: &Path, key: &str, value: &str) -> Result<f64, IngestError> {
             key: key.into(),
             value: value.into(),
             expected: "a finite number".into(),
-        })
+        })?;
+    check_range(key, x).map_err(|expected| IngestError::BadMetadata {
+        path: path.to_path_buf(),
+        key: key.into(),
+        value: value.into(),
+        expected,
+    })?;
+    Ok(x)
+}
+
+/// The physical range of a numeric metadata value, by key: `Err(what was expected)` when `x`
+/// is outside it (or not finite). Shared by log metadata and manifest entries.
+///
+/// speed 0–100 kn, Hs 0–30 m, heading −360…360°, p0 and the sample rate positive. Keys without
+/// a range need only be finite.
+pub fn check_range(key: &str, x: f64) -> Result<(), String> {
+    let (lo, hi, what) = match key {
+        "speed_kn" => (0.0, 100.0, "a speed of 0 to 100 kn"),
+        "hs_m" | "hs" => (0.0, 30.0, "a significant wave height of 0 to 30 m"),
+        "heading_deg" | "heading" => (-360.0, 360.0, "a heading of -360 to 360 deg"),
+        "p0" | "p0_pa" | "p0_mmwc" | "fs_hz" => (f64::MIN_POSITIVE, f64::MAX, "a positive number"),
+        _ => (f64::MIN, f64::MAX, "a finite number"),
+    };
+    if x.is_finite() && (lo..=hi).contains(&x) {
+        Ok(())
+    } else {
+        Err(what.to_string())
+    }
 }
 
 /// Parses a pressure with an optional unit (`470 mmWc`, `4.6 kPa`, `4609`) into Pa.
@@ -71,7 +98,7 @@ pub fn pressure_pa(path: &Path, key: &str, value: &str) -> Result<f64, IngestErr
     } else {
         Unit::parse(unit).ok_or_else(bad)?
     };
-    if unit.quantity() != Quantity::Pressure || !x.is_finite() {
+    if unit.quantity() != Quantity::Pressure || !x.is_finite() || x <= 0.0 {
         return Err(bad());
     }
     Ok(x * unit.to_si_factor())
@@ -82,7 +109,10 @@ fn prefilter(path: &Path, key: &str, value: &str) -> Result<PrefilterSpec, Inges
         path: path.to_path_buf(),
         key: key.into(),
         value: value.into(),
-        expected: "'order=N, cutoff_hz=F' with N ≥ 1 and F > 0".into(),
+        expected: format!(
+            "'order=N, cutoff_hz=F' with N in 1..={} and F a positive frequency",
+            PrefilterSpec::MAX_ORDER
+        ),
     })
 }
 
@@ -92,9 +122,21 @@ pub fn parse_pairs<'a>(
     pairs: impl IntoIterator<Item = (&'a str, &'a str)>,
 ) -> Result<ParsedMeta, IngestError> {
     let mut out = ParsedMeta::default();
+    let mut seen: BTreeMap<&str, &str> = BTreeMap::new();
     for (key, value) in pairs {
         let key = key.trim();
         let value = value.trim();
+        match seen.insert(key, value) {
+            Some(first) if first != value => {
+                return Err(IngestError::RepeatedKey {
+                    path: path.to_path_buf(),
+                    key: key.into(),
+                    first: first.into(),
+                    second: value.into(),
+                })
+            }
+            _ => {}
+        }
         let m = &mut out.metadata;
         match key {
             "name" | "trial" => m.name = Some(value.into()),

@@ -32,6 +32,10 @@ use std::path::{Path, PathBuf};
 
 use crate::trial::{Metadata, Trial};
 
+/// The largest sample magnitude accepted, in the log's unit and in SI. No sensor reads this;
+/// beyond it the squares summed by the spectral estimator would overflow f64.
+pub const MAX_ABS_SAMPLE: f64 = 1e100;
+
 /// How to read a log. Plain data with `Default`; set what you need.
 #[derive(Debug, Clone, Default)]
 pub struct IngestOptions {
@@ -171,17 +175,53 @@ pub enum TrialRef {
     },
 }
 
+impl std::fmt::Display for TrialRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TrialRef::File(p) => write!(f, "{}", p.display()),
+            TrialRef::Entry { manifest, name } => write!(f, "{}#{name}", manifest.display()),
+        }
+    }
+}
+
 impl TrialRef {
     /// Parses `PATH` or `MANIFEST.toml#NAME`. A `.toml` path without `#NAME` is a manifest
-    /// with exactly one entry, or an error listing the entries.
+    /// with exactly one entry, or an error listing the entries. The name is everything after
+    /// the first `.toml#`, so entry names may themselves hold `#` (`trials.toml#run#2`).
     pub fn parse(text: &str) -> TrialRef {
-        match text.rsplit_once('#') {
-            Some((m, name)) if m.ends_with(".toml") && !name.is_empty() => TrialRef::Entry {
-                manifest: PathBuf::from(m),
-                name: name.to_string(),
+        match text.find(".toml#") {
+            Some(i) if i + 6 < text.len() => TrialRef::Entry {
+                manifest: PathBuf::from(&text[..i + 5]),
+                name: text[i + 6..].to_string(),
             },
             _ => TrialRef::File(PathBuf::from(text)),
         }
+    }
+
+    /// The files this reference reads: the log, and the manifest when there is one (as far as
+    /// they can be resolved without reading the log). Outputs are checked against them.
+    pub fn input_paths(&self) -> Vec<PathBuf> {
+        let manifest = match self {
+            TrialRef::File(p) if p.extension().and_then(|e| e.to_str()) == Some("toml") => {
+                Some((p.clone(), None))
+            }
+            TrialRef::File(p) => return vec![p.clone()],
+            TrialRef::Entry { manifest, name } => Some((manifest.clone(), Some(name.as_str()))),
+        };
+        let Some((mpath, name)) = manifest else {
+            return Vec::new();
+        };
+        let mut out = vec![mpath.clone()];
+        if let Ok(m) = Manifest::load(&mpath) {
+            let entry = match name {
+                Some(n) => m.entry(n).ok(),
+                None => m.single_entry().ok(),
+            };
+            if let Some(e) = entry {
+                out.push(m.log_path(e));
+            }
+        }
+        out
     }
 
     /// Loads the trial this reference names. `fs_hz` is the sample rate for logs without a time

@@ -85,7 +85,12 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| corrupt(path, e))?;
     let meta = builder.metadata().file_metadata();
-    let n_rows = usize::try_from(meta.num_rows()).unwrap_or(0);
+    // The row count is a claim of the file: reserve no more than its bytes could hold.
+    let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
+    let n_rows = usize::try_from(meta.num_rows())
+        .unwrap_or(0)
+        .min(usize::try_from(file_len.saturating_mul(8)).unwrap_or(usize::MAX))
+        .min(1 << 24);
     let pairs: Vec<(String, String)> = meta
         .key_value_metadata()
         .map(|kv| {
@@ -104,6 +109,22 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         if name.starts_with("__index_level") {
             target.push(None);
             continue;
+        }
+        if name.is_empty() {
+            return Err(IngestError::BadHeader {
+                path: path.to_path_buf(),
+                location: Location::Sample(0),
+                detail: format!("column {} has no name", i + 1),
+            });
+        }
+        if TIME_COLUMNS.contains(&name.as_str()) {
+            if let Some(t) = time_idx {
+                return Err(IngestError::AmbiguousTime {
+                    path: path.to_path_buf(),
+                    first: split_header(schema.field(t).name()).0,
+                    second: name,
+                });
+            }
         }
         let unit = unit
             .or_else(|| field.metadata().get("unit").cloned())

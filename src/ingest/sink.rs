@@ -57,7 +57,7 @@ pub trait TrialSink {
 
 struct Target {
     path: PathBuf,
-    tmp: tempfile::NamedTempFile,
+    tmp: crate::atomic::TempFile,
 }
 
 impl Target {
@@ -76,17 +76,7 @@ impl Target {
     }
 
     fn persist(self) -> Result<(), WriteError> {
-        let path = self.path.clone();
-        crate::atomic::make_readable(self.tmp.as_file());
-        self.tmp.as_file().sync_all().map_err(|e| WriteError {
-            path: path.clone(),
-            detail: e.to_string(),
-        })?;
-        self.tmp.persist(&path).map_err(|e| WriteError {
-            path,
-            detail: e.error.to_string(),
-        })?;
-        Ok(())
+        self.tmp.persist(&self.path)
     }
 }
 

@@ -149,7 +149,23 @@ impl RawTable {
             }
         }
         let tb = match (&time, options.fs_hz.or(parsed.fs_hz)) {
-            (Some(t), _) => validate_time(&path, t, &|i| rows.of(i))?,
+            (Some(t), given) => {
+                let tb = validate_time(&path, t, &|i| rows.of(i))?;
+                if let Some(fs) = given {
+                    if !(fs.is_finite() && (fs - tb.fs_hz).abs() <= 0.01 * tb.fs_hz) {
+                        return Err(IngestError::BadMetadata {
+                            path,
+                            key: "fs_hz (or --fs)".into(),
+                            value: fs.to_string(),
+                            expected: format!(
+                                "the rate of the time column, {} Hz (or leave it out)",
+                                crate::units::short(tb.fs_hz)
+                            ),
+                        });
+                    }
+                }
+                tb
+            }
             (None, Some(fs)) => {
                 if !(fs.is_finite() && fs > 0.0) {
                     return Err(IngestError::BadSampleRate { path, fs_hz: fs });
@@ -177,6 +193,16 @@ impl RawTable {
         for col in columns {
             let from_manifest = options.channels.get(&col.name).unwrap_or(&empty);
             let from_file = parsed.channels.get(&col.name).unwrap_or(&empty);
+            if let (Some(a), Some(b)) = (col.unit, from_file.unit) {
+                if a != b {
+                    return Err(IngestError::BadMetadata {
+                        path,
+                        key: format!("{}.unit", col.name),
+                        value: b.to_string(),
+                        expected: format!("the unit the header gives, {a} (make them agree)"),
+                    });
+                }
+            }
             let in_log = col.unit.or(from_file.unit);
             if let (Some(a), Some(b)) = (in_log, from_manifest.unit) {
                 if a != b {
@@ -198,13 +224,40 @@ impl RawTable {
             if factor != 1.0 {
                 samples.iter_mut().for_each(|v| *v *= factor);
             }
+            if let Some(i) = samples.iter().position(|v| v.abs() > super::MAX_ABS_SAMPLE) {
+                return Err(IngestError::OutOfRange {
+                    path,
+                    location: rows.of(i),
+                    channel: col.name,
+                    value: samples[i] / factor,
+                });
+            }
+            let prefilter = from_manifest
+                .prefilter
+                .or(options.prefilter)
+                .or(from_file.prefilter)
+                .or(parsed.prefilter);
+            if let Some(pf) = &prefilter {
+                if let Err(detail) = pf.check_against_rate(tb.fs_hz) {
+                    return Err(IngestError::BadPrefilter {
+                        path,
+                        channel: col.name,
+                        detail,
+                    });
+                }
+            }
+            let x_m = from_manifest.x_m.or(from_file.x_m);
+            if let Some(x) = x_m.filter(|x| !x.is_finite()) {
+                return Err(IngestError::BadMetadata {
+                    path,
+                    key: format!("{}.x_m", col.name),
+                    value: x.to_string(),
+                    expected: "a finite position in m".into(),
+                });
+            }
             channels.push(Channel {
-                x_m: from_manifest.x_m.or(from_file.x_m),
-                prefilter: from_manifest
-                    .prefilter
-                    .or(options.prefilter)
-                    .or(from_file.prefilter)
-                    .or(parsed.prefilter),
+                x_m,
+                prefilter,
                 name: col.name,
                 quantity,
                 source_unit: unit,

@@ -376,6 +376,14 @@ pub struct Outcome {
 /// `out/README.md` with the thesis's statements and what the computed spectra show.
 pub fn run(manifest_path: &Path, out: &Path) -> Result<Outcome, super::super::app::Error> {
     let manifest = Manifest::load(manifest_path)?;
+    let mut inputs = vec![manifest_path.to_path_buf()];
+    inputs.extend(manifest.trials.iter().map(|e| manifest.log_path(e)));
+    let mut folder = crate::output::OutputFolder::open(out, &inputs)?;
+    let mut names = vec!["README.md".to_string()];
+    for e in chapter2() {
+        names.extend(["png", "svg"].map(|ext| format!("{}.{ext}", e.id)));
+    }
+    folder.check(&names)?;
     let mut cache: BTreeMap<&str, Result<TrialSpectra, String>> = BTreeMap::new();
     let mut outcome = Outcome::default();
     let mut readme = String::new();
@@ -411,13 +419,23 @@ The test `tests/figures.rs` recomputes these values and checks them.\n",
                 continue;
             }
         };
+        let evaluated: Result<Vec<(bool, String)>, String> = e
+            .claims
+            .iter()
+            .map(|(claim, _)| evaluate(&e, claim, ts))
+            .collect();
+        let evaluated = match evaluated {
+            Ok(v) => v,
+            Err(msg) => {
+                outcome.skipped.push((e.id.to_string(), msg));
+                continue;
+            }
+        };
         for ext in ["png", "svg"] {
-            super::render(&c, &out.join(format!("{}.{ext}", e.id)))?;
+            super::render(&c, &folder.file(&format!("{}.{ext}", e.id))?)?;
         }
         let mut shows = Vec::new();
-        for (claim, expected) in &e.claims {
-            let (holds, measured) =
-                evaluate(&e, claim, ts).map_err(super::super::app::Error::Usage)?;
+        for ((_, expected), (holds, measured)) in e.claims.iter().zip(evaluated) {
             let mark = match (holds, expected) {
                 (true, true) => "✓",
                 (false, false) => "✗ not reproduced",
@@ -440,7 +458,7 @@ The test `tests/figures.rs` recomputes these values and checks them.\n",
         );
         outcome.drawn.push(e.id.to_string());
     }
-    crate::atomic::write_atomic(&out.join("README.md"), |w| {
+    crate::atomic::write_atomic(&folder.file("README.md")?, |w| {
         std::io::Write::write_all(w, readme.as_bytes())
     })?;
     Ok(outcome)

@@ -323,8 +323,7 @@ pub fn render(chart: &Chart, path: &Path) -> Result<(), DrawError> {
             chart,
         )
         .map_err(err)?;
-        crate::atomic::make_readable(tmp.as_file());
-        tmp.persist(path).map_err(|x| err(x.error.to_string()))?;
+        tmp.persist(path).map_err(|x| err(x.detail))?;
     }
     Ok(())
 }

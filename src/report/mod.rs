@@ -190,8 +190,23 @@ pub struct Report {
     pub trials: Vec<TrialRecord>,
 }
 
+/// Names at the top of a report folder that a trial's folder may not take.
+const RESERVED_PAGES: [&str; 6] = [
+    "index.html",
+    "report.json",
+    "summary.csv",
+    "summary.parquet",
+    "con",
+    "nul",
+];
+
+/// The longest page name kept whole; longer names are cut and get a stable hash suffix.
+const MAX_PAGE_NAME: usize = 64;
+
 /// A file-system safe folder name for a trial: ASCII letters, digits, `-`, `_` and `.` kept,
-/// anything else `_`; a leading dot too.
+/// anything else `_`; a leading dot too. A name a report file uses (`index.html`,
+/// `report.json`, …) gets a `trial_` prefix; a name longer than 64 characters is cut to 55 and
+/// given `-` and 8 hex digits of its SHA-256, so distinct long names stay distinct and stable.
 pub fn page_name(name: &str) -> String {
     let mut s: String = name
         .chars()
@@ -205,6 +220,15 @@ pub fn page_name(name: &str) -> String {
         .collect();
     if s.is_empty() || s.starts_with('.') {
         s.insert(0, '_');
+    }
+    if RESERVED_PAGES.contains(&s.to_ascii_lowercase().as_str()) {
+        s.insert_str(0, "trial_");
+    }
+    if s.len() > MAX_PAGE_NAME {
+        let hash = Sha256::digest(name.as_bytes());
+        let hex: String = hash[..4].iter().map(|b| format!("{b:02x}")).collect();
+        s.truncate(MAX_PAGE_NAME - 9);
+        s = format!("{s}-{hex}");
     }
     s
 }
@@ -232,5 +256,13 @@ mod tests {
         assert_eq!(page_name("bag 45kn/run#2"), "bag_45kn_run_2");
         assert_eq!(page_name("..x"), "_..x");
         assert_eq!(page_name("cal_bag_01"), "cal_bag_01");
+        assert_eq!(page_name("index.html"), "trial_index.html");
+        assert_eq!(page_name("Report.JSON"), "trial_Report.JSON");
+        let long_a = "a".repeat(5000);
+        let long_b = format!("{}b", "a".repeat(4999));
+        let (pa, pb) = (page_name(&long_a), page_name(&long_b));
+        assert_eq!(pa.len(), 64);
+        assert_ne!(pa, pb);
+        assert_eq!(pa, page_name(&long_a), "stable");
     }
 }

@@ -61,6 +61,13 @@ impl Average {
     }
 }
 
+/// The largest segment and FFT length [samples] (2^20: 3 h at 100 Hz; the accumulator holds
+/// nfft/2 + 1 complex sums per channel pair).
+pub const MAX_NFFT: usize = 1 << 20;
+
+/// The most (channel pair × frequency bin) sums one estimate holds (2^25: 512 MiB).
+pub const MAX_PAIR_BINS: usize = 1 << 25;
+
 /// Welch settings. `noverlap` and `nfft` default as scipy (`nperseg / 2`, `nperseg`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct WelchConfig {
@@ -152,6 +159,18 @@ impl WelchConfig {
                 "noverlap {} must be less than nperseg {}",
                 self.noverlap(),
                 self.nperseg
+            ));
+        }
+        if self.nperseg > MAX_NFFT {
+            return bad(format!(
+                "nperseg {} is above the largest segment cobble takes, {MAX_NFFT} samples",
+                self.nperseg
+            ));
+        }
+        if self.nfft() > MAX_NFFT {
+            return bad(format!(
+                "nfft {} is above the largest FFT cobble takes, {MAX_NFFT} samples",
+                self.nfft()
             ));
         }
         if self.nfft() < self.nperseg {

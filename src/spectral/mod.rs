@@ -57,6 +57,18 @@ pub enum SpectralError {
         /// Segment length.
         nperseg: usize,
     },
+    /// A trial shorter than one segment.
+    #[error(
+        "{}: {samples} samples is shorter than one segment of nperseg = {nperseg}; lower --nperseg", path.display()
+    )]
+    ShortTrial {
+        /// The log.
+        path: std::path::PathBuf,
+        /// Samples in the trial.
+        samples: usize,
+        /// Segment length.
+        nperseg: usize,
+    },
 }
 
 /// Estimates the spectra of `trial` for the given pairs (channel indices of the trial). The
@@ -74,14 +86,15 @@ pub fn estimate(
             quantity: c.quantity,
         })
         .collect();
-    let mut w = Welch::new(config.clone(), ids, pairs)?;
     let n = trial.n_samples();
     if n < config.nperseg {
-        return Err(SpectralError::TooShort {
+        return Err(SpectralError::ShortTrial {
+            path: trial.source.clone(),
             samples: n,
             nperseg: config.nperseg,
         });
     }
+    let mut w = Welch::new(config.clone(), ids, pairs)?;
     const CHUNK: usize = 1 << 16;
     let mut start = 0;
     while start < n {

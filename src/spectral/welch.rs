@@ -90,6 +90,16 @@ impl Welch {
             });
         }
         let pairs = pair_list(n, pairs);
+        if pairs.len().saturating_mul(config.n_bins()) > super::config::MAX_PAIR_BINS {
+            return Err(SpectralError::Config {
+                detail: format!(
+                    "{} channel pairs × {} frequency bins is more than {} sums; lower nfft or name fewer pairs",
+                    pairs.len(),
+                    config.n_bins(),
+                    super::config::MAX_PAIR_BINS
+                ),
+            });
+        }
         if let Some(&(a, b)) = pairs.iter().find(|&&(a, b)| a >= n || b >= n) {
             return Err(SpectralError::Config {
                 detail: format!("pair ({a}, {b}) out of range for {n} channels"),
