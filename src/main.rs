@@ -19,7 +19,8 @@ use cobble::spectral::{Average, Detrend, Scaling, Window};
     version,
     about,
     after_help = "\
-Exit codes: 0 success; 2 bad input or usage; 1 internal error; 3 a batch finished with failures.
+Exit codes: 0 success; 2 bad input, usage or an output that cannot be written; 1 internal error
+(a bug); 3 a batch finished with failures; 130 interrupted (temporary files removed).
 A TRIAL is a log file (.csv, .parquet, .mcap) or a manifest entry, trials/trials.toml#NAME."
 )]
 struct Cli {

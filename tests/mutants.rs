@@ -194,10 +194,10 @@ fn fuzz(kind: &str, seeds: &[&str], rng_seed: u64) {
     let mut files = Vec::new();
     for k in 0..MUTANTS {
         let seed = &seeds[k % seeds.len()];
-        let b = if kind == "mcap" {
-            mutate_mcap(seed, &mcap_length_fields(seed), &mut rng)
-        } else {
-            mutate_csv(seed, &mut rng)
+        let b = match kind {
+            "mcap" => mutate_mcap(seed, &mcap_length_fields(seed), &mut rng),
+            "parquet" => mutate_mcap(seed, &[], &mut rng),
+            _ => mutate_csv(seed, &mut rng),
         };
         let p = dir.path().join(format!("m{k:03}.{kind}"));
         std::fs::write(&p, b).unwrap();
@@ -224,5 +224,20 @@ fn mcap_mutants_never_crash() {
             "tests/data/py_samples_none.mcap",
         ],
         12,
+    );
+}
+
+#[test]
+fn parquet_mutants_never_crash() {
+    // byte flips, truncations and insertions (the page headers' sizes are thrift varints, so
+    // flips reach them); the trial's row count is also a claim
+    fuzz(
+        "parquet",
+        &[
+            "tests/data/pq_snappy.parquet",
+            "tests/data/pq_zstd.parquet",
+            "tests/data/pyarrow_trial.parquet",
+        ],
+        13,
     );
 }
