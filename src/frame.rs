@@ -81,6 +81,7 @@ pub fn frame_to_trial(
         rows: crate::ingest::RowLocations::Samples,
         columns,
         pairs: Vec::new(),
+        notes: Vec::new(),
     }
     .into_trial(options)
 }
@@ -166,6 +167,11 @@ pub fn frame_to_spectra(df: &DataFrame) -> PolarsResult<Vec<SpectraRow>> {
             pxy_deg: deg[i],
             coherence: coh[i],
             unit: unit[i].clone(),
+            dof: None,
+            ci_lo: None,
+            ci_hi: None,
+            phase_unwrapped_deg: None,
+            coherence_sig: None,
         })
         .collect())
 }

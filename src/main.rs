@@ -49,7 +49,8 @@ enum Command {
     ///
     /// Converges the seal-leakage describing functions for the sea state, then writes
     /// S_xy = conj(H_x)·H_y·S_wave for every channel pair with each channel's prefilter applied
-    /// (x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit; model coherence is 1).
+    /// (x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit; the model's coherence is 1
+    /// where it has energy and 0 where it has none).
     /// Channels: those of --trial (names, positions, prefilters), else the craft's [sensors].
     Simulate(SimulateArgs),
     /// A synthetic trial log from the model and a simulation of the recording chain.
@@ -65,7 +66,7 @@ enum Command {
     /// Calibrate craft parameters to a trial (or several, --joint).
     ///
     /// rtf: fits T_{y|x} = S_xy/S_xx (every channel against p_aft by default) with the model's,
-    /// weighted by the Bendat–Piersol variance; psd: fits log auto-spectra (weight n_d), which
+    /// weighted by the Bendat–Piersol variance; psd: fits log auto-spectra (weight √n_d), which
     /// also see the sea state. Bounded Levenberg–Marquardt from several starts. Writes fitted.toml (usable by simulate), fit.json (values, standard errors, 95 %
     /// intervals, correlations, singular values, flags) and overlay figures.
     Fit(FitArgs),
@@ -163,16 +164,28 @@ struct SimulateArgs {
     #[arg(long, value_name = "CRAFT.toml")]
     craft: PathBuf,
     /// Take channels, positions and prefilters from this trial (log or MANIFEST.toml#NAME).
-    #[arg(long, value_name = "TRIAL", visible_alias = "channels-from")]
+    #[arg(
+        long,
+        value_name = "TRIAL",
+        visible_alias = "channels-from",
+        conflicts_with = "like"
+    )]
     trial: Option<String>,
+    /// Like --trial, and on the frequency bins `cobble spectra TRIAL` writes (0 Hz left out),
+    /// in its pair order, so that the two tables join on (x, y, freq_hz).
+    #[arg(long, value_name = "TRIAL")]
+    like: Option<String>,
+    /// With --like: the nperseg of the spectra to match.
+    #[arg(long, value_name = "SAMPLES", default_value_t = 512, requires = "like")]
+    nperseg: usize,
     #[command(flatten)]
     condition: ConditionFlags,
     /// Lowest encounter frequency.
     #[arg(long, value_name = "HZ", default_value_t = 0.1, value_parser = parse_positive)]
     fmin: f64,
-    /// Highest encounter frequency.
-    #[arg(long, value_name = "HZ", default_value_t = 20.0, value_parser = parse_positive)]
-    fmax: f64,
+    /// Highest encounter frequency (default: 20 Hz; with --like, the trial's Nyquist frequency).
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    fmax: Option<f64>,
     /// Frequency step.
     #[arg(long, value_name = "HZ", default_value_t = 0.01, value_parser = parse_positive)]
     df: f64,
@@ -369,9 +382,26 @@ struct SpectraArgs {
     /// Print a JSON summary (per-channel statistics and spectral peaks) to stdout.
     #[arg(long)]
     json: bool,
+    /// Add the columns dof, ci_lo, ci_hi (χ² 95 % interval of auto-spectra), phase_unwrapped_deg
+    /// and coherence_sig (95 % significance level of the coherence).
+    #[arg(long)]
+    stats: bool,
+    /// Write channels of this unit's quantity in it (repeatable: --unit mmWc --unit g); others
+    /// in SI. Pa, kPa, mbar, mmWc, m/s^2, g, m, mm, rad, deg.
+    #[arg(long = "unit", value_name = "UNIT", value_parser = parse_unit)]
+    units: Vec<cobble::units::Unit>,
     /// Output table, .csv or .parquet.
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+}
+
+fn parse_unit(s: &str) -> Result<cobble::units::Unit, String> {
+    cobble::units::Unit::parse(s).ok_or_else(|| {
+        format!(
+            "unknown unit '{s}'; expected one of {}",
+            cobble::units::Unit::accepted_list()
+        )
+    })
 }
 
 fn parse_pair(s: &str) -> Result<(String, String), String> {
@@ -424,6 +454,10 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 correct_prefilter: a.correct_prefilter,
                 correction_fraction: cobble::prefilter::DEFAULT_MAX_CORRECTION_FRACTION,
                 fmax_hz: a.fmax,
+                table: cobble::table::TableOptions {
+                    stats: a.stats,
+                    units: a.units,
+                },
                 out: a.out,
             };
             let summary = app::spectra::run(&opts)?;
@@ -436,11 +470,17 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             }
         }
         Command::Simulate(a) => {
+            let like = a.like.is_some();
             let opts = SimulateOptions {
                 craft: a.craft,
-                channels_from: a.trial.as_deref().map(TrialRef::parse),
+                channels_from: a.trial.or(a.like).as_deref().map(TrialRef::parse),
                 condition: a.condition.into_args(),
-                grid: (a.fmin, a.fmax, a.df),
+                grid: (
+                    a.fmin,
+                    a.fmax.unwrap_or(if like { f64::INFINITY } else { 20.0 }),
+                    a.df,
+                ),
+                like_nperseg: like.then_some(a.nperseg),
                 rao: a.rao,
                 out: a.out.clone(),
             };

@@ -20,9 +20,47 @@ pub fn escape_controls(s: &str) -> String {
     out
 }
 
+/// A TOML parse error of `text` as one readable line: `line N: what` (the message of the
+/// parser without its quoted snippet; a list of expected keys stays on the line).
+pub fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg: Vec<&str> = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let msg = msg.join(" ");
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {msg}")
+        }
+        None => msg,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn toml_errors_are_one_line() {
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct T {
+            name: String,
+            path: String,
+        }
+        let text = "name = 'a'\npath = 'b'\nx_m = 3\n";
+        let e = toml::from_str::<T>(text).unwrap_err();
+        let m = toml_error(text, &e);
+        assert!(
+            m.starts_with("line 3: unknown field `x_m`, expected"),
+            "{m}"
+        );
+        assert!(!m.contains('\n') && !m.contains("x_m = 3"), "{m}");
+    }
 
     #[test]
     fn controls_become_visible() {

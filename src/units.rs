@@ -208,15 +208,42 @@ pub fn default_unit_for(channel: &str) -> Option<Unit> {
 /// e.g. `Pa^2/Hz` or `Pa*(m/s^2)/Hz`; `density` selects per-Hz (density) or power (spectrum)
 /// scaling.
 pub fn spectrum_unit(x: Quantity, y: Quantity, density: bool) -> String {
-    let base = if x == y {
-        format!("{}^2", x.factor_symbol())
-    } else {
-        format!("{}*{}", x.factor_symbol(), y.factor_symbol())
+    pair_unit(x.si_symbol(), y.si_symbol(), density)
+}
+
+/// The unit of S_xy from the units its two channels are written in (`mmWc^2/Hz`,
+/// `mmWc*g/Hz`; a dimensionless channel, `1`, contributes nothing: `1/Hz`, `(m/s^2)/Hz`).
+pub fn pair_unit(ux: &str, uy: &str, density: bool) -> String {
+    let f = |u: &str| {
+        if u.contains('/') {
+            format!("({u})")
+        } else {
+            u.to_string()
+        }
     };
-    if density {
-        format!("{base}/Hz")
-    } else {
-        base
+    let base = match (ux, uy) {
+        ("1", "1") => "1".to_string(),
+        ("1", u) | (u, "1") => f(u),
+        (a, b) if a == b => format!("{}^2", f(a)),
+        (a, b) => format!("{}*{}", f(a), f(b)),
+    };
+    match (density, base.as_str()) {
+        (true, "1") => "1/Hz".to_string(),
+        (true, _) => format!("{base}/Hz"),
+        (false, _) => base,
+    }
+}
+
+#[cfg(test)]
+mod pair_unit_tests {
+    #[test]
+    fn pair_units() {
+        use super::pair_unit;
+        assert_eq!(pair_unit("Pa", "Pa", true), "Pa^2/Hz");
+        assert_eq!(pair_unit("mmWc", "g", true), "mmWc*g/Hz");
+        assert_eq!(pair_unit("1", "1", true), "1/Hz");
+        assert_eq!(pair_unit("1", "m/s^2", false), "(m/s^2)");
+        assert_eq!(pair_unit("m/s^2", "m/s^2", true), "(m/s^2)^2/Hz");
     }
 }
 

@@ -42,12 +42,14 @@ fn spectra_writes_the_tidy_table() {
     let f0 = peaks[0]["freq_hz"].as_f64().unwrap();
     assert!((f0 - 5.0).abs() < 0.2, "{f0}");
     let text = std::fs::read_to_string(&out).unwrap();
-    let mut lines = text.lines();
+    // the settings first, as `# key: value` lines, then the header and the rows
+    let mut lines = text.lines().skip_while(|l| l.starts_with('#'));
     assert_eq!(
         lines.next().unwrap(),
         "x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit"
     );
-    assert_eq!(text.lines().count(), 1 + 28 * 257);
+    assert_eq!(lines.count(), 28 * 257);
+    assert!(text.contains("\n# nperseg: 512\n"), "{}", &text[..300]);
     let rows = cobble::table::read(&out).unwrap();
     let fa: Vec<_> = rows
         .iter()
@@ -412,4 +414,84 @@ fn fit_bad_input_exits_2_with_one_line() {
         let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
         assert!(err.contains(needle) && err.lines().count() == 1, "{err}");
     }
+}
+
+#[test]
+fn csv_leniency_time_names_units_and_a_pandas_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut pandas = String::from(",Time [s],p_aft,acc_cg\n");
+    let mut ms = String::from("T [ms],p_aft\n");
+    for i in 0..1200 {
+        let t = i as f64 / 100.0;
+        pandas.push_str(&format!(
+            "{i},{t},{},{}\n",
+            (3.0 * t).sin(),
+            (7.0 * t).cos()
+        ));
+        ms.push_str(&format!("{},{}\n", i * 10, (3.0 * t).sin()));
+    }
+    let p = dir.path().join("pandas.csv");
+    let m = dir.path().join("ms.csv");
+    std::fs::write(&p, pandas).unwrap();
+    std::fs::write(&m, ms).unwrap();
+    let out = cobble().arg("info").arg(&p).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("1200 at 100.000000 Hz"), "{text}");
+    assert!(
+        text.contains("unnamed first column (a table index) was ignored"),
+        "{text}"
+    );
+    assert!(!text.contains("\n  \n"), "{text}");
+    let t = cobble::ingest::read_trial(&p, &Default::default()).unwrap();
+    assert_eq!(t.channel_names(), vec!["p_aft", "acc_cg"]);
+    let t = cobble::ingest::read_trial(&m, &Default::default()).unwrap();
+    assert!(
+        (t.fs_hz - 100.0).abs() < 1e-9,
+        "ms converted to s: {}",
+        t.fs_hz
+    );
+    std::fs::write(dir.path().join("bad.csv"), "time_s [ms],p_aft\n0,1\n10,2\n").unwrap();
+    cobble()
+        .arg("info")
+        .arg(dir.path().join("bad.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "says seconds but its unit is [ms]",
+        ));
+}
+
+#[test]
+fn pairs_may_name_channels_outside_channels() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    cobble()
+        .args([
+            "spectra",
+            DEMO,
+            "--channels",
+            "acc_cg,p_aft",
+            "--pairs",
+            "p_aft:p_fwd",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let rows = cobble::table::read(&out).unwrap();
+    let mut pairs: Vec<(String, String)> =
+        rows.iter().map(|r| (r.x.clone(), r.y.clone())).collect();
+    pairs.dedup();
+    let want = [
+        ("acc_cg", "acc_cg"),
+        ("p_aft", "p_aft"),
+        ("p_fwd", "p_fwd"),
+        ("p_aft", "p_fwd"),
+    ];
+    assert_eq!(
+        pairs,
+        want.iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect::<Vec<_>>()
+    );
 }

@@ -677,7 +677,10 @@ fn row12_csv_output_quotes_names() {
     sb.write("q.csv", &text);
     let r = sb.run_changing(&["spectra", "q.csv", "--out", "s.csv"], &["s.csv"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
-    let mut rd = csv::Reader::from_path(sb.path("s.csv")).unwrap();
+    let mut rd = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(sb.path("s.csv"))
+        .unwrap();
     assert_eq!(rd.headers().unwrap().len(), 9);
     let mut named = 0;
     for rec in rd.records() {

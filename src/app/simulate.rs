@@ -10,6 +10,7 @@ use crate::model::modes::{resonances, Root, F_REF_HZ};
 use crate::model::spectra::ModelChannel;
 use crate::model::{mean_flow, Condition, Linearisation, Model};
 use crate::sea::{Spectrum, MPS_PER_KNOT};
+use crate::spectral::WelchConfig;
 use crate::table::SpectraRow;
 
 use super::Error;
@@ -66,6 +67,10 @@ pub struct SimulateOptions {
     pub condition: ConditionArgs,
     /// Frequency grid [Hz]: fmin, fmax, step.
     pub grid: (f64, f64, f64),
+    /// Put the spectra on the Welch bins of `channels_from` as `cobble spectra` would estimate
+    /// them with this nperseg (bins above 0 Hz and up to `grid.1`), instead of `grid`, so that
+    /// the two tables join on (x, y, freq_hz).
+    pub like_nperseg: Option<usize>,
     /// Write transfer functions instead of spectra.
     pub rao: bool,
     /// Output table (.csv or .parquet).
@@ -135,8 +140,29 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
     };
     crate::output::check_file(&opts.out, extensions, &inputs)?;
     let craft = Craft::load(&opts.craft)?;
-    let channels = model_channels(&craft, opts.channels_from.as_ref())?;
-    let f = grid(opts.grid.0, opts.grid.1, opts.grid.2)?;
+    let (channels, f) = match (opts.like_nperseg, &opts.channels_from) {
+        (Some(nperseg), Some(t)) => {
+            let trial = t.load(None)?;
+            let mut cfg = WelchConfig::new(trial.fs_hz);
+            cfg.nperseg = nperseg;
+            cfg.validate()?;
+            let f: Vec<f64> = cfg
+                .freqs_hz()
+                .into_iter()
+                .filter(|&x| x > 0.0 && x <= opts.grid.1 * (1.0 + 1e-12))
+                .collect();
+            (trial_channels(&craft, &trial)?, f)
+        }
+        (Some(_), None) => {
+            return Err(Error::Usage(
+                "the spectra grid of a trial needs the trial (--like TRIAL)".into(),
+            ))
+        }
+        (None, t) => (
+            model_channels(&craft, t.as_ref())?,
+            grid(opts.grid.0, opts.grid.1, opts.grid.2)?,
+        ),
+    };
     let (model, lin) = converge(&craft, &opts.condition).map_err(|e| e.in_craft(&opts.craft))?;
     let rao = model.rao(&lin, &f)?;
     let h: Vec<_> = channels
@@ -182,7 +208,17 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
             rows.push(SpectraRow::new(&cx.name, &cy.name, f[i], *v, coh, &unit));
         }
     }
-    crate::table::write(&opts.out, &rows)?;
+    let meta = vec![
+        ("craft".to_string(), opts.craft.display().to_string()),
+        (
+            "speed_kn".into(),
+            (model.k.encounter.u_mps / MPS_PER_KNOT).to_string(),
+        ),
+        ("hs_m".into(), model.k.sea.hs.to_string()),
+        ("tp_s".into(), model.k.sea.tp.to_string()),
+        ("cobble".into(), env!("CARGO_PKG_VERSION").into()),
+    ];
+    crate::table::write(&opts.out, &rows, &meta)?;
     Ok((lin, rows.len()))
 }
 

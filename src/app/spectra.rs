@@ -80,6 +80,8 @@ pub struct SpectraOptions {
     pub correction_fraction: f64,
     /// Highest frequency written [Hz].
     pub fmax_hz: Option<f64>,
+    /// Optional columns and output units of the table.
+    pub table: crate::table::TableOptions,
     /// Output table (.csv or .parquet).
     pub out: PathBuf,
 }
@@ -128,6 +130,54 @@ pub struct EstimatorCard {
     pub coherence_significance_95: f64,
     /// Prefilter correction applied up to this frequency [Hz], if any.
     pub prefilter_corrected_to_hz: Option<f64>,
+}
+
+impl EstimatorCard {
+    /// The card of an estimate made with `cfg`.
+    pub fn of(
+        cfg: &WelchConfig,
+        spectra: &spectral::CrossSpectra,
+        corrected_to: Option<f64>,
+    ) -> EstimatorCard {
+        EstimatorCard {
+            window: cfg.window.name(),
+            nperseg: cfg.nperseg,
+            noverlap: cfg.noverlap(),
+            nfft: cfg.nfft(),
+            detrend: cfg.detrend.name().into(),
+            scaling: cfg.scaling.name().into(),
+            average: cfg.average.name().into(),
+            df_hz: cfg.df_hz(),
+            n_segments: spectra.n_segments,
+            edof: spectra.edof,
+            coherence_significance_95: spectra.coherence_significance(0.05),
+            prefilter_corrected_to_hz: corrected_to,
+        }
+    }
+
+    /// The card as key-value pairs (the table's metadata), with scipy's names.
+    pub fn pairs(&self) -> Vec<(String, String)> {
+        let mut v: Vec<(String, String)> = vec![
+            ("window".into(), self.window.clone()),
+            ("nperseg".into(), self.nperseg.to_string()),
+            ("noverlap".into(), self.noverlap.to_string()),
+            ("nfft".into(), self.nfft.to_string()),
+            ("detrend".into(), self.detrend.clone()),
+            ("scaling".into(), self.scaling.clone()),
+            ("average".into(), self.average.clone()),
+            ("df_hz".into(), self.df_hz.to_string()),
+            ("n_segments".into(), self.n_segments.to_string()),
+            ("edof".into(), self.edof.to_string()),
+            (
+                "coherence_significance_95".into(),
+                self.coherence_significance_95.to_string(),
+            ),
+        ];
+        if let Some(f) = self.prefilter_corrected_to_hz {
+            v.push(("prefilter_corrected_to_hz".into(), f.to_string()));
+        }
+        v
+    }
 }
 
 /// What `cobble spectra --json` prints.
@@ -179,22 +229,31 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         &opts.trial.input_paths(),
     )?;
     let mut trial = opts.trial.load(opts.fs_hz)?;
-    // With --pairs and no --channels, analyse just the channels the pairs name.
-    let wanted: Option<Vec<String>> = opts.channels.clone().or_else(|| {
-        opts.pairs.as_ref().map(|p| {
-            let mut names: Vec<String> = Vec::new();
-            for n in p.iter().flat_map(|(a, b)| [a, b]) {
+    // --channels selects channels; --pairs may name any channel of the log, whatever
+    // --channels says: the analysed channels are those of --channels, then those the pairs add.
+    let wanted: Option<Vec<String>> = match (&opts.channels, &opts.pairs) {
+        (None, None) => None,
+        (ch, pairs) => {
+            let mut names: Vec<String> = ch.clone().unwrap_or_default();
+            for n in pairs.iter().flatten().flat_map(|(a, b)| [a, b]) {
                 if !names.contains(n) {
                     names.push(n.clone());
                 }
             }
-            names
-        })
-    });
+            Some(names)
+        }
+    };
     if let Some(ch) = &wanted {
         trial = trial.select(ch).map_err(crate::ingest::IngestError::from)?;
     }
     let cfg = opts.estimator.config(trial.fs_hz);
+    if let Some(f) = opts.fmax_hz.filter(|&f| f > 0.5 * trial.fs_hz) {
+        return Err(Error::Usage(format!(
+            "--fmax {f} Hz is above the Nyquist frequency of {}, {} Hz; give at most that",
+            trial.source.display(),
+            crate::units::short(0.5 * trial.fs_hz)
+        )));
+    }
     let (pairs_sel, out_pairs) = match &opts.pairs {
         None => (
             Pairs::All,
@@ -203,6 +262,14 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         Some(p) => {
             let idx = parse_pairs(&trial, p)?;
             let mut out: Vec<(usize, usize)> = Vec::new();
+            // the auto-spectra of --channels, then each pair with its two auto-spectra
+            if let Some(ch) = &opts.channels {
+                for n in ch {
+                    if let Some(i) = trial.channel_index(n) {
+                        out.push((i, i));
+                    }
+                }
+            }
             for &(a, b) in &idx {
                 for q in [(a, a), (b, b), (a, b)] {
                     if !out.contains(&q) {
@@ -248,8 +315,19 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         fmax = Some(top);
         corrected_to = Some(top);
     }
-    let rows = crate::table::rows(&spectra, &out_pairs, fmax);
-    crate::table::write(&opts.out, &rows)?;
+    let rows = crate::table::rows_with(&spectra, &out_pairs, fmax, &opts.table);
+    let card = EstimatorCard::of(&cfg, &spectra, corrected_to);
+    let mut meta = vec![
+        (
+            "trial".to_string(),
+            trial.metadata.name.clone().unwrap_or_default(),
+        ),
+        ("source".into(), trial.source.display().to_string()),
+        ("fs_hz".into(), trial.fs_hz.to_string()),
+    ];
+    meta.extend(card.pairs());
+    meta.push(("cobble".into(), env!("CARGO_PKG_VERSION").into()));
+    crate::table::write(&opts.out, &rows, &meta)?;
 
     let f = &spectra.freqs_hz;
     let channels = trial
@@ -274,20 +352,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         source: trial.source.display().to_string(),
         fs_hz: trial.fs_hz,
         duration_s: trial.duration_s(),
-        estimator: EstimatorCard {
-            window: cfg.window.name(),
-            nperseg: cfg.nperseg,
-            noverlap: cfg.noverlap(),
-            nfft: cfg.nfft(),
-            detrend: cfg.detrend.name().into(),
-            scaling: cfg.scaling.name().into(),
-            average: cfg.average.name().into(),
-            df_hz: cfg.df_hz(),
-            n_segments: spectra.n_segments,
-            edof: spectra.edof,
-            coherence_significance_95: spectra.coherence_significance(0.05),
-            prefilter_corrected_to_hz: corrected_to,
-        },
+        estimator: card,
         channels,
         rows: rows.len(),
         out: opts.out.display().to_string(),

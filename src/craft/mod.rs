@@ -456,7 +456,7 @@ impl Craft {
     pub fn parse(text: &str, path: &Path) -> Result<Craft, CraftError> {
         let craft: Craft = toml::from_str(text).map_err(|e| CraftError::Parse {
             path: path.to_path_buf(),
-            detail: one_line(&e.to_string()),
+            detail: crate::text::toml_error(text, &e),
         })?;
         check::check(&craft, path)?;
         Ok(craft)
@@ -476,13 +476,4 @@ impl Craft {
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a craft serialises")
     }
-}
-
-/// A TOML error message on one line: `TOML parse error at line 3, column 1 | … unknown field`.
-fn one_line(msg: &str) -> String {
-    msg.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && *l != "|")
-        .collect::<Vec<_>>()
-        .join(" ")
 }

@@ -9,7 +9,9 @@ use std::io::BufReader;
 use std::path::Path;
 
 use super::error::{IngestError, Location};
-use super::table::{parse_unit, split_header, RawColumn, RawTable, RowLocations, TIME_COLUMNS};
+use super::table::{
+    is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable, RowLocations,
+};
 
 /// The first line that is neither blank nor a `#` comment (the header), however many comment
 /// lines come first; `None` for a file of comments only.
@@ -73,7 +75,9 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     let mut header: Option<Vec<String>> = None;
     let mut time_idx: Option<usize> = None;
     let mut columns: Vec<RawColumn> = Vec::new();
-    let mut col_of_field: Vec<Option<usize>> = Vec::new();
+    let mut col_of_field: Vec<Field> = Vec::new();
+    let mut notes = Vec::new();
+    let mut time_scale = 1.0;
     let mut time = Vec::new();
     let mut lines: Vec<u64> = Vec::new();
     let mut contiguous = true;
@@ -129,6 +133,12 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                 .collect();
             for (i, cell) in cells.iter().enumerate() {
                 let (name, unit) = split_header(cell);
+                if name.is_empty() && i == 0 && cells.len() > 1 {
+                    // pandas' to_csv writes its index as an unnamed first column
+                    notes.push("the unnamed first column (a table index) was ignored".to_string());
+                    col_of_field.push(Field::Skip);
+                    continue;
+                }
                 if name.is_empty() {
                     return Err(IngestError::BadHeader {
                         path: path.to_path_buf(),
@@ -145,7 +155,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                         ),
                     });
                 }
-                if TIME_COLUMNS.contains(&name.as_str()) {
+                if is_time_name(&name) {
                     if let Some(t) = time_idx {
                         return Err(IngestError::AmbiguousTime {
                             path: path.to_path_buf(),
@@ -154,22 +164,20 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                         });
                     }
                 }
-                if time_idx.is_none() && TIME_COLUMNS.contains(&name.as_str()) {
-                    if let Some(u) = &unit {
-                        if parse_unit(path, &name, u)? != crate::units::Unit::S {
-                            return Err(IngestError::BadHeader {
-                                path: path.to_path_buf(),
-                                location: Location::Line(line),
-                                detail: format!("time column '{name}' must be in s, found [{u}]"),
-                            });
+                if time_idx.is_none() && is_time_name(&name) {
+                    time_scale = time_factor(&name, unit.as_deref()).map_err(|detail| {
+                        IngestError::BadHeader {
+                            path: path.to_path_buf(),
+                            location: Location::Line(line),
+                            detail,
                         }
-                    }
+                    })?;
                     time_idx = Some(i);
-                    col_of_field.push(None);
+                    col_of_field.push(Field::Time);
                     continue;
                 }
                 let unit = unit.map(|u| parse_unit(path, &name, &u)).transpose()?;
-                col_of_field.push(Some(columns.len()));
+                col_of_field.push(Field::Channel(columns.len()));
                 columns.push(RawColumn {
                     name,
                     unit,
@@ -194,8 +202,13 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         }
         lines.push(line);
         for (i, cell) in record.iter().enumerate() {
-            let name =
-                || col_of_field[i].map_or_else(|| "time".to_string(), |c| columns[c].name.clone());
+            let name = || match col_of_field[i] {
+                Field::Channel(c) => columns[c].name.clone(),
+                _ => "time".to_string(),
+            };
+            if col_of_field[i] == Field::Skip {
+                continue;
+            }
             let v = std::str::from_utf8(cell)
                 .ok()
                 .and_then(|s| s.parse::<f64>().ok())
@@ -214,8 +227,9 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                 });
             }
             match col_of_field[i] {
-                Some(c) => columns[c].values.push(v),
-                None => time.push(v),
+                Field::Channel(c) => columns[c].values.push(v),
+                Field::Time => time.push(v * time_scale),
+                Field::Skip => {}
             }
         }
     }
@@ -242,7 +256,19 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         rows,
         columns,
         pairs,
+        notes,
     })
+}
+
+/// What a CSV field holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Field {
+    /// The time column.
+    Time,
+    /// The channel column with this index.
+    Channel(usize),
+    /// An ignored column (an unnamed index).
+    Skip,
 }
 
 /// The first byte of `record` that is not part of valid UTF-8, if any.

@@ -119,7 +119,7 @@ impl Manifest {
         let text = std::fs::read_to_string(path).map_err(|e| IngestError::io(path, e))?;
         let mut m: Manifest = toml::from_str(&text).map_err(|e| IngestError::Manifest {
             path: path.to_path_buf(),
-            detail: e.to_string().replace('\n', " ").trim().to_string(),
+            detail: crate::text::toml_error(&text, &e),
         })?;
         m.path = path.to_path_buf();
         let bad = |detail: String| IngestError::Manifest {

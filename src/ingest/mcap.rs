@@ -331,5 +331,6 @@ fn assemble(
         rows: RowLocations::Samples,
         columns,
         pairs,
+        notes: Vec::new(),
     })
 }

@@ -12,7 +12,9 @@ use std::fs::File;
 use std::path::Path;
 
 use super::error::{IngestError, Location};
-use super::table::{parse_unit, split_header, RawColumn, RawTable, RowLocations, TIME_COLUMNS};
+use super::table::{
+    is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable, RowLocations,
+};
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> IngestError {
     IngestError::Parquet {
@@ -102,6 +104,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         .unwrap_or_default();
     let schema = builder.schema().clone();
     let mut time_idx = None;
+    let mut time_scale = 1.0;
     let mut columns = Vec::new();
     let mut target: Vec<Option<usize>> = Vec::new();
     for (i, field) in schema.fields().iter().enumerate() {
@@ -117,7 +120,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                 detail: format!("column {} has no name", i + 1),
             });
         }
-        if TIME_COLUMNS.contains(&name.as_str()) {
+        if is_time_name(&name) {
             if let Some(t) = time_idx {
                 return Err(IngestError::AmbiguousTime {
                     path: path.to_path_buf(),
@@ -126,15 +129,19 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                 });
             }
         }
-        let unit = unit
-            .or_else(|| field.metadata().get("unit").cloned())
-            .map(|u| parse_unit(path, &name, &u))
-            .transpose()?;
-        if time_idx.is_none() && TIME_COLUMNS.contains(&name.as_str()) {
+        let unit = unit.or_else(|| field.metadata().get("unit").cloned());
+        if time_idx.is_none() && is_time_name(&name) {
+            time_scale =
+                time_factor(&name, unit.as_deref()).map_err(|detail| IngestError::BadHeader {
+                    path: path.to_path_buf(),
+                    location: Location::Sample(0),
+                    detail,
+                })?;
             time_idx = Some(i);
             target.push(None);
             continue;
         }
+        let unit = unit.map(|u| parse_unit(path, &name, &u)).transpose()?;
         target.push(Some(columns.len()));
         columns.push(RawColumn {
             name,
@@ -156,7 +163,13 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                     let col = &mut columns[c];
                     extend_f64(path, &col.name, array, offset, &mut col.values)?
                 }
-                (None, true) => extend_f64(path, "time", array, offset, &mut time)?,
+                (None, true) => {
+                    let start = time.len();
+                    extend_f64(path, "time", array, offset, &mut time)?;
+                    if time_scale != 1.0 {
+                        time[start..].iter_mut().for_each(|t| *t *= time_scale);
+                    }
+                }
                 (None, false) => {}
             }
         }
@@ -174,5 +187,6 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         rows: RowLocations::Samples,
         columns,
         pairs,
+        notes: Vec::new(),
     })
 }

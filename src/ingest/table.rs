@@ -59,10 +59,44 @@ pub struct RawTable {
     pub columns: Vec<RawColumn>,
     /// Key-value metadata in file order.
     pub pairs: Vec<(String, String)>,
+    /// What the reader chose to leave out or reinterpret (an unnamed index column), kept in the
+    /// trial's metadata as `ingest_note` so that `info` shows it.
+    pub notes: Vec<String>,
 }
 
-/// Names accepted for the time column, in order of preference.
+/// Names accepted for the time column (any letter case), in order of preference.
 pub const TIME_COLUMNS: [&str; 3] = ["time_s", "t", "time"];
+
+/// Whether a header name is a time column name (`time_s`, `t`, `time`, any letter case).
+pub fn is_time_name(name: &str) -> bool {
+    TIME_COLUMNS.iter().any(|t| t.eq_ignore_ascii_case(name))
+}
+
+/// The factor that turns a time column's values into seconds, from its header unit (`s`, `ms`,
+/// `us`/`µs`, `min`); `Err` says what was expected. A name that says seconds (`time_s`) takes
+/// only `s`.
+pub fn time_factor(name: &str, unit: Option<&str>) -> Result<f64, String> {
+    let Some(u) = unit else {
+        return Ok(1.0);
+    };
+    let f = match u.trim() {
+        "s" => 1.0,
+        "ms" => 1e-3,
+        "us" | "µs" | "μs" => 1e-6,
+        "min" => 60.0,
+        _ => {
+            return Err(format!(
+                "time column '{name}' in [{u}]: expected s, ms, us or min"
+            ))
+        }
+    };
+    if name.eq_ignore_ascii_case("time_s") && f != 1.0 {
+        return Err(format!(
+            "time column '{name}' says seconds but its unit is [{u}]; rename it or use [s]"
+        ));
+    }
+    Ok(f)
+}
 
 /// Splits a header cell `name [unit]` into the name and the unit text.
 pub fn split_header(cell: &str) -> (String, Option<String>) {
@@ -114,6 +148,7 @@ impl RawTable {
             rows,
             columns,
             pairs,
+            notes,
         } = self;
         let parsed = parse_pairs(&path, pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
         if columns.is_empty() {
@@ -274,6 +309,11 @@ impl RawTable {
         if metadata.name.is_none() {
             metadata.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         }
+        if !notes.is_empty() {
+            metadata
+                .extra
+                .insert("ingest_note".into(), notes.join("; "));
+        }
         Ok(Trial {
             source: path,
             fs_hz: tb.fs_hz,
@@ -295,6 +335,7 @@ mod tests {
             rows: RowLocations::Contiguous { first: 2 },
             columns: cols,
             pairs: vec![],
+            notes: vec![],
         }
     }
 
