@@ -220,6 +220,18 @@ pub struct Metadata {
     pub extra: BTreeMap<String, String>,
 }
 
+impl Metadata {
+    /// Whether the log is synthetic: `synthetic = true` in its metadata (what `cobble synth`
+    /// writes) or notes that say so.
+    pub fn is_synthetic(&self) -> bool {
+        self.extra.get("synthetic").is_some_and(|v| v == "true")
+            || self
+                .notes
+                .as_deref()
+                .is_some_and(|n| n.to_ascii_lowercase().contains("synthetic"))
+    }
+}
+
 /// A trial: channels of equal length sampled at `fs_hz`, plus metadata.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trial {

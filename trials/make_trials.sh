@@ -24,7 +24,7 @@ craft = "demo"
 seal_type = "bag"
 speed_kn = 45.0
 heading_deg = 0.0
-notes = "two-resonance signal-processing demonstration (trials/make_demo.py), not a model run"
+notes = "synthetic two-resonance signal-processing demonstration (trials/make_demo.py), not a model run"
 TOML
 
 # synth NAME CRAFT SEED SPEED HS TP P0_MMWC NOTES [--set k=v ...]

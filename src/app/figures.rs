@@ -110,7 +110,14 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
         let i = trial
             .channel_index(&ch.name)
             .expect("channels come from the trial");
-        let chart = overlay::chart(&name, &measured, i, opts.x_max, &curves[c]);
+        let chart = overlay::chart(
+            &name,
+            &measured,
+            i,
+            opts.x_max,
+            &curves[c],
+            trial.metadata.is_synthetic(),
+        );
         for file in file_names(&ch.name) {
             let p = folder.file(&file)?;
             render(&chart, &p)?;

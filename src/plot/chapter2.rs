@@ -172,13 +172,23 @@ fn smoothed_phase(v: &[Complex64], n: usize) -> Vec<f64> {
         out[k] = p;
         last = Some(p);
     }
+    // one convention for every figure: whole turns taken off so that the median phase lies in
+    // [−90°, 270°) (an antiphase band reads +180°, an in-phase one 0°)
+    let mut finite: Vec<f64> = out.iter().copied().filter(|p| p.is_finite()).collect();
+    if !finite.is_empty() {
+        finite.sort_by(f64::total_cmp);
+        let median = finite[finite.len() / 2];
+        let turns = ((median + 90.0) / 360.0).floor();
+        out.iter_mut().for_each(|p| *p -= 360.0 * turns);
+    }
     out
 }
 
 /// Room above the data for the legend box, as a factor on the largest value.
 const HEADROOM: f64 = 1.45;
 
-/// A phase axis in multiples of 90° with room above for the legend.
+/// A phase axis fitted to the data in multiples of 90°, with one more quarter turn above (the
+/// legend's room) and ticks at 90° (180° when that would give more than 10 ticks).
 fn phase_range(phase: &[f64]) -> (f64, f64) {
     let (pmin, pmax) = phase
         .iter()
@@ -191,7 +201,16 @@ fn phase_range(phase: &[f64]) -> (f64, f64) {
     }
     let lo = ((pmin - 10.0) / 90.0).floor() * 90.0;
     let hi = ((pmax + 10.0) / 90.0).ceil() * 90.0;
-    (lo, hi + ((hi - lo) * 0.45 / 90.0).ceil() * 90.0)
+    (lo, hi + 90.0)
+}
+
+/// The tick step of a phase axis over `range`: 90°, or 180° beyond ten ticks.
+fn phase_step(range: (f64, f64)) -> f64 {
+    if (range.1 - range.0) / 90.0 > 10.0 {
+        180.0
+    } else {
+        90.0
+    }
 }
 
 /// Spectrum display: pressures in (mmWc)², accelerations in (m/s²)².
@@ -235,6 +254,8 @@ pub fn kind_chart(
         x_range: (0.0, x_max),
         y_range: (0.0, 1.0),
         y2_range: (0.0, 1.0),
+        legend_low: false,
+        y2_step: Some(90.0),
         lines: vec![],
         bands: vec![],
         hlines: vec![],
@@ -247,6 +268,9 @@ pub fn kind_chart(
         env!("CARGO_PKG_VERSION"),
         c.card[0]
     );
+    if ts.trial.metadata.is_synthetic() {
+        c.card.push(SYNTHETIC_NOTE.into());
+    }
     let (lo, hi) = s.psd_interval_factors(0.95);
     match kind {
         Kind::Psd(ch) => {
@@ -287,6 +311,7 @@ pub fn kind_chart(
                 nice_max(mag.iter().copied().fold(0.0, f64::max) * HEADROOM),
             );
             c.y2_range = phase_range(&phase);
+            c.y2_step = Some(phase_step(c.y2_range));
             c.lines.push(Line {
                 label: "abs. value".into(),
                 x: f.clone(),
@@ -308,7 +333,8 @@ pub fn kind_chart(
             let (ix, iy) = (ts.idx(x)?, ts.idx(y)?);
             let g = s.coherence(ix, iy).expect("all pairs");
             c.y_desc = format!("Coherence γ² {x},{y}");
-            c.y_range = (0.0, 1.3);
+            c.y_range = (0.0, 1.0);
+            c.legend_low = true;
             c.hlines
                 .push((s.coherence_significance(0.05), "95 % significance".into()));
             c.lines.push(Line {
@@ -332,6 +358,7 @@ pub fn kind_chart(
             let top = ya.iter().chain(&yb).copied().fold(0.0, f64::max);
             c.y_range = (0.0, nice_max(top * HEADROOM));
             c.y2_range = phase_range(&phase);
+            c.y2_step = Some(phase_step(c.y2_range));
             c.lines.push(Line {
                 label: format!("abs. value, {a}"),
                 x: f.clone(),
@@ -372,6 +399,19 @@ pub struct Outcome {
     pub surprises: Vec<String>,
 }
 
+/// The card line of a figure drawn from a synthetic trial.
+pub const SYNTHETIC_NOTE: &str =
+    "synthetic trial: cobble's model and a simulated recording chain (trials/README.md), not a recording";
+
+/// Whether a manifest entry is a synthetic trial: it records its true parameters (`[truth]`) or
+/// its notes say so.
+pub fn is_synthetic(e: &crate::ingest::ManifestEntry) -> bool {
+    e.truth.is_some()
+        || e.notes
+            .as_deref()
+            .is_some_and(|n| n.to_ascii_lowercase().contains("synthetic"))
+}
+
 /// Draws every catalogue figure of `manifest` into `out` (PNG and SVG) and writes
 /// `out/README.md` with the thesis's statements and what the computed spectra show.
 pub fn run(manifest_path: &Path, out: &Path) -> Result<Outcome, super::super::app::Error> {
@@ -387,13 +427,28 @@ pub fn run(manifest_path: &Path, out: &Path) -> Result<Outcome, super::super::ap
     let mut cache: BTreeMap<&str, Result<TrialSpectra, String>> = BTreeMap::new();
     let mut outcome = Outcome::default();
     let mut readme = String::new();
+    let synthetic: Vec<&str> = manifest
+        .trials
+        .iter()
+        .filter(|e| is_synthetic(e))
+        .map(|e| e.name.as_str())
+        .collect();
+    let source = if manifest.trials.iter().all(is_synthetic) {
+        "from **synthetic** trials (made by cobble's model and a simulated recording chain; the thesis's recordings are not public)".to_string()
+    } else if synthetic.is_empty() {
+        "from recorded trials".to_string()
+    } else {
+        format!(
+            "from recorded trials and the synthetic ones {}",
+            synthetic.join(", ")
+        )
+    };
     let _ = writeln!(
         readme,
-        "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` from the bundled **synthetic** trials \
-(`trials/README.md`): the thesis's recordings are not public. Each figure is a PNG (for reading) and an SVG (for print). \
-For every figure: what the thesis says about it, and what cobble's figure shows, read off the computed spectra. A claim \
-marked *not reproduced* is one the linear model cannot produce (the zero-speed self-excited oscillation is nonlinear). \
-The test `tests/figures.rs` recomputes these values and checks them.\n",
+        "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` {source}. Each figure is a PNG \
+(for reading) and an SVG (for print). For every figure: what the thesis says about it, and what cobble's figure shows, \
+read off the computed spectra. A claim marked *not reproduced* is one these trials do not show; the figure says so on \
+its card. The test `tests/figures.rs` recomputes these values and checks them.\n",
         manifest_path.display(),
         out.display()
     );
@@ -412,7 +467,7 @@ The test `tests/figures.rs` recomputes these values and checks them.\n",
                 continue;
             }
         };
-        let c = match chart(&e, ts) {
+        let mut c = match chart(&e, ts) {
             Ok(c) => c,
             Err(msg) => {
                 outcome.skipped.push((e.id.to_string(), msg));
@@ -431,6 +486,18 @@ The test `tests/figures.rs` recomputes these values and checks them.\n",
                 continue;
             }
         };
+        let missed: Vec<&str> = evaluated
+            .iter()
+            .filter(|(holds, _)| !holds)
+            .map(|(_, m)| m.as_str())
+            .collect();
+        if !missed.is_empty() {
+            c.card.push(format!(
+                "not reproduced: the thesis shows {}; these data: {}",
+                e.thesis_says,
+                missed.join("; ")
+            ));
+        }
         for ext in ["png", "svg"] {
             super::render(&c, &folder.file(&format!("{}.{ext}", e.id))?)?;
         }
@@ -457,6 +524,10 @@ The test `tests/figures.rs` recomputes these values and checks them.\n",
             shows = shows.join("; ")
         );
         outcome.drawn.push(e.id.to_string());
+    }
+    if outcome.drawn.is_empty() {
+        // nothing drawn: no README claiming figures
+        return Ok(outcome);
     }
     crate::atomic::write_atomic(&folder.file("README.md")?, |w| {
         std::io::Write::write_all(w, readme.as_bytes())

@@ -58,6 +58,9 @@ pub struct Chart {
     pub y_range: (f64, f64),
     /// Right y range.
     pub y2_range: (f64, f64),
+    /// Tick step of the right axis (90 for phases in degrees: ticks at multiples of it); `None`
+    /// lets plotters choose.
+    pub y2_step: Option<f64>,
     /// Lines.
     pub lines: Vec<Line>,
     /// Bands (drawn first).
@@ -68,6 +71,9 @@ pub struct Chart {
     pub alias_from: Option<f64>,
     /// Text lines under the plot (trial, estimator card).
     pub card: Vec<String>,
+    /// Put the legend in the lower right corner (a coherence axis ends at 1, where the data
+    /// are), not the upper right.
+    pub legend_low: bool,
 }
 
 /// Colours used across the figures.
@@ -120,7 +126,10 @@ where
     let (plot, card) = root.split_vertically(h.saturating_sub(card_h));
     let (x0, x1) = c.x_range;
     let (y0, y1) = c.y_range;
-    let (p0, p1) = c.y2_range;
+    // A stepped secondary axis is drawn in units of its step, so that plotters' integer ticks
+    // fall on multiples of it; its labels and series are scaled back.
+    let step = c.y2_step.unwrap_or(1.0);
+    let (p0, p1) = (c.y2_range.0 / step, c.y2_range.1 / step);
     let mut chart = ChartBuilder::on(&plot)
         .caption(
             &c.title,
@@ -154,7 +163,12 @@ where
             .y_desc(d)
             .axis_desc_style(("sans-serif", 16))
             .label_style(("sans-serif", 14))
-            .y_label_formatter(&|v| format!("{v:.0}"))
+            .y_labels(if c.y2_step.is_some() {
+                ((p1 - p0).round() as usize + 1).max(2)
+            } else {
+                8
+            })
+            .y_label_formatter(&|v| format!("{:.0}", v * step))
             .draw()
             .map_err(|x| e(&x))?;
     }
@@ -225,7 +239,10 @@ where
             PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
         };
         if l.secondary {
-            let pts: Vec<(f64, f64)> = pts.into_iter().map(|(x, y)| (x, y.clamp(p0, p1))).collect();
+            let pts: Vec<(f64, f64)> = pts
+                .into_iter()
+                .map(|(x, y)| (x, (y / step).clamp(p0, p1)))
+                .collect();
             let s = if l.dashed {
                 chart
                     .draw_secondary_series(DashedLineSeries::new(pts, 6, 4, style))
@@ -260,7 +277,11 @@ where
     if labelled > 0 {
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(if c.legend_low {
+                SeriesLabelPosition::LowerRight
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
             .label_font(("sans-serif", 14))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
@@ -319,7 +340,7 @@ pub fn render(chart: &Chart, path: &Path) -> Result<(), DrawError> {
         // plotters encodes by the file name: draw into a temporary .png beside the target.
         let tmp = crate::atomic::temp_beside(path, ".png").map_err(|x| err(x.detail))?;
         draw(
-            BitMapBackend::new(tmp.path(), size).into_drawing_area(),
+            super::glyphs::GlyphFix(BitMapBackend::new(tmp.path(), size)).into_drawing_area(),
             chart,
         )
         .map_err(err)?;

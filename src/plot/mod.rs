@@ -6,6 +6,7 @@
 pub mod catalogue;
 pub mod chapter2;
 pub mod chart;
+pub mod glyphs;
 pub mod overlay;
 
 pub use chart::{render, Chart, DrawError};

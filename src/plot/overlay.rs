@@ -42,6 +42,7 @@ pub fn chart(
     i: usize,
     x_max: f64,
     models: &[(String, Vec<f64>)],
+    synthetic: bool,
 ) -> Chart {
     let n = measured.freqs_hz.iter().filter(|&&f| f <= x_max).count();
     let f = measured.freqs_hz[..n].to_vec();
@@ -86,6 +87,8 @@ pub fn chart(
         x_range: (0.0, x_max),
         y_range: (0.0, nice_max(top * 1.05)),
         y2_range: (0.0, 1.0),
+        legend_low: false,
+        y2_step: None,
         bands: vec![Band {
             x: f,
             lo: y.iter().map(|v| v * lo).collect(),
@@ -96,6 +99,16 @@ pub fn chart(
         lines,
         hlines: vec![],
         alias_from: Some(0.8 * measured.config.fs_hz / 2.0),
-        card: estimator_card(trial_name, measured),
+        card: {
+            let mut card = estimator_card(trial_name, measured);
+            if synthetic {
+                card.push(super::chapter2::SYNTHETIC_NOTE.into());
+            }
+            card.push(
+                "model ripples below ~1.5 Hz: wave-pumping lobes (the cushion length against the encounter wave length, docs/model.md)"
+                    .into(),
+            );
+            card
+        },
     }
 }
