@@ -39,9 +39,11 @@ function images(doc) {
     const doc = await load('index.html');
     const table = doc.getElementById('summary');
     out.rows = table.tBodies[0].rows.length;
-    const heads = Array.from(table.tHead.rows[0].cells).map((c) => c.textContent);
-    const col = heads.indexOf('speed [kn]');
-    table.tHead.rows[0].cells[col].click();
+    // every sortable heading names its body column (the first header row groups columns)
+    const th = Array.from(table.tHead.querySelectorAll('th[data-col]'))
+      .find((c) => c.textContent === 'speed [kn]');
+    const col = Number(th.dataset.col);
+    th.click();
     const speeds = Array.from(table.tBodies[0].rows).map((r) => r.cells[col].dataset.v)
       .filter((v) => v !== '').map(Number);
     out.sorted = speeds.every((v, i) => i === 0 || speeds[i - 1] <= v);

@@ -7,26 +7,32 @@ use std::fmt::Write as _;
 use super::summary::{Column, Values};
 use super::{Provenance, Report, TrialRecord};
 
-const STYLE: &str = "body{font-family:'DejaVu Sans',Verdana,sans-serif;margin:1.5em 2em;color:#222;max-width:110em}
+const STYLE: &str = "body{font-family:'DejaVu Sans',Verdana,sans-serif;margin:1.2em 1.5em;color:#222;max-width:110em}
 h1{font-size:1.5em;margin-bottom:.2em}h2{font-size:1.15em;margin-top:1.6em;border-bottom:1px solid #ccc}
 table{border-collapse:collapse;font-size:.86em;margin:.5em 0}
-th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right;white-space:nowrap}
-th{background:#eef2f7;cursor:default}td.t,th.t{text-align:left}
-table.sortable th{cursor:pointer}table.sortable th:hover{background:#dde6f0}
+th,td{border:1px solid #ccc;padding:.25em .45em;text-align:right;white-space:nowrap}
+th{background:#eef2f7;cursor:default;white-space:normal;vertical-align:bottom}td.t,th.t{text-align:left}
+th.g{text-align:center;background:#e2e8f0}
+#summary{font-size:.78em}#summary td small{display:block;color:#666;font-size:.85em}
+#summary th:first-child,#summary td:first-child{position:sticky;left:0;background:#fff;z-index:1}
+#summary th:first-child{background:#eef2f7}
+table.sortable th[data-col]{cursor:pointer}table.sortable th[data-col]:hover{background:#dde6f0}
 th[data-dir=asc]::after{content:' \\25B2'}th[data-dir=desc]::after{content:' \\25BC'}
 tr.failed td{background:#fdecea}td.failed{color:#b00020;font-weight:bold}
 .card{font-size:.82em;color:#555;background:#f7f7f7;padding:.6em 1em;border-left:3px solid #99a}
-figure{display:inline-block;margin:.5em 1em .5em 0;vertical-align:top}
-figure img{width:560px;border:1px solid #ddd}figcaption{font-size:.82em;max-width:560px}
+figure{display:block;margin:.8em 0;max-width:1000px}
+figure img{width:100%;border:1px solid #ddd}figcaption{font-size:.85em}
+figure a{cursor:zoom-in}
 .wide{overflow-x:auto}.flag{color:#b00020}.note{color:#555}";
 
 const SORT_JS: &str = "for (const table of document.querySelectorAll('table.sortable')) {
-  const heads = table.tHead.rows[0].cells;
-  for (let i = 0; i < heads.length; i++) {
-    heads[i].addEventListener('click', () => {
-      const asc = heads[i].dataset.dir !== 'asc';
+  const heads = Array.from(table.tHead.querySelectorAll('th[data-col]'));
+  for (const th of heads) {
+    const i = Number(th.dataset.col);
+    th.addEventListener('click', () => {
+      const asc = th.dataset.dir !== 'asc';
       for (const h of heads) delete h.dataset.dir;
-      heads[i].dataset.dir = asc ? 'asc' : 'desc';
+      th.dataset.dir = asc ? 'asc' : 'desc';
       const key = (row) => {
         const c = row.cells[i];
         if (c.dataset.v === undefined) return c.textContent.trim().toLowerCase();
@@ -139,17 +145,49 @@ the antiphase part of the fore/aft pressure co-spectrum; the phase is that of S(
         failed.len()
     );
     s.push_str("<div class=\"wide\"><table class=\"sortable\" id=\"summary\"><thead><tr>");
+    // the intervals go under their values; a column with no value at all (no failures: the
+    // error column) and the record length (on each trial page) stay out of the page's table
+    let empty = |c: &Column| match &c.values {
+        Values::Text(v) => v.iter().all(Option::is_none),
+        Values::Number(v) => v.iter().all(Option::is_none),
+    };
     let shown: Vec<&Column> = cols
         .iter()
         .filter(|c| !c.name.ends_with(":lo95") && !c.name.ends_with(":hi95"))
+        .filter(|c| c.name != "duration_s" && !empty(c))
         .collect();
-    for c in &shown {
-        let class = if matches!(c.values, Values::Text(_)) {
-            " class=\"t\""
+    // the group row: a column without a group spans both rows
+    let mut k = 0;
+    while k < shown.len() {
+        let g = &shown[k].group;
+        let run = shown[k..].iter().take_while(|c| &c.group == g).count();
+        if g.is_empty() {
+            for (j, c) in shown[k..k + run].iter().enumerate() {
+                let _ = write!(
+                    s,
+                    "<th rowspan=\"2\" data-col=\"{}\"{}>{}</th>",
+                    k + j,
+                    head_attrs(c),
+                    esc(&c.heading)
+                );
+            }
         } else {
-            ""
-        };
-        let _ = write!(s, "<th{class}>{}</th>", esc(&c.heading));
+            let _ = write!(s, "<th class=\"g\" colspan=\"{run}\">{}</th>", esc(g));
+        }
+        k += run;
+    }
+    s.push_str("</tr><tr>");
+    for (j, c) in shown
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| !c.group.is_empty())
+    {
+        let _ = write!(
+            s,
+            "<th data-col=\"{j}\"{}>{}</th>",
+            head_attrs(c),
+            esc(&c.heading)
+        );
     }
     s.push_str("</tr></thead>\n<tbody>\n");
     let find = |name: &str| cols.iter().find(|c| c.name == name);
@@ -182,14 +220,18 @@ the antiphase part of the fore/aft pressure co-spectrum; the phase is that of S(
                 }
                 Values::Number(v) => {
                     let raw = v[i].map(|x| x.to_string()).unwrap_or_default();
-                    let mut shown = v[i].map(num).unwrap_or_default();
+                    let fmt = |x: f64| match c.decimals {
+                        Some(d) => format!("{x:.d$}"),
+                        None => num(x),
+                    };
+                    let mut shown = v[i].map(fmt).unwrap_or_default();
                     if let (Some(lo), Some(hi)) = (
                         find(&format!("{}:lo95", c.name)),
                         find(&format!("{}:hi95", c.name)),
                     ) {
                         if let (Values::Number(lo), Values::Number(hi)) = (&lo.values, &hi.values) {
-                            if let (Some(a), Some(b)) = (lo[i], hi[i]) {
-                                shown = format!("{shown} [{}, {}]", num(a), num(b));
+                            if let (Some(x), Some(a), Some(b)) = (v[i], lo[i], hi[i]) {
+                                shown = format!("{}<small>{}</small>", sig3(x), interval(x, a, b));
                             }
                         }
                     }
@@ -216,6 +258,40 @@ the antiphase part of the fore/aft pressure co-spectrum; the phase is that of S(
     s.push_str(&provenance_card(&report.provenance, &[]));
     let _ = write!(s, "<script>\n{SORT_JS}\n</script>\n</body></html>\n");
     s
+}
+
+/// Three significant digits, exponent form outside 0.01–1e4.
+fn sig3(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-2..1e4).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        num(v)
+    }
+}
+
+/// A 95 % interval [a, b] around `x`, compactly: relative to `x` (`−0.6 % +0.7 %`) when that is
+/// meaningful, else the two ends.
+fn interval(x: f64, a: f64, b: f64) -> String {
+    if x != 0.0 && (b - a).abs() < 2.0 * x.abs() {
+        let lo = 100.0 * (a - x) / x.abs();
+        let hi = 100.0 * (b - x) / x.abs();
+        format!("{lo:+.1} % {hi:+.1} %")
+    } else {
+        format!("{} … {}", sig3(a), sig3(b))
+    }
+}
+
+/// The class and tooltip of a heading cell.
+fn head_attrs(c: &Column) -> String {
+    let mut a = String::new();
+    if matches!(c.values, Values::Text(_)) {
+        a.push_str(" class=\"t\"");
+    }
+    if !c.title.is_empty() {
+        let _ = write!(a, " title=\"{}\"", esc(&c.title));
+    }
+    a
 }
 
 fn row(cells: &[String]) -> String {
@@ -283,7 +359,7 @@ pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
             ],
             vec!["speed [kn]".into(), opt(m.speed_kn)],
             vec!["heading [deg] (0 = head seas)".into(), opt(m.heading_deg)],
-            vec!["Hs, estimated [m]".into(), opt(m.hs_m)],
+            vec!["Hs as stated by the trial [m]".into(), opt(m.hs_m)],
             vec!["p0 [mmWc]".into(), opt(m.p0_pa.map(super::analysis::mmwc))],
             vec!["date".into(), esc(m.date.as_deref().unwrap_or("–"))],
             vec!["notes".into(), esc(m.notes.as_deref().unwrap_or("–"))],
@@ -294,10 +370,33 @@ pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
                 t.n_samples.map_or("–".into(), |n| n.to_string()),
             ],
         ];
-        for (k, v) in &m.extra {
-            rows.push(vec![esc(k), esc(v)]);
+        if m.is_synthetic() {
+            rows.push(vec![
+                "origin".into(),
+                "<b>synthetic trial</b>: made by cobble's model and a simulated recording chain, not a recording".into(),
+            ]);
         }
         s.push_str(&table(&["", ""], &rows));
+        let (truth, other): (Vec<_>, Vec<_>) = m
+            .extra
+            .iter()
+            .filter(|(k, _)| k.as_str() != "synthetic")
+            .partition(|(k, _)| k.starts_with("truth."));
+        if !truth.is_empty() {
+            s.push_str(
+                "<h3>True parameters of the synthetic trial</h3><p class=\"note\">The values the trial was made with (a fit should find them).</p>",
+            );
+            let rows: Vec<Vec<String>> = truth
+                .iter()
+                .map(|(k, v)| vec![esc(k.trim_start_matches("truth.")), esc(v)])
+                .collect();
+            s.push_str(&table(&["parameter", "value"], &rows));
+        }
+        if !other.is_empty() {
+            s.push_str("<h3>Other metadata of the log</h3>");
+            let rows: Vec<Vec<String>> = other.iter().map(|(k, v)| vec![esc(k), esc(v)]).collect();
+            s.push_str(&table(&["key", "value"], &rows));
+        }
     }
     if let Some(a) = &t.analysis {
         s.push_str("<h2>Channels</h2>");
@@ -314,13 +413,15 @@ pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
                     })
                     .collect::<Vec<_>>()
                     .join(", ");
+                // mean and std in the unit the log used (what the user wrote), std also in SI
+                let factor =
+                    crate::units::Unit::parse(&c.source_unit).map_or(1.0, |u| u.to_si_factor());
                 vec![
                     esc(&c.name),
-                    esc(&c.source_unit),
                     opt(c.x_m),
-                    format!("{} {}", num(c.mean), esc(&c.unit)),
-                    format!("{} {}", num(c.std), esc(&c.unit)),
+                    format!("{} {}", num(c.mean / factor), esc(&c.source_unit)),
                     format!("{} {}", num(c.std_source_unit), esc(&c.source_unit)),
+                    format!("{} {}", num(c.std), esc(&c.unit)),
                     peaks,
                 ]
             })
@@ -328,11 +429,10 @@ pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
         s.push_str(&table(
             &[
                 "channel",
-                "logged in",
                 "x [m]",
-                "mean",
-                "std",
+                "mean (log unit)",
                 "std (log unit)",
+                "std (SI)",
                 "peaks 0.5–12 Hz (coherence with the reference)",
             ],
             &rows,
@@ -396,7 +496,7 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
         for f in &t.figures {
             let _ = write!(
                 s,
-                "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1}</figcaption></figure>",
+                "<figure><a href=\"{0}\" target=\"_blank\" title=\"open full size\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1} (click to open full size)</figcaption></figure>",
                 esc(&f.file),
                 esc(&f.caption)
             );
@@ -446,7 +546,7 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
         for f in &t.overlays {
             let _ = write!(
                 s,
-                "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1}</figcaption></figure>",
+                "<figure><a href=\"{0}\" target=\"_blank\" title=\"open full size\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1} (click to open full size)</figcaption></figure>",
                 esc(&f.file),
                 esc(&f.caption)
             );

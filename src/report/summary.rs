@@ -22,16 +22,43 @@ pub enum Values {
 pub struct Column {
     /// Name in the CSV/Parquet files, e.g. `acc_bow_rms_mps2`.
     pub name: String,
-    /// Heading in the HTML table, e.g. `bow rms [m/s²]`.
+    /// Heading in the HTML table, e.g. `bow`, under its group.
     pub heading: String,
+    /// The heading over a run of columns in the HTML table (`rms acceleration [m/s²]`); empty
+    /// for a column on its own.
+    pub group: String,
+    /// Decimals shown in the HTML table (`None`: four significant digits).
+    pub decimals: Option<usize>,
+    /// What the column holds, as the heading's tooltip.
+    pub title: String,
     /// Values, one per trial.
     pub values: Values,
+}
+
+impl Column {
+    fn in_group(mut self, group: &str) -> Column {
+        self.group = group.into();
+        self
+    }
+
+    fn decimals(mut self, d: usize) -> Column {
+        self.decimals = Some(d);
+        self
+    }
+
+    fn titled(mut self, t: &str) -> Column {
+        self.title = t.into();
+        self
+    }
 }
 
 fn text(name: &str, heading: &str, v: Vec<Option<String>>) -> Column {
     Column {
         name: name.into(),
         heading: heading.into(),
+        group: String::new(),
+        decimals: None,
+        title: String::new(),
         values: Values::Text(v),
     }
 }
@@ -40,6 +67,9 @@ fn number(name: &str, heading: &str, v: Vec<Option<f64>>) -> Column {
     Column {
         name: name.into(),
         heading: heading.into(),
+        group: String::new(),
+        decimals: None,
+        title: String::new(),
         values: Values::Number(v),
     }
 }
@@ -115,12 +145,17 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
             "speed_kn",
             "speed [kn]",
             md(&|r| r.metadata.as_ref().and_then(|m| m.speed_kn)),
-        ),
+        )
+        .in_group("condition")
+        .decimals(0),
         number(
             "hs_m",
-            "Hs est. [m]",
+            "Hs [m]",
             md(&|r| r.metadata.as_ref().and_then(|m| m.hs_m)),
-        ),
+        )
+        .in_group("condition")
+        .decimals(2)
+        .titled("significant wave height as the trial states it (an observer's estimate), not computed by cobble"),
         number(
             "p0_mmwc",
             "p0 [mmWc]",
@@ -130,30 +165,52 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
                     .and_then(|m| m.p0_pa)
                     .map(super::analysis::mmwc)
             }),
-        ),
-        number("duration_s", "duration [s]", md(&|r| r.duration_s)),
-        number("acc_bow_rms_mps2", "bow rms [m/s²]", station("bow", false)),
-        number("acc_cg_rms_mps2", "CG rms [m/s²]", station("cg", false)),
-        number(
-            "acc_stern_rms_mps2",
-            "stern rms [m/s²]",
-            station("stern", false),
-        ),
-        number("acc_bow_wk_mps2", "bow Wk [m/s²]", station("bow", true)),
-        number("acc_cg_wk_mps2", "CG Wk [m/s²]", station("cg", true)),
-        number(
-            "acc_stern_wk_mps2",
-            "stern Wk [m/s²]",
-            station("stern", true),
-        ),
-        number("f1_hz", "f1 [Hz]", resonance(0)),
-        number("f2_hz", "f2 [Hz]", resonance(1)),
+        )
+        .in_group("condition")
+        .decimals(0)
+        .titled("mean cushion pressure as the trial states it"),
+        number("duration_s", "duration [s]", md(&|r| r.duration_s))
+            .in_group("condition")
+            .decimals(0),
+        number("acc_bow_rms_mps2", "bow", station("bow", false)),
+        number("acc_cg_rms_mps2", "CG", station("cg", false)),
+        number("acc_stern_rms_mps2", "stern", station("stern", false)),
+        number("acc_bow_wk_mps2", "bow", station("bow", true)),
+        number("acc_cg_wk_mps2", "CG", station("cg", true)),
+        number("acc_stern_wk_mps2", "stern", station("stern", true)),
+        number("f1_hz", "f1 [Hz]", resonance(0))
+            .in_group("resonances")
+            .decimals(2)
+            .titled("heave/uniform-pressure resonance: peak of the in-phase fore/aft co-spectrum"),
+        number("f2_hz", "f2 [Hz]", resonance(1))
+            .in_group("resonances")
+            .decimals(2)
+            .titled("first acoustic resonance: peak of the antiphase fore/aft co-spectrum"),
         number(
             "fore_aft_phase_deg",
-            "fore/aft phase at f2 [deg]",
+            "phase at f2 [°]",
             md(&|r| r.analysis.as_ref().and_then(|a| a.fore_aft_phase_deg)),
-        ),
+        )
+        .in_group("resonances")
+        .decimals(0)
+        .titled("phase of S(p_aft, p_fwd) over ±0.25 Hz around f2"),
     ];
+    for c in cols.iter_mut() {
+        if c.name.starts_with("acc_") {
+            let wk = c.name.contains("_wk_");
+            c.group = if wk {
+                "Wk-weighted rms [m/s²]".into()
+            } else {
+                "rms acceleration [m/s²]".into()
+            };
+            c.decimals = Some(2);
+            c.title = if wk {
+                "ISO 2631-1 Wk-weighted rms vertical acceleration".into()
+            } else {
+                "std of the vertical acceleration".into()
+            };
+        }
+    }
     let mut params: Vec<String> = Vec::new();
     for r in records {
         for p in r.fit.iter().flat_map(|f| &f.parameters) {
@@ -174,7 +231,14 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
                 })
                 .collect()
         };
-        cols.push(number(&format!("fit:{p}"), &format!("fit {p}"), get(0)));
+        let short = p.rsplit('.').next().unwrap_or(p);
+        cols.push(
+            number(&format!("fit:{p}"), short, get(0))
+                .in_group("fit: value, 95 % interval")
+                .titled(&format!(
+                    "{p}: fitted value; below it the 95 % interval relative to the value"
+                )),
+        );
         cols.push(number(&format!("fit:{p}:lo95"), "", get(1)));
         cols.push(number(&format!("fit:{p}:hi95"), "", get(2)));
     }
