@@ -495,3 +495,45 @@ fn pairs_may_name_channels_outside_channels() {
             .collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn unknown_manifest_keys_name_the_valid_ones_on_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.toml");
+    std::fs::write(&m, "[[trial]]\nname = \"a\"\npath = \"a.csv\"\nx_m = 3\n").unwrap();
+    let a = cobble()
+        .arg("info")
+        .arg(format!("{}#a", m.display()))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("line 4: unknown field `x_m`, expected one of `name`, `path`"),
+        "{err}"
+    );
+    assert!(!err.contains("x_m = 3"), "no TOML snippet: {err}");
+}
+
+#[test]
+fn chapter2_that_draws_nothing_writes_no_readme() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("other.toml");
+    std::fs::write(
+        &m,
+        format!(
+            "[[trial]]\nname = \"other\"\npath = \"{}/trials/demo_two_mode.csv\"\n",
+            env!("CARGO_MANIFEST_DIR")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("f");
+    cobble()
+        .args(["figures", "chapter2", "--manifest"])
+        .arg(&m)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(3);
+    assert!(!out.join("README.md").exists());
+}

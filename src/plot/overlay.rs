@@ -105,7 +105,7 @@ pub fn chart(
                 card.push(super::chapter2::SYNTHETIC_NOTE.into());
             }
             card.push(
-                "model ripples below ~1.5 Hz: wave-pumping lobes (the cushion length against the encounter wave length, docs/model.md)"
+                "ripples on the model curve: the interference of wave pumping and seal leakage along the cushion, period ~(c_g+U)/L (docs/model.md)"
                     .into(),
             );
             card
