@@ -258,7 +258,12 @@ struct FitArgs {
     #[arg(long, value_name = "CRAFT.toml")]
     craft: PathBuf,
     /// Free parameters by key path, comma-separated (e.g. bag.dvc_dpc,mass.pitch_inertia).
-    #[arg(long, value_name = "KEY,…", value_delimiter = ',', required = true)]
+    ///
+    /// Without --free, the defaults by seal type (what `report --fit` frees): a bag craft
+    /// bag.dvc_dpc, bag.dvb_dpc, seals.stern.mean_gap, mass.pitch_inertia; a panel craft
+    /// mass.pitch_inertia, seals.stern.mean_gap, fans.0.dq_dp. Any numeric craft key works;
+    /// sea.hs and sea.tp (objective psd) fit the sea state, one per trial with --joint.
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',')]
     free: Vec<String>,
     /// Bounds NAME=LO:HI (default: half and twice the craft value).
     #[arg(long = "bound", value_name = "NAME=LO:HI", value_parser = parse_bound)]

@@ -537,3 +537,44 @@ fn chapter2_that_draws_nothing_writes_no_readme() {
         .code(3);
     assert!(!out.join("README.md").exists());
 }
+
+#[test]
+fn fit_without_free_takes_the_seal_type_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let help = cobble().args(["fit", "--help"]).assert().success();
+    let text = String::from_utf8_lossy(&help.get_output().stdout).to_string();
+    assert!(
+        text.contains("bag.dvc_dpc, bag.dvb_dpc, seals.stern.mean_gap"),
+        "{text}"
+    );
+    assert!(text.contains("fans.0.dq_dp"), "{text}");
+    let out = dir.path().join("fit");
+    cobble()
+        .args([
+            "fit",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/trials/trials.toml#cal_panel_03"
+            ),
+            "--craft",
+            PANEL,
+            "--starts",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    let names: Vec<&str> = json["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["path"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["mass.pitch_inertia", "seals.stern.mean_gap", "fans.0.dq_dp"]
+    );
+}

@@ -49,7 +49,8 @@ pub struct FitOptions {
     pub trials: Vec<TrialRef>,
     /// The craft file (starting values, fixed parameters).
     pub craft: PathBuf,
-    /// Free parameters by key path (`sea.*` ones are per trial in a joint fit).
+    /// Free parameters by key path (`sea.*` ones are per trial in a joint fit); empty: the
+    /// defaults of the craft's seal type ([`crate::fit::default_free`]).
     pub free: Vec<String>,
     /// Bounds overriding the defaults [v/2, 2v].
     pub bounds: Vec<(String, f64, f64)>,
@@ -212,7 +213,15 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
     let mut folder = crate::output::OutputFolder::open(&opts.out, &inputs)?;
     folder.check(&["fitted.toml".into(), "fit.json".into()])?;
     let craft = Craft::load(&opts.craft)?;
-    let free0 = free_params(&craft, &opts.free, &opts.bounds)?;
+    let free_names: Vec<String> = if opts.free.is_empty() {
+        crate::fit::default_free(&craft)
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        opts.free.clone()
+    };
+    let free0 = free_params(&craft, &free_names, &opts.bounds)?;
     if free0.is_empty() {
         return Err(Error::Usage("--free names no parameter".into()));
     }
@@ -246,7 +255,7 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
         opts.objective.name(),
         opts.band.0,
         opts.band.1,
-        opts.free.join(", ")
+        free_names.join(", ")
     );
     crate::atomic::write_atomic(&toml_path, |w| {
         std::io::Write::write_all(w, (header + &fitted.to_toml()).as_bytes())
