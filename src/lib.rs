@@ -25,8 +25,10 @@
 
 pub mod app;
 pub mod atomic;
+pub mod columns;
 pub mod comfort;
 pub mod craft;
+pub mod design;
 pub mod fit;
 pub mod ingest;
 pub mod model;

@@ -12,6 +12,8 @@ use cobble::craft::SpectrumKind;
 use cobble::ingest::TrialRef;
 use cobble::spectral::{Average, Detrend, Scaling, Window};
 
+mod cli;
+
 /// Analysis of full-scale sea trials of Surface Effect Ships (the cobblestone effect).
 #[derive(Debug, Parser)]
 #[command(
@@ -76,6 +78,17 @@ enum Command {
     /// summary.parquet and report.json (versions, input SHA-256, settings). The folder is built
     /// beside --out and renamed into place at the end. Exit 3 when some trials failed.
     Report(ReportArgs),
+    /// The model over a grid of one or two craft keys: describing functions, roots, response
+    /// statistics (pressure std, Wk/Wf-weighted acceleration rms), leakage flows, fan power.
+    ///
+    /// Each point converges the describing functions (warm-started from the previous point).
+    /// Writes sweep.csv and sweep.parquet (one row per point), sweep_roots.csv (one row per point
+    /// and resonance), sweep.json (settings and where each condition came from) and figures:
+    /// each statistic against the key, or maps over two keys. Exit 3 when some points failed.
+    Sweep(cli::design::SweepArgs),
+    /// Ride-control design on a craft.
+    #[command(subcommand)]
+    Rcs(cli::design::RcsCommand),
     /// Resonances of the coupled linear system and the converged describing-function state.
     Modes {
         /// Craft file (cobble-craft/1 TOML).
@@ -132,7 +145,7 @@ enum FiguresCommand {
 }
 
 #[derive(Debug, Args)]
-struct ConditionFlags {
+pub struct ConditionFlags {
     /// Speed (default: the craft file's [operation]).
     #[arg(long, value_name = "KN", value_parser = parse_non_negative)]
     speed_kn: Option<f64>,
@@ -148,7 +161,7 @@ struct ConditionFlags {
 }
 
 impl ConditionFlags {
-    fn into_args(self) -> ConditionArgs {
+    pub(crate) fn into_args(self) -> ConditionArgs {
         ConditionArgs {
             speed_kn: self.speed_kn,
             hs: self.hs,
@@ -287,7 +300,7 @@ struct FitArgs {
 }
 
 /// A finite number > 0 (a rate, a frequency, a duration).
-fn parse_positive(s: &str) -> Result<f64, String> {
+pub(crate) fn parse_positive(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
         _ => Err(format!("expected a positive finite number, found '{s}'")),
@@ -321,7 +334,7 @@ fn parse_band(s: &str) -> Result<(f64, f64), String> {
     Ok((p(a)?, p(b)?))
 }
 
-fn parse_set(s: &str) -> Result<(String, f64), String> {
+pub(crate) fn parse_set(s: &str) -> Result<(String, f64), String> {
     let (k, v) = s
         .split_once('=')
         .ok_or_else(|| format!("expected KEY=VALUE, found '{s}'"))?;
@@ -643,6 +656,21 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 out: a.out,
             })?;
             eprintln!("{msg}");
+        }
+        Command::Sweep(a) => {
+            let out = app::sweep::run(&a.into())?;
+            eprint!("{}", out.summary);
+            if !out.failed.is_empty() {
+                eprintln!("cobble: {} grid points failed:", out.failed.len());
+                for (at, why) in &out.failed {
+                    eprintln!("  {at}: {why}");
+                }
+                return Ok(ExitCode::from(3));
+            }
+        }
+        Command::Rcs(cli::design::RcsCommand::Optimise(a)) => {
+            let out = app::rcs::run(&a.into())?;
+            print!("{}", out.summary);
         }
         Command::Modes {
             craft,

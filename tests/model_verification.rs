@@ -30,6 +30,7 @@ fn lossless() -> Linearisation {
         iterations: 0,
         history: vec![],
         imbalance_kg_s: 0.0,
+        vent: cobble::model::rcs::VentState::NONE,
     }
 }
 

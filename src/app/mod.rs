@@ -7,9 +7,11 @@
 pub mod figures;
 pub mod fit;
 pub mod info;
+pub mod rcs;
 pub mod report;
 pub mod simulate;
 pub mod spectra;
+pub mod sweep;
 pub mod synth;
 
 use crate::atomic::WriteError;

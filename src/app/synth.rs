@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::craft::{get_number, set_number, Craft};
+use crate::craft::{get_number, Craft};
 use crate::ingest::TrialRef;
 use crate::synth::{synthesise, SynthSpec};
 
@@ -32,11 +32,7 @@ pub struct SynthOptions {
 
 /// The craft with `--set` changes applied; each change must name an existing number.
 pub fn apply_sets(craft: &Craft, sets: &[(String, f64)]) -> Result<Craft, Error> {
-    let mut c = craft.clone();
-    for (k, v) in sets {
-        c = set_number(&c, k, *v).map_err(|e| Error::Usage(format!("--set {k}={v}: {e}")))?;
-    }
-    Ok(c)
+    crate::craft::with_values(craft, sets).map_err(|e| Error::Usage(format!("--set {e}")))
 }
 
 /// The longest record `synth` makes [s] (1000 h: streamed, so a bound on run time, not memory).

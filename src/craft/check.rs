@@ -233,7 +233,31 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
     k.positive("rcs.discharge_coefficient", r.discharge_coefficient)?;
     k.finite("rcs.gain", r.gain)?;
     if let Some(t) = r.tap_x {
-        k.inside("rcs.tap_x", t, half)?;
+        if r.signal == super::RcsSignal::Pressure {
+            k.inside("rcs.tap_x", t, half)?;
+        } else {
+            k.finite("rcs.tap_x", t)?;
+        }
+    }
+    if let Some(f) = r.bandwidth_hz {
+        k.positive("rcs.bandwidth_hz", f)?;
+    }
+    if let Some(a) = r.max_area {
+        k.positive("rcs.max_area", a)?;
+        if r.bias_area > a {
+            return Err(k.fail(
+                "rcs.bias_area",
+                r.bias_area,
+                &format!("must not exceed rcs.max_area = {a} m²"),
+            ));
+        }
+    }
+    if r.location == super::VentLocation::Bag && c.bag.is_none() {
+        return Err(k.fail(
+            "rcs.location",
+            "bag",
+            "a bag vent needs a bag craft (a [bag] table)",
+        ));
     }
     if !(c.operation.speed_kn.is_finite() && c.operation.speed_kn >= 0.0) {
         return Err(k.fail(

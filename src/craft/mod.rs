@@ -10,7 +10,7 @@
 mod check;
 mod paths;
 
-pub use paths::{get_number, is_integer, set_number};
+pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -254,9 +254,72 @@ pub struct Rcs {
     /// (positive damps; MODEL.md's g_i with the opposite sign). 0 = no feedback.
     #[serde(default)]
     pub gain: f64,
-    /// Pressure tap of the feedback [m] (default: the vent position).
+    /// Where the feedback signal is measured [m]: the pressure tap, or the accelerometer for
+    /// `velocity`/`acceleration` feedback (default: the vent position).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tap_x: Option<f64>,
+    /// What the controller feeds back (default `pressure`; see [`RcsSignal`]).
+    #[serde(default, skip_serializing_if = "RcsSignal::is_default")]
+    pub signal: RcsSignal,
+    /// Louvre bandwidth [Hz]: a first-order actuator lag 1/(1 + s/(2π f_a)) between the command
+    /// and the vent area. Absent: an ideal louvre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bandwidth_hz: Option<f64>,
+    /// Largest vent area [m²]: the louvre's area is then held between 0 and this value (a
+    /// saturation, linearised by its random-input describing function). Absent: the linear
+    /// vent of MODEL.md §5.5, whose area variation is not limited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_area: Option<f64>,
+    /// Which volume the vent lets air out of: the cushion (default) or the bag (bag craft).
+    #[serde(default, skip_serializing_if = "VentLocation::is_default")]
+    pub location: VentLocation,
+}
+
+/// The signal a ride-control vent feeds back (`[rcs] signal`). The vent area opened is
+/// `gain` × the signal, so `gain` is in m²/Pa, m²/(m/s) or m²/(m/s²).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RcsSignal {
+    /// Cushion excess pressure at `tap_x` [Pa] (positive gain: the vent opens as the pressure
+    /// rises, which damps the pressure oscillations).
+    #[default]
+    Pressure,
+    /// Vertical velocity at `tap_x`, positive up [m/s]: an integrated accelerometer.
+    Velocity,
+    /// Vertical acceleration at `tap_x`, positive up [m/s²].
+    Acceleration,
+}
+
+impl RcsSignal {
+    fn is_default(&self) -> bool {
+        *self == RcsSignal::Pressure
+    }
+
+    /// The unit of the feedback gain.
+    pub fn gain_unit(self) -> &'static str {
+        match self {
+            RcsSignal::Pressure => "m2/Pa",
+            RcsSignal::Velocity => "m2/(m/s)",
+            RcsSignal::Acceleration => "m2/(m/s2)",
+        }
+    }
+}
+
+/// The volume a ride-control vent opens (`[rcs] location`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VentLocation {
+    /// The air cushion, at `x` (MODEL.md §5.5).
+    #[default]
+    Cushion,
+    /// The bag of the aft seal: an extra outlet in the bag continuity (MODEL.md §10.5).
+    Bag,
+}
+
+impl VentLocation {
+    fn is_default(&self) -> bool {
+        *self == VentLocation::Cushion
+    }
 }
 
 /// Operating condition.

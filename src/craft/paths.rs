@@ -37,7 +37,21 @@ pub fn is_integer(craft: &Craft, path: &str) -> bool {
 /// such key, not a number there, or a value the craft checks reject.
 pub fn set_number(craft: &Craft, path: &str, value: f64) -> Result<Craft, String> {
     let mut v = toml::Value::try_from(craft).map_err(|e| e.to_string())?;
-    let slot = walk(&mut v, path).ok_or_else(|| format!("no craft parameter '{path}'"))?;
+    let missing = || format!("no craft parameter '{path}'");
+    if walk(&mut v, path).is_none() {
+        // An optional key left out of the file (`rcs.tap_x`, `rcs.max_area`): add it to its
+        // table; the craft's own schema (unknown keys are refused) decides whether it exists.
+        let (parent, leaf) = path.rsplit_once('.').ok_or_else(missing)?;
+        let Some(toml::Value::Table(t)) = walk(&mut v, parent) else {
+            return Err(missing());
+        };
+        t.insert(leaf.to_string(), toml::Value::Float(value));
+        let out: Craft = v.try_into().map_err(|_| missing())?;
+        out.check(std::path::Path::new("<craft>"))
+            .map_err(|e| e.to_string())?;
+        return Ok(out);
+    }
+    let slot = walk(&mut v, path).ok_or_else(missing)?;
     match slot {
         toml::Value::Float(_) => *slot = toml::Value::Float(value),
         toml::Value::Integer(_) if value.fract() == 0.0 => {
@@ -50,4 +64,40 @@ pub fn set_number(craft: &Craft, path: &str, value: f64) -> Result<Craft, String
     out.check(std::path::Path::new("<craft>"))
         .map_err(|e| e.to_string())?;
     Ok(out)
+}
+
+/// A copy of `craft` with each (key, value) of `changes` set in turn by [`set_number`]; `Err`
+/// names the first change that fails and why.
+pub fn with_values(craft: &Craft, changes: &[(String, f64)]) -> Result<Craft, String> {
+    let mut c = craft.clone();
+    for (k, v) in changes {
+        c = set_number(&c, k, *v).map_err(|e| format!("{k}={v}: {e}"))?;
+    }
+    Ok(c)
+}
+
+/// Every numeric leaf of a TOML table as (dotted key, value), arrays indexed (`fans.0.q0`).
+pub fn numeric_leaves(v: &toml::Value) -> Vec<(String, f64)> {
+    fn walk(v: &toml::Value, prefix: &str, out: &mut Vec<(String, f64)>) {
+        let key = |k: &str| {
+            if prefix.is_empty() {
+                k.to_string()
+            } else {
+                format!("{prefix}.{k}")
+            }
+        };
+        match v {
+            toml::Value::Table(t) => t.iter().for_each(|(k, v)| walk(v, &key(k), out)),
+            toml::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, v)| walk(v, &key(&i.to_string()), out)),
+            toml::Value::Float(x) => out.push((prefix.to_string(), *x)),
+            toml::Value::Integer(i) => out.push((prefix.to_string(), *i as f64)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk(v, "", &mut out);
+    out
 }

@@ -103,8 +103,6 @@ pub struct Consts {
     pub k1: f64,
     /// K2,e = c_n,e √(2p0/ρ_a) per seal [m/s] (AP, FP).
     pub k2: [f64; 2],
-    /// K2,R of the RCS vent [m/s].
-    pub k2_r: f64,
     /// Seal positions x_e (AP = −L/2, FP = +L/2) [m].
     pub x_seal: [f64; 2],
     /// A_const,e as given (AP, FP) [m²].
@@ -117,8 +115,8 @@ pub struct Consts {
     pub omega_j: Vec<f64>,
     /// Fans: (x, Q0, ∂Q/∂p).
     pub fans: Vec<(f64, f64, f64)>,
-    /// RCS vent: bias area, position, feedback gain [m²/Pa], tap position (all 0 when off).
-    pub rcs: (f64, f64, f64, f64),
+    /// The ride-control vent, when `[rcs]` is enabled (MODEL.md §5.5, [`super::rcs`]).
+    pub rcs: Option<super::rcs::RcsConsts>,
     /// Extra modal damping ξ^x.
     pub xi_extra: f64,
     /// Bag constants, for a bag craft.
@@ -166,7 +164,6 @@ impl Consts {
             deck_xg: bg.x + cu.x_centre_from_cg,
             face_area: bg.face_area,
         });
-        let r = &craft.rcs;
         Consts {
             l,
             b,
@@ -182,7 +179,6 @@ impl Consts {
                 craft.seals.stern.discharge_coefficient * k2f,
                 craft.seals.bow.discharge_coefficient * k2f,
             ],
-            k2_r: r.discharge_coefficient * k2f,
             x_seal: [-l / 2.0, l / 2.0],
             a_const: [
                 craft.seals.stern.constant_area,
@@ -195,11 +191,7 @@ impl Consts {
             n_modes: cu.n_modes,
             omega_j: (0..=cu.n_modes).map(|j| j as f64 * PI * c / l).collect(),
             fans: craft.fans.iter().map(|f| (f.x, f.q0, f.dq_dp)).collect(),
-            rcs: if r.enabled {
-                (r.bias_area, r.x, r.gain, r.tap_x.unwrap_or(r.x))
-            } else {
-                (0.0, r.x, 0.0, r.x)
-            },
+            rcs: super::rcs::RcsConsts::of_craft(craft, env.rho_air_atm, gamma, pa),
             xi_extra: cu.extra_modal_damping,
             bag,
             encounter: Encounter {
@@ -267,6 +259,23 @@ impl Consts {
     /// ρ0 Σ Q0: the mean fan mass inflow [kg/s].
     pub fn fan_mass_flow(&self) -> f64 {
         self.rho0 * self.fans.iter().map(|f| f.1).sum::<f64>()
+    }
+
+    /// The vent's describing-function state at commanded-area rms `sigma_cmd` [m²]
+    /// ([`super::rcs::VentState::NONE`] without a vent).
+    pub fn vent_state(&self, sigma_cmd: f64) -> super::rcs::VentState {
+        self.rcs
+            .as_ref()
+            .map_or(super::rcs::VentState::NONE, |r| r.state(sigma_cmd))
+    }
+
+    /// The cushion vent's mean outflow conductance ½ρ_a K2,R Ā_R and position, if there is a
+    /// cushion vent [kg/s, m].
+    pub fn cushion_vent(&self, vent: &super::rcs::VentState) -> Option<(f64, f64)> {
+        self.rcs
+            .as_ref()
+            .filter(|r| r.location == crate::craft::VentLocation::Cushion)
+            .map(|r| (0.5 * self.rho_a * r.k2 * vent.mean_area, r.x))
     }
 
     /// −ρ0 p0 Σ ∂Q/∂p: the fan part of K3 [kg/s].

@@ -14,7 +14,7 @@
 //! looser tolerance (MODEL.md §9.2: the iteration may run on a coarser grid), then finishes on
 //! the full grid with the slopes learnt there. Not converging within the iteration limit is an error carrying the history.
 
-use super::mean_flow::close;
+use super::mean_flow::{close, close_with};
 use super::system::{Linearisation, Model};
 use super::ModelError;
 use crate::craft::Solver as Settings;
@@ -29,18 +29,19 @@ fn grid_with_step(settings: &Settings, df: f64) -> Vec<f64> {
     (0..=n).map(|i| settings.f_min_hz + i as f64 * df).collect()
 }
 
-/// Per-component secant/relaxation updater of a fixed-point iteration σ = F(σ).
+/// Per-component secant/relaxation updater of a fixed-point iteration σ = F(σ): the seals'
+/// σ (AP, FP) and the vent's commanded-area rms σ_c.
 struct Updater {
     relaxation: f64,
-    last: Option<([f64; 2], [f64; 2])>,
-    slope: [Option<f64>; 2],
+    last: Option<([f64; 3], [f64; 3])>,
+    slope: [Option<f64>; 3],
 }
 
 impl Updater {
     /// The next σ from σ and its residual r = F(σ) − σ.
-    fn step(&mut self, sigma: [f64; 2], r: [f64; 2]) -> [f64; 2] {
+    fn step(&mut self, sigma: [f64; 3], r: [f64; 3]) -> [f64; 3] {
         let mut next = sigma;
-        for e in 0..2 {
+        for e in 0..3 {
             if let Some((s0, r0)) = self.last {
                 let ds = sigma[e] - s0[e];
                 if ds.abs() > 1e-12 * sigma[e].abs() {
@@ -52,7 +53,7 @@ impl Updater {
                 Some(s) if (-2.0..=-0.2).contains(&s) => -r[e] / s,
                 _ => self.relaxation * r[e],
             };
-            next[e] = (sigma[e] + step).max(0.05 * sigma[e]);
+            next[e] = (sigma[e] + step).max(0.05 * sigma[e]).max(0.0);
         }
         self.last = Some((sigma, r));
         next
@@ -87,7 +88,16 @@ impl Model {
             // Calm water: no wave-induced relative motion; the σ → 0 limits hold.
             return close(k, k.closure, [0.0, 0.0]);
         }
-        let mut sigma = start.map_or([hs / 4.0; 2], |s| s.sigma);
+        let saturates = k
+            .rcs
+            .as_ref()
+            .is_some_and(|r| r.saturates() && r.gain != 0.0);
+        let mut sigma = start.map_or([hs / 4.0, hs / 4.0, 0.0], |s| {
+            [s.sigma[0], s.sigma[1], s.vent.sigma_cmd]
+        });
+        if !saturates {
+            sigma[2] = 0.0;
+        }
         let mut history = Vec::new();
         let mut iterations = 0;
         let phases = [
@@ -101,8 +111,9 @@ impl Model {
         let mut up = Updater {
             relaxation: settings.relaxation,
             last: None,
-            slope: [None; 2],
+            slope: [None; 3],
         };
+        let lin_at = |s: [f64; 3]| close_with(k, k.closure, [s[0], s[1]], k.vent_state(s[2]));
         for (grid, tol) in phases {
             up.last = None;
             loop {
@@ -113,25 +124,34 @@ impl Model {
                     });
                 }
                 iterations += 1;
-                let lin = close(k, k.closure, sigma)?;
+                let lin = lin_at(sigma)?;
                 let rao = self.rao(&lin, &grid)?;
                 let var = self.gap_variances(&rao);
-                let new = [var[0].sqrt(), var[1].sqrt()];
-                let r = [new[0] - sigma[0], new[1] - sigma[1]];
-                let change = (0..2)
+                let new = [
+                    var[0].sqrt(),
+                    var[1].sqrt(),
+                    if saturates {
+                        self.vent_command_variance(&rao).sqrt()
+                    } else {
+                        0.0
+                    },
+                ];
+                let r = [new[0] - sigma[0], new[1] - sigma[1], new[2] - sigma[2]];
+                let change = (0..3)
+                    .filter(|&e| e < 2 || saturates)
                     .map(|e| r[e].abs() / sigma[e].max(1e-300))
                     .fold(0.0, f64::max);
                 if change < tol {
                     // Converged on this grid: keep σ_new, the better estimate of the fixed point.
                     sigma = new;
-                    history.push(sigma);
+                    history.push([sigma[0], sigma[1]]);
                     break;
                 }
                 sigma = up.step(sigma, r);
-                history.push(sigma);
+                history.push([sigma[0], sigma[1]]);
             }
         }
-        let mut lin = close(k, k.closure, sigma)?;
+        let mut lin = lin_at(sigma)?;
         lin.iterations = iterations;
         lin.history = history;
         Ok(lin)

@@ -7,12 +7,24 @@
 
 use super::consts::{Consts, AP, FP};
 use super::leakage::{gain, mean_area, mean_opening};
+use super::rcs::VentState;
 use super::system::Linearisation;
 use super::ModelError;
 use crate::craft::Closure;
 
-/// The linearisation at rms gaps `sigma` (AP, FP), with the mean state from the closure.
+/// The linearisation at rms gaps `sigma` (AP, FP), with the mean state from the closure; a
+/// saturating vent at its small-signal state (commanded rms 0).
 pub fn close(k: &Consts, closure: Closure, sigma: [f64; 2]) -> Result<Linearisation, ModelError> {
+    close_with(k, closure, sigma, k.vent_state(0.0))
+}
+
+/// [`close`] with the vent's describing-function state `vent` (its mean area leaves the cushion).
+pub fn close_with(
+    k: &Consts,
+    closure: Closure,
+    sigma: [f64; 2],
+    vent: VentState,
+) -> Result<Linearisation, ModelError> {
     let q_cb0 = k
         .bag
         .as_ref()
@@ -20,7 +32,8 @@ pub fn close(k: &Consts, closure: Closure, sigma: [f64; 2]) -> Result<Linearisat
     let z_ap = k.z_m_given[AP].expect("stern gap is a number (checked)");
     let a_ap = mean_area(k.a_const[AP], k.b, z_ap, sigma[AP]);
     let inflow = k.fan_mass_flow();
-    let other_out = k.rho_a * k.k2[AP] * a_ap + k.rho_a * k.k2_r * k.rcs.0 + k.rho0 * q_cb0;
+    let vent_out = k.cushion_vent(&vent).map_or(0.0, |(g, _)| 2.0 * g);
+    let other_out = k.rho_a * k.k2[AP] * a_ap + vent_out + k.rho0 * q_cb0;
     let need_fp = (inflow - other_out) / (k.rho_a * k.k2[FP]);
     let (z_fp, a_const_fp, imbalance) = match closure {
         Closure::BowGap => {
@@ -67,6 +80,7 @@ pub fn close(k: &Consts, closure: Closure, sigma: [f64; 2]) -> Result<Linearisat
         iterations: 0,
         history: Vec::new(),
         imbalance_kg_s: imbalance,
+        vent,
     })
 }
 
@@ -95,11 +109,11 @@ fn solve_gap(k: &Consts, need: f64, sigma: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// K3 = ½ρ_a Σ K2,e Ā_e + ½ρ_a K2,R A_R0 − ρ0 p0 Σ ∂Q/∂p [kg/s]: the seal, vent and fan part
+/// K3 = ½ρ_a Σ K2,e Ā_e + ½ρ_a K2,R Ā_R − ρ0 p0 Σ ∂Q/∂p [kg/s]: the seal, vent and fan part
 /// of G_00 (MODEL.md §6.2; bag terms excluded).
 pub fn k3(k: &Consts, lin: &Linearisation) -> f64 {
     0.5 * k.rho_a * (k.k2[AP] * lin.a_bar[AP] + k.k2[FP] * lin.a_bar[FP])
-        + 0.5 * k.rho_a * k.k2_r * k.rcs.0
+        + k.cushion_vent(&lin.vent).map_or(0.0, |(g, _)| g)
         + k.fan_k3()
 }
 
@@ -112,8 +126,10 @@ pub fn modal_damping(k: &Consts, lin: &Linearisation) -> Vec<f64> {
                 let r = k.r(j, k.x_seal[e]);
                 g += 0.5 * k.rho_a * k.k2[e] * lin.a_bar[e] * r * r;
             }
-            let rr = k.r(j, k.rcs.1);
-            g += 0.5 * k.rho_a * k.k2_r * k.rcs.0 * rr * rr;
+            if let Some((gv, xr)) = k.cushion_vent(&lin.vent) {
+                let rr = k.r(j, xr);
+                g += gv * rr * rr;
+            }
             for &(xf, _, dq) in &k.fans {
                 let r = k.r(j, xf);
                 g -= k.rho0 * k.p0 * dq * r * r;

@@ -17,6 +17,7 @@ pub mod leakage;
 pub mod lu;
 pub mod mean_flow;
 pub mod modes;
+pub mod rcs;
 pub mod response;
 pub mod spectra;
 pub mod structured;

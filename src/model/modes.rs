@@ -124,6 +124,143 @@ pub fn companion(
     a
 }
 
+/// Scale of the vent-area unknown of [`vent_polynomial`] [m²], so that its row and column are of
+/// the size of the others before balancing.
+const VENT_AREA_SCALE: f64 = 1e-3;
+
+/// With a feeding-back vent: (M, C, K) of the system augmented by the vent area a = ΔA_R/A_S as
+/// its last unknown, so that a louvre lag and a motion signal stay polynomial of degree ≤ 2
+/// (substituted, they are rational or of degree 3). The vent's row is
+/// (1 + s/ω_a) a − (g N_s/A_S) ŷ(s) = 0; its column the outflow ρ_a K2,R A_S a in the
+/// continuity rows (× s) or (ρ_a/ρ_b) K2,R A_S a in the bag row. `None` without feedback.
+pub fn vent_polynomial(
+    model: &Model,
+    fz: &Frozen,
+    hy: &Coeffs,
+) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    use crate::craft::{RcsSignal, VentLocation};
+    let k = &model.k;
+    let r = k.rcs.as_ref().filter(|_| fz.vent_gain != 0.0)?;
+    let mut open = fz.clone();
+    open.rcs.iter_mut().for_each(|v| *v = 0.0);
+    open.vent_gain = 0.0;
+    let (m0, c0, k0) = polynomial(model, &open, hy);
+    let n = m0.nrows();
+    let grow = |a: &DMatrix<f64>| {
+        let mut b = DMatrix::zeros(n + 1, n + 1);
+        b.view_mut((0, 0), (n, n)).copy_from(a);
+        b
+    };
+    let (mut m, mut c, mut kk) = (grow(&m0), grow(&c0), grow(&k0));
+    let a_s = VENT_AREA_SCALE;
+    match (r.location, model.i_bag()) {
+        (VentLocation::Bag, Some(ib)) => kk[(ib, n)] = r.density_ratio * r.k2 * a_s,
+        _ => {
+            for j in 0..=k.n_modes {
+                c[(2 + j, n)] = k.r(j, r.x) * k.rho_a * r.k2 * a_s;
+            }
+        }
+    }
+    kk[(n, n)] = 1.0;
+    if let Some(w) = r.omega_a {
+        c[(n, n)] = 1.0 / w;
+    }
+    let g = fz.vent_gain / a_s;
+    let arm = -(r.tap_x + k.x_c);
+    match r.signal {
+        RcsSignal::Pressure => {
+            for l in 0..=k.n_modes {
+                kk[(n, 2 + l)] = -g * k.p0 * k.r(l, r.tap_x);
+            }
+        }
+        RcsSignal::Velocity => {
+            c[(n, 0)] = -g;
+            c[(n, 1)] = -g * arm;
+        }
+        RcsSignal::Acceleration => {
+            m[(n, 0)] = -g;
+            m[(n, 1)] = -g * arm;
+        }
+    }
+    Some((m, c, kk))
+}
+
+/// The finite eigenvalues of the quadratic problem (s²M + sC + K) x = 0 with M possibly
+/// singular (first-order and algebraic unknowns): the linearisation A z = s B z,
+/// A = [[0, I], [−K, −C]], B = [[I, 0], [0, M]], solved by shift and invert,
+/// T = (A − σB)⁻¹B, λ(T) = 1/(s − σ); λ ≈ 0 are the infinite eigenvalues and are dropped.
+pub fn generalized_eigenvalues(
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Vec<Complex64> {
+    let n = m.nrows();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    let mut b = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+        b[(i, i)] = 1.0;
+        for j in 0..n {
+            a[(n + i, j)] = -k[(i, j)];
+            a[(n + i, n + j)] = -c[(i, j)];
+            b[(n + i, n + j)] = m[(i, j)];
+        }
+    }
+    // Equilibrate rows and columns of A (powers of two) so that the shift is of every row's size.
+    let (dr, dc) = equilibrate(&a, &b);
+    for i in 0..2 * n {
+        for j in 0..2 * n {
+            a[(i, j)] *= dr[i] * dc[j];
+            b[(i, j)] *= dr[i] * dc[j];
+        }
+    }
+    // A shift away from the physical roots (they have |s| ≳ 1 rad/s); the next if singular.
+    for sigma in [-0.731, 0.913, -2.17, 3.3] {
+        let Some(mut t) = (&a - &b * sigma).lu().solve(&b) else {
+            continue;
+        };
+        balance(&mut t);
+        let lam = t.complex_eigenvalues();
+        let big = lam.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        return lam
+            .iter()
+            .filter(|l| l.norm() > 1e-10 * big)
+            .map(|l| Complex64::new(sigma, 0.0) + Complex64::new(1.0, 0.0) / *l)
+            .collect();
+    }
+    Vec::new()
+}
+
+/// Row and column scalings (powers of two) that bring the rows of A and B and the columns of A
+/// to unit size.
+fn equilibrate(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (Vec<f64>, Vec<f64>) {
+    let n = a.nrows();
+    let pow2 = |x: f64| {
+        if x > 0.0 {
+            2f64.powi(-x.log2().round() as i32)
+        } else {
+            1.0
+        }
+    };
+    let dr: Vec<f64> = (0..n)
+        .map(|i| {
+            let row = (0..n)
+                .map(|j| a[(i, j)].abs().max(b[(i, j)].abs()))
+                .fold(0.0, f64::max);
+            pow2(row)
+        })
+        .collect();
+    let dc: Vec<f64> = (0..n)
+        .map(|j| {
+            let col = (0..n)
+                .map(|i| (a[(i, j)] * dr[i]).abs().max((b[(i, j)] * dr[i]).abs()))
+                .fold(0.0, f64::max);
+            pow2(col)
+        })
+        .collect();
+    (dr, dc)
+}
+
 /// Balances `a` in place by a diagonal similarity with powers of two (Parlett & Reinsch), so
 /// that rows and columns of very different units do not spoil the eigenvalues.
 pub fn balance(a: &mut DMatrix<f64>) {
@@ -173,6 +310,23 @@ pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> 
         2.0 * std::f64::consts::PI * f_ref_hz,
         model.k.encounter.u_mps,
     );
+    if let Some((m, c, k)) = vent_polynomial(model, fz, &hy) {
+        // Rounding leaves the infinite eigenvalues of the singular B as huge finite ones: keep
+        // only those within 10⁴ × the fastest physical time scale (the highest acoustic mode,
+        // the louvre, 10 Hz).
+        let kk = &model.k;
+        let fastest = [
+            kk.omega_j.last().copied().unwrap_or(0.0),
+            kk.rcs.as_ref().and_then(|r| r.omega_a).unwrap_or(0.0),
+            2.0 * std::f64::consts::PI * 10.0,
+        ]
+        .into_iter()
+        .fold(0.0, f64::max);
+        return generalized_eigenvalues(&m, &c, &k)
+            .into_iter()
+            .filter(|s| s.norm() < 1e4 * fastest)
+            .collect();
+    }
     let (m, c, k) = polynomial(model, fz, &hy);
     let mut a = companion(&m, &c, &k, model.i_bag());
     balance(&mut a);
@@ -192,6 +346,11 @@ fn label(model: &Model, i: usize) -> String {
 /// The resonances below `f_max_hz` (one per conjugate pair, overdamped real roots excluded),
 /// by increasing damped frequency.
 pub fn resonances(model: &Model, fz: &Frozen, f_max_hz: f64) -> Vec<Root> {
+    resonances_of(model, fz, &eigenvalues(model, fz, F_REF_HZ), f_max_hz)
+}
+
+/// [`resonances`] from already computed eigenvalues `eig` (of [`eigenvalues`] at [`F_REF_HZ`]).
+pub fn resonances_of(model: &Model, fz: &Frozen, eig: &[Complex64], f_max_hz: f64) -> Vec<Root> {
     let two_pi = 2.0 * std::f64::consts::PI;
     let hy = model
         .hulls
@@ -199,8 +358,9 @@ pub fn resonances(model: &Model, fz: &Frozen, f_max_hz: f64) -> Vec<Root> {
     let n = model.n_unknowns();
     let k = &model.k;
     let mut sol = Solver::new(n);
-    let mut roots: Vec<Root> = eigenvalues(model, fz, F_REF_HZ)
-        .into_iter()
+    let mut roots: Vec<Root> = eig
+        .iter()
+        .copied()
         .filter(|s| s.im > 1e-9 && s.im / two_pi <= f_max_hz)
         .map(|s| {
             // Null vector of P(s): solve P(s') v = 1 at s' a hair off the root.

@@ -13,6 +13,8 @@ use num_complex::Complex64;
 use super::consts::{Consts, AP, FP};
 use super::hydro::{Coeffs, Hulls};
 use super::lu::Solver;
+use super::rcs::VentState;
+use crate::craft::{RcsSignal, VentLocation};
 
 type C = Complex64;
 
@@ -35,6 +37,8 @@ pub struct Linearisation {
     pub history: Vec<[f64; 2]>,
     /// Mean mass balance inflow − outflow [kg/s] (0 for the solving closures).
     pub imbalance_kg_s: f64,
+    /// The ride-control vent's describing-function state (saturation gain, mean area).
+    pub vent: VentState,
 }
 
 /// What drives the system.
@@ -64,8 +68,15 @@ pub struct Frozen {
     pub n_e: [f64; 2],
     /// G_jk [kg/s], (N+1)², row-major.
     pub g: Vec<f64>,
-    /// RCS feedback r_j(x_R) ρ_a K2,R gain p0 r_k(x_tap) [kg/s], (N+1)², row-major.
+    /// Cushion-vent pressure feedback r_j(x_R) ρ_a K2,R g N_s p0 r_k(x_tap) [kg/s], (N+1)²,
+    /// row-major; the louvre lag L(s) multiplies it at assembly.
     pub rcs: Vec<f64>,
+    /// The vent's loop gain g N_s [m² per unit of the signal] (0: no feedback).
+    pub vent_gain: f64,
+    /// The bag vent's bias conductance G_v [m³/(s Pa)] (0 without one).
+    pub vent_bag_g: f64,
+    /// Index of the pressure-feedback term among the low-rank terms (its coefficient takes L(s)).
+    pub lr_rcs: Option<usize>,
     /// The same couplings as low-rank factors G + rcs = Σ_t coef_t u_t w_tᵀ: `lr_u`, `lr_w` are
     /// (N+1) × r column-major, `lr_coef` the r coefficients [kg/s]; column 0 is the stern point
     /// (r_j = 1), where the bag terms join (see [`super::structured`]).
@@ -130,19 +141,30 @@ impl Model {
         let rj: Vec<[f64; 2]> = (0..m)
             .map(|j| [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])])
             .collect();
-        let (a_r0, x_r, gain, x_tap) = k.rcs;
+        let vent = k.rcs.as_ref();
+        let cushion_bias = k.cushion_vent(&lin.vent);
+        let vent_gain = vent.map_or(0.0, |r| r.gain * lin.vent.n_sat);
+        // the cushion pressure feedback couples the modes (the other feedbacks do not)
+        let pressure_fb = vent
+            .filter(|r| r.location == VentLocation::Cushion && r.signal == RcsSignal::Pressure)
+            .filter(|_| vent_gain != 0.0)
+            .map(|r| (r.x, r.tap_x, k.rho_a * r.k2 * vent_gain * k.p0));
         for j in 0..m {
             for l in 0..m {
                 let mut v = 0.0;
                 for e in [AP, FP] {
                     v += 0.5 * k.rho_a * k.k2[e] * lin.a_bar[e] * rj[j][e] * rj[l][e];
                 }
-                v += 0.5 * k.rho_a * k.k2_r * a_r0 * k.r(j, x_r) * k.r(l, x_r);
+                if let Some((gv, x_r)) = cushion_bias {
+                    v += gv * k.r(j, x_r) * k.r(l, x_r);
+                }
                 for &(xf, _, dq) in &k.fans {
                     v -= k.rho0 * k.p0 * dq * k.r(j, xf) * k.r(l, xf);
                 }
                 g[j * m + l] = v;
-                rcs[j * m + l] = k.r(j, x_r) * k.rho_a * k.k2_r * gain * k.p0 * k.r(l, x_tap);
+                if let Some((x_r, x_tap, c)) = pressure_fb {
+                    rcs[j * m + l] = k.r(j, x_r) * c * k.r(l, x_tap);
+                }
             }
         }
         // Low-rank form: (point, point, coefficient) for each coupling term.
@@ -163,11 +185,13 @@ impl Model {
                 terms.push((xf, xf, -k.rho0 * k.p0 * dq));
             }
         }
-        if a_r0 != 0.0 {
-            terms.push((x_r, x_r, 0.5 * k.rho_a * k.k2_r * a_r0));
+        if let Some((gv, x_r)) = cushion_bias.filter(|b| b.0 != 0.0) {
+            terms.push((x_r, x_r, gv));
         }
-        if gain != 0.0 {
-            terms.push((x_r, x_tap, k.rho_a * k.k2_r * gain * k.p0));
+        let mut lr_rcs = None;
+        if let Some((x_r, x_tap, c)) = pressure_fb {
+            lr_rcs = Some(terms.len());
+            terms.push((x_r, x_tap, c));
         }
         let mut lr_u = Vec::with_capacity(m * terms.len());
         let mut lr_w = Vec::with_capacity(m * terms.len());
@@ -182,6 +206,9 @@ impl Model {
             ],
             g,
             rcs,
+            vent_gain,
+            vent_bag_g: vent.map_or(0.0, |r| r.bag_conductance(&lin.vent)),
+            lr_rcs,
             lr_u,
             lr_w,
             lr_coef: terms.iter().map(|t| t.2).collect(),
@@ -226,12 +253,13 @@ impl Model {
         let bag_cc = k.bag.as_ref().map_or(C::new(0.0, 0.0), |bag| {
             s * (nap * bag.dh_dpc * p0 + k.rho0 * p0 * (s * bag.dvc_dpc + bag.g_cb))
         });
+        let lag = k.rcs.as_ref().map_or(C::new(1.0, 0.0), |r| r.lag(s));
         for j in 0..m {
             let r = 2 + j;
             let rj = [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])];
             let xi = if j == 0 { 0.0 } else { k.xi_extra };
             for c in 0..m {
-                let mut v = s * (fz.g[j * m + c] + fz.rcs[j * m + c]);
+                let mut v = s * (fz.g[j * m + c] + lag * fz.rcs[j * m + c]);
                 if c == j {
                     v +=
                         k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);
@@ -260,14 +288,66 @@ impl Model {
             }
         }
         if let (Some(ib), Some(bag)) = (ib, &k.bag) {
-            *sol.at(ib, ib) = p0 * (s * (bag.c_b + bag.dvb_dpb) + bag.g_tot);
+            *sol.at(ib, ib) = p0 * (s * (bag.c_b + bag.dvb_dpb) + bag.g_tot + fz.vent_bag_g);
             for c in 0..m {
                 *sol.at(ib, 2 + c) = p0 * (s * bag.dvb_dpc - bag.g_cb);
             }
         }
+        self.assemble_vent_feedback(fz, s, lag, sol);
         if let Some((_, f3, f5)) = wave {
             sol.b[0] = f3;
             sol.b[1] = f5;
+        }
+    }
+
+    /// The vent feedback other than the cushion pressure feedback (which is in `fz.rcs`): the
+    /// motion signals of a cushion vent, in the continuity rows, and every signal of a bag vent,
+    /// in the bag row (see [`super::rcs`]).
+    fn assemble_vent_feedback(&self, fz: &Frozen, s: C, lag: C, sol: &mut Solver) {
+        let k = &self.k;
+        let Some(r) = k.rcs.as_ref().filter(|_| fz.vent_gain != 0.0) else {
+            return;
+        };
+        let g = lag * fz.vent_gain;
+        // ΔA per unit of each unknown: the row of the signal times g L(s)
+        let motion = |d: i32| {
+            let sd = s.powi(d);
+            [g * sd, -g * sd * (r.tap_x + k.x_c)]
+        };
+        match (r.location, self.i_bag()) {
+            (VentLocation::Cushion, _) => {
+                let dx = match r.signal {
+                    RcsSignal::Pressure => return, // in fz.rcs
+                    RcsSignal::Velocity => motion(1),
+                    RcsSignal::Acceleration => motion(2),
+                };
+                for j in 0..=k.n_modes {
+                    let w = s * (k.r(j, r.x) * k.rho_a * r.k2);
+                    *sol.at(2 + j, 0) += w * dx[0];
+                    *sol.at(2 + j, 1) += w * dx[1];
+                }
+            }
+            (VentLocation::Bag, Some(ib)) => {
+                let w = r.density_ratio * r.k2;
+                match r.signal {
+                    RcsSignal::Pressure => {
+                        for c in 0..=k.n_modes {
+                            *sol.at(ib, 2 + c) += w * g * k.p0 * k.r(c, r.tap_x);
+                        }
+                    }
+                    RcsSignal::Velocity | RcsSignal::Acceleration => {
+                        let d = if r.signal == RcsSignal::Velocity {
+                            1
+                        } else {
+                            2
+                        };
+                        let dx = motion(d);
+                        *sol.at(ib, 0) += w * dx[0];
+                        *sol.at(ib, 1) += w * dx[1];
+                    }
+                }
+            }
+            (VentLocation::Bag, None) => {}
         }
     }
 

@@ -315,8 +315,26 @@ fn fmt_tick(v: f64) -> String {
     }
 }
 
+/// Something drawn to a PNG or an SVG the same way: a [`Chart`] or a
+/// [`super::heatmap::Heatmap`].
+pub trait Figure {
+    /// Draws the figure on `root`.
+    fn draw_on<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+impl Figure for Chart {
+    fn draw_on<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self)
+    }
+}
+
 /// Draws `chart` to `path` (PNG or SVG by the extension), 1000 × 640 pixels, atomically.
-pub fn render(chart: &Chart, path: &Path) -> Result<(), DrawError> {
+pub fn render(chart: &impl Figure, path: &Path) -> Result<(), DrawError> {
     init_fonts();
     let err = |detail: String| DrawError {
         path: path.to_path_buf(),
@@ -326,11 +344,9 @@ pub fn render(chart: &Chart, path: &Path) -> Result<(), DrawError> {
     let is_svg = path.extension().and_then(|e| e.to_str()) == Some("svg");
     if is_svg {
         let mut text = String::new();
-        draw(
-            SVGBackend::with_string(&mut text, size).into_drawing_area(),
-            chart,
-        )
-        .map_err(err)?;
+        chart
+            .draw_on(SVGBackend::with_string(&mut text, size).into_drawing_area())
+            .map_err(err)?;
         crate::atomic::write_atomic(path, |w| std::io::Write::write_all(w, text.as_bytes()))
             .map_err(|e| DrawError {
                 path: path.to_path_buf(),
@@ -339,11 +355,11 @@ pub fn render(chart: &Chart, path: &Path) -> Result<(), DrawError> {
     } else {
         // plotters encodes by the file name: draw into a temporary .png beside the target.
         let tmp = crate::atomic::temp_beside(path, ".png").map_err(|x| err(x.detail))?;
-        draw(
-            super::glyphs::GlyphFix(BitMapBackend::new(tmp.path(), size)).into_drawing_area(),
-            chart,
-        )
-        .map_err(err)?;
+        chart
+            .draw_on(
+                super::glyphs::GlyphFix(BitMapBackend::new(tmp.path(), size)).into_drawing_area(),
+            )
+            .map_err(err)?;
         tmp.persist(path).map_err(|x| err(x.detail))?;
     }
     Ok(())

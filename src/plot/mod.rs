@@ -7,7 +7,9 @@ pub mod catalogue;
 pub mod chapter2;
 pub mod chart;
 pub mod glyphs;
+pub mod heatmap;
 pub mod overlay;
+pub mod sweep;
 
 pub use chart::{render, Chart, DrawError};
 
