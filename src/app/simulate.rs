@@ -296,6 +296,39 @@ pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
             lin.imbalance_kg_s
         );
     }
+    if let Some(r) = &model.k.rcs {
+        let loc = match r.location {
+            crate::craft::VentLocation::Cushion => format!("cushion at x = {} m", r.x),
+            crate::craft::VentLocation::Bag => "bag".to_string(),
+        };
+        let sig = match r.signal {
+            crate::craft::RcsSignal::Pressure => "pressure",
+            crate::craft::RcsSignal::Velocity => "velocity",
+            crate::craft::RcsSignal::Acceleration => "acceleration",
+        };
+        let lag = r.omega_a.map_or("ideal louvre".to_string(), |w| {
+            format!(
+                "louvre bandwidth {:.3} Hz",
+                w / (2.0 * std::f64::consts::PI)
+            )
+        });
+        let sat = if r.saturates() {
+            format!(
+                "; saturation gain N_s {:.3} at commanded rms {:.4} m2",
+                lin.vent.n_sat, lin.vent.sigma_cmd
+            )
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            s,
+            "  ride-control vent: {loc}, {sig} at x = {} m, gain {:.4e} {}, {lag}; mean area {:.4} m2{sat}",
+            r.tap_x,
+            r.gain,
+            r.signal.gain_unit(),
+            lin.vent.mean_area
+        );
+    }
     if let Some(b) = &model.k.bag {
         let _ = writeln!(
             s,

@@ -13,6 +13,10 @@
 //! slope is not that of a contraction. The iteration first runs on a 4× coarser grid to a
 //! looser tolerance (MODEL.md §9.2: the iteration may run on a coarser grid), then finishes on
 //! the full grid with the slopes learnt there. Not converging within the iteration limit is an error carrying the history.
+//!
+//! A saturating ride-control louvre (`[rcs] max_area`) adds a third unknown of the same fixed
+//! point: the rms σ_c of the commanded vent area, from which its describing function (gain N_s,
+//! mean area Ā_R; `super::rcs`) follows; it is updated and tested like the seals' σ.
 
 use super::mean_flow::{close, close_with};
 use super::system::{Linearisation, Model};

@@ -1,7 +1,8 @@
 //! The mean state: mean-flow balance and describing functions for given σ (MODEL.md §9.1).
 //!
 //! In steady operation the fan air leaves through the seals, the vent and the bag:
-//! ρ0 ΣQ0 = ρ_a Σ K2,e Ā_e + ρ_a K2,R A_R0 + ρ0 Q_cb0, with Q_cb0 = 2 G_cb (p0 − p_b0).
+//! ρ0 ΣQ0 = ρ_a Σ K2,e Ā_e + ρ_a K2,R Ā_R + ρ0 Q_cb0, with Q_cb0 = 2 G_cb (p0 − p_b0) and Ā_R the
+//! mean area of a cushion vent (A_R0 unless it saturates; a bag vent's air comes from the bag).
 //! The `bow_gap` closure solves z_m,FP (Ā is monotone in z_m: dĀ/dz_m = bΦ > 0),
 //! `bow_constant_area` solves A_const,FP, `none` reports the imbalance.
 

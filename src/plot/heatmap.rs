@@ -55,6 +55,31 @@ fn edges(v: &[f64]) -> Vec<f64> {
     e
 }
 
+/// A colour-bar label: four significant digits.
+fn sig4(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-3..6).contains(&mag) {
+        return format!("{v:.3e}");
+    }
+    format!("{v:.*}", (3 - mag).max(0) as usize)
+}
+
+/// A tick label: four significant decimals at most, no "-0".
+fn tick(v: f64) -> String {
+    let t = format!("{v:.4}");
+    let t = t.trim_end_matches('0').trim_end_matches('.').to_string();
+    if t == "-0" {
+        "0".into()
+    } else if v != 0.0 && v.abs() < 1e-3 {
+        format!("{v:.2e}")
+    } else {
+        t
+    }
+}
+
 impl Figure for Heatmap {
     fn draw_on<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
     where
@@ -95,6 +120,8 @@ impl Figure for Heatmap {
             .axis_desc_style(("sans-serif", 16))
             .label_style(("sans-serif", 14))
             .disable_mesh()
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .draw()
             .map_err(|x| e(&x))?;
         for (i, row) in self.z.iter().enumerate() {
@@ -128,14 +155,14 @@ impl Figure for Heatmap {
             .map_err(|x| e(&x))?;
             let edge = lo + (hi - lo) * (b + 1) as f64 / LEVELS as f64;
             bar.draw(&Text::new(
-                format!("{edge:.4}"),
+                sig4(edge),
                 (40, y - 6),
                 ("sans-serif", 12).into_font().color(&BLACK),
             ))
             .map_err(|x| e(&x))?;
         }
         bar.draw(&Text::new(
-            format!("{lo:.4}"),
+            sig4(lo),
             (40, top_px + step * LEVELS as i32 - 6),
             ("sans-serif", 12).into_font().color(&BLACK),
         ))
@@ -170,6 +197,15 @@ impl Figure for Heatmap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn labels() {
+        assert_eq!(sig4(4177.6918), "4178");
+        assert_eq!(sig4(0.080734), "0.08073");
+        assert_eq!(sig4(1.5e-4), "1.500e-4");
+        assert_eq!(tick(-0.0), "0");
+        assert_eq!(tick(0.30000000000000004), "0.3");
+    }
 
     #[test]
     fn cell_edges_are_midpoints() {
