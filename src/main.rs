@@ -554,7 +554,11 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 x_max: fmax,
                 out: out.clone(),
             })?;
-            eprintln!("drew {} overlay files in {}", files.len(), out.display());
+            eprintln!(
+                "drew {} overlay files in {}",
+                2 * files.len(),
+                out.display()
+            );
         }
         Command::Fit(a) => {
             if a.trials.len() > 1 && !a.joint {
@@ -563,7 +567,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                     a.trials.len()
                 )));
             }
-            let (r, files) = app::fit::run(&app::fit::FitOptions {
+            let done = app::fit::run(&app::fit::FitOptions {
                 trials: a.trials.iter().map(|t| TrialRef::parse(t)).collect(),
                 craft: a.craft,
                 free: a.free,
@@ -575,6 +579,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 starts: a.starts,
                 out: a.out.clone(),
             })?;
+            let r = &done.result;
             for p in &r.parameters {
                 eprintln!(
                     "{:<28} {:>13.6e} ± {:.2e} (95 %: {:.6e} … {:.6e}){}{}",
@@ -603,7 +608,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 r.chi2_per_dof,
                 r.starts_at_best,
                 r.starts,
-                files.len(),
+                done.files().len(),
                 a.out.display()
             );
         }

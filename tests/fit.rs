@@ -64,7 +64,7 @@ fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult {
     let craft_file = dir.join("start.toml");
     std::fs::write(&craft_file, start.to_toml()).unwrap();
     let out = dir.join("fit");
-    let (r, files) = run(&FitOptions {
+    let done = run(&FitOptions {
         trials: logs.iter().map(|l| TrialRef::File(l.clone())).collect(),
         craft: craft_file,
         free: s.free.iter().map(|f| f.to_string()).collect(),
@@ -76,8 +76,8 @@ fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult {
         out,
     })
     .unwrap();
-    assert!(files.iter().all(|f| f.is_file()));
-    r
+    assert!(done.files().iter().all(|f| f.is_file()));
+    done.result
 }
 
 fn est<'a>(r: &'a FitResult, path: &str) -> &'a Estimate {

@@ -1,19 +1,142 @@
 //! `cobble figures`: the Chapter 2 figures of a manifest, and model-over-measurement overlays.
 
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::craft::{set_number, Craft};
+use crate::craft::Craft;
+use crate::ingest::Manifest;
 use crate::ingest::TrialRef;
 use crate::model::{Condition, Model};
-use crate::plot::{chapter2, overlay, render};
+use crate::plot::catalogue::chapter2 as catalogue;
+use crate::plot::chapter2::{chart, evaluate, is_synthetic, Outcome, TrialSpectra};
+use crate::plot::{overlay, render};
 use crate::spectral::{estimate, Pairs, WelchConfig};
 
-use super::simulate::trial_channels;
-use super::Error;
+use super::{craft_at_trial, Error};
+use crate::model::channels::trial_channels;
 
-/// Draws the Chapter 2 catalogue; returns the drawn ids and the skipped ones with reasons.
-pub fn chapter2(manifest: &Path, out: &Path) -> Result<chapter2::Outcome, Error> {
-    chapter2::run(manifest, out)
+/// Draws every catalogue figure of `manifest` into `out` (PNG and SVG) and writes
+/// `out/README.md` with the thesis's statements and what the computed spectra show.
+pub fn chapter2(manifest_path: &Path, out: &Path) -> Result<Outcome, Error> {
+    let manifest = Manifest::load(manifest_path)?;
+    let mut inputs = vec![manifest_path.to_path_buf()];
+    inputs.extend(manifest.trials.iter().map(|e| manifest.log_path(e)));
+    let mut folder = crate::output::OutputFolder::open(out, &inputs)?;
+    let mut names = vec!["README.md".to_string()];
+    for e in catalogue() {
+        names.extend(["png", "svg"].map(|ext| format!("{}.{ext}", e.id)));
+    }
+    folder.check(&names)?;
+    let mut cache: BTreeMap<&str, Result<TrialSpectra, String>> = BTreeMap::new();
+    let mut outcome = Outcome::default();
+    let mut readme = String::new();
+    let synthetic: Vec<&str> = manifest
+        .trials
+        .iter()
+        .filter(|e| is_synthetic(e))
+        .map(|e| e.name.as_str())
+        .collect();
+    let source = if manifest.trials.iter().all(is_synthetic) {
+        "from **synthetic** trials (made by cobble's model and a simulated recording chain; the thesis's recordings are not public)".to_string()
+    } else if synthetic.is_empty() {
+        "from recorded trials".to_string()
+    } else {
+        format!(
+            "from recorded trials and the synthetic ones {}",
+            synthetic.join(", ")
+        )
+    };
+    let _ = writeln!(
+        readme,
+        "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` {source}. Each figure is a PNG \
+(for reading) and an SVG (for print). For every figure: what the thesis says about it, and what cobble's figure shows, \
+read off the computed spectra. A claim marked *not reproduced* is one these trials do not show; the figure says so on \
+its card. The test `tests/figures.rs` recomputes these values and checks them.\n",
+        manifest_path.display(),
+        out.display()
+    );
+    let _ = writeln!(
+        readme,
+        "| figure | trial | thesis says | cobble's figure shows |\n|---|---|---|---|"
+    );
+    for e in catalogue() {
+        let ts = cache
+            .entry(e.trial)
+            .or_insert_with(|| TrialSpectra::load(&manifest, e.trial));
+        let ts = match ts {
+            Ok(t) => t,
+            Err(msg) => {
+                outcome.skipped.push((e.id.to_string(), msg.clone()));
+                continue;
+            }
+        };
+        let mut c = match chart(&e, ts) {
+            Ok(c) => c,
+            Err(msg) => {
+                outcome.skipped.push((e.id.to_string(), msg));
+                continue;
+            }
+        };
+        let evaluated: Result<Vec<(bool, String)>, String> = e
+            .claims
+            .iter()
+            .map(|(claim, _)| evaluate(&e, claim, ts))
+            .collect();
+        let evaluated = match evaluated {
+            Ok(v) => v,
+            Err(msg) => {
+                outcome.skipped.push((e.id.to_string(), msg));
+                continue;
+            }
+        };
+        let missed: Vec<&str> = evaluated
+            .iter()
+            .filter(|(holds, _)| !holds)
+            .map(|(_, m)| m.as_str())
+            .collect();
+        if !missed.is_empty() {
+            c.card.push(format!(
+                "not reproduced: the thesis shows {}; these data: {}",
+                e.thesis_says,
+                missed.join("; ")
+            ));
+        }
+        for ext in ["png", "svg"] {
+            render(&c, &folder.file(&format!("{}.{ext}", e.id))?)?;
+        }
+        let mut shows = Vec::new();
+        for ((_, expected), (holds, measured)) in e.claims.iter().zip(evaluated) {
+            let mark = match (holds, expected) {
+                (true, true) => "✓",
+                (false, false) => "✗ not reproduced",
+                (true, false) => "✓ (unexpectedly)",
+                (false, true) => "✗",
+            };
+            if holds != *expected {
+                outcome.surprises.push(format!("{}: {measured}", e.id));
+            }
+            shows.push(format!("{measured} {mark}"));
+        }
+        let _ = writeln!(
+            readme,
+            "| [{id}]({id}.png) (thesis {t}) | `{trial}` | {says} | {shows} |",
+            id = e.id,
+            t = e.thesis,
+            trial = e.trial,
+            says = e.thesis_says,
+            shows = shows.join("; ")
+        );
+        outcome.drawn.push(e.id.to_string());
+    }
+    if outcome.drawn.is_empty() {
+        // nothing drawn: no README claiming figures
+        return Ok(outcome);
+    }
+    crate::atomic::write_atomic(&folder.file("README.md")?, |w| {
+        std::io::Write::write_all(w, readme.as_bytes())
+    })?;
+    Ok(outcome)
 }
 
 /// What `cobble figures overlay` is asked to do.
@@ -31,31 +154,19 @@ pub struct OverlayOptions {
     pub out: PathBuf,
 }
 
-/// The craft at a trial's condition: its speed and estimated H_s (and `tp_s`) where the trial
-/// gives them, else the craft's. `Condition::of_craft` of it is the trial's condition.
-pub fn craft_at_trial(craft: &Craft, trial: &crate::trial::Trial) -> Result<Craft, Error> {
-    let md = &trial.metadata;
-    let mut c = craft.clone();
-    let tp = md.extra.get("tp_s").and_then(|v| v.parse::<f64>().ok());
-    for (key, v) in [
-        ("operation.speed_kn", md.speed_kn),
-        ("sea.hs", md.hs_m),
-        ("sea.tp", tp),
-    ] {
-        if let Some(v) = v {
-            c = set_number(&c, key, v).map_err(|e| {
-                Error::Usage(format!(
-                    "{}: the trial's condition {key} = {v} does not fit the craft: {e}",
-                    trial.source.display()
-                ))
-            })?;
-        }
-    }
-    Ok(c)
+/// One channel's overlay figure, drawn twice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OverlayFigure {
+    /// The channel.
+    pub channel: String,
+    /// The PNG (for reading).
+    pub png: PathBuf,
+    /// The SVG (for pages and print).
+    pub svg: PathBuf,
 }
 
-/// Draws one overlay figure (PNG and SVG) per channel the model can produce; returns the files.
-pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
+/// Draws one overlay figure (PNG and SVG) per channel the model can produce.
+pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
     if !(opts.x_max.is_finite() && opts.x_max > 0.0) {
         return Err(Error::Usage(format!(
             "--fmax {}: expected a positive frequency in Hz",
@@ -118,11 +229,15 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<PathBuf>, Error> {
             &curves[c],
             trial.metadata.is_synthetic(),
         );
-        for file in file_names(&ch.name) {
-            let p = folder.file(&file)?;
-            render(&chart, &p)?;
-            files.push(p);
-        }
+        let [png, svg] = file_names(&ch.name).map(|f| folder.file(&f));
+        let (png, svg) = (png?, svg?);
+        render(&chart, &png)?;
+        render(&chart, &svg)?;
+        files.push(OverlayFigure {
+            channel: ch.name.clone(),
+            png,
+            svg,
+        });
     }
     Ok(files)
 }

@@ -11,9 +11,10 @@ use crate::fit::{
 use crate::ingest::TrialRef;
 use crate::spectral::{estimate, Pairs, WelchConfig};
 
-use super::figures::{craft_at_trial, overlay, OverlayOptions};
-use super::simulate::trial_channels;
+use super::craft_at_trial;
+use super::figures::{overlay, OverlayFigure, OverlayOptions};
 use super::Error;
+use crate::model::channels::trial_channels;
 
 /// The objective of a fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -178,8 +179,33 @@ fn starts(free: &[FreeParam], trials: &[FitTrial], n: usize) -> Vec<Vec<f64>> {
     out
 }
 
-/// Runs the fit; returns the result and the files written.
-pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
+/// What a fit wrote.
+#[derive(Debug, Clone)]
+pub struct FitOutcome {
+    /// The estimates, intervals and diagnostics.
+    pub result: FitResult,
+    /// `fitted.toml`.
+    pub fitted: PathBuf,
+    /// `fit.json`.
+    pub json: PathBuf,
+    /// The overlay figures (one trial only), per channel.
+    pub overlays: Vec<OverlayFigure>,
+}
+
+impl FitOutcome {
+    /// Every file written.
+    pub fn files(&self) -> Vec<&PathBuf> {
+        let mut f = vec![&self.fitted, &self.json];
+        for o in &self.overlays {
+            f.push(&o.png);
+            f.push(&o.svg);
+        }
+        f
+    }
+}
+
+/// Runs the fit.
+pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     if opts.trials.is_empty() {
         return Err(Error::Usage("no trial to fit".into()));
     }
@@ -273,15 +299,21 @@ pub fn run(opts: &FitOptions) -> Result<(FitResult, Vec<PathBuf>), Error> {
     crate::atomic::write_atomic(&json_path, |w| {
         std::io::Write::write_all(w, json.as_bytes())
     })?;
-    let mut files = vec![toml_path.clone(), json_path];
-    if opts.trials.len() == 1 {
-        files.extend(overlay(&OverlayOptions {
+    let overlays = if opts.trials.len() == 1 {
+        overlay(&OverlayOptions {
             trial: opts.trials[0].clone(),
             craft: opts.craft.clone(),
-            params: Some(toml_path),
+            params: Some(toml_path.clone()),
             x_max: opts.band.1,
             out: opts.out.clone(),
-        })?);
-    }
-    Ok((result, files))
+        })?
+    } else {
+        Vec::new()
+    };
+    Ok(FitOutcome {
+        result,
+        fitted: toml_path,
+        json: json_path,
+        overlays,
+    })
 }

@@ -19,6 +19,16 @@ use crate::ingest::IngestError;
 use crate::prefilter::CorrectionRefused;
 use crate::spectral::SpectralError;
 
+/// The craft at a trial's condition ([`crate::model::channels::craft_at_trial`]), the error
+/// naming the trial's file.
+pub fn craft_at_trial(
+    craft: &crate::craft::Craft,
+    trial: &crate::trial::Trial,
+) -> Result<crate::craft::Craft, Error> {
+    crate::model::channels::craft_at_trial(craft, &trial.metadata)
+        .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))
+}
+
 /// Every error a command can end with. The message is one line.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -276,10 +276,11 @@ fn fill(
         starts: 2,
         out: dir.to_path_buf(),
     };
-    let (r, files) = super::fit::run(&fit_opts).map_err(|e| match e {
+    let done = super::fit::run(&fit_opts).map_err(|e| match e {
         Error::Fit(f) => Error::Usage(format!("calibration: {f}")),
         other => other,
     })?;
+    let r = &done.result;
     rec.fit = Some(FitSummary {
         objective: "rtf".into(),
         band_hz: FIT_BAND_HZ,
@@ -289,19 +290,19 @@ fn fill(
         starts: (r.starts, r.starts_at_best),
     });
     // only the SVGs go on the page; the PNGs stay beside them for reading offline
-    for f in files {
-        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        if let Some(ch) = name
-            .strip_prefix("overlay_")
-            .and_then(|n| n.strip_suffix(".svg"))
-        {
-            rec.overlays.push(Figure {
-                file: name.to_string(),
-                caption: format!(
-                    "{ch}: measured (95 % interval) and the model before and after the fit"
-                ),
-            });
-        }
+    for o in &done.overlays {
+        let file = o
+            .svg
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default();
+        rec.overlays.push(Figure {
+            file: file.to_string(),
+            caption: format!(
+                "{}: measured (95 % interval) and the model before and after the fit",
+                o.channel
+            ),
+        });
     }
     Ok(())
 }

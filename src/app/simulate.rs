@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::craft::{Craft, SpectrumKind};
 use crate::ingest::TrialRef;
-use crate::model::channels::{craft_channels, map_channels, ChannelSpec};
+use crate::model::channels::{craft_channels, map_channels, trial_channels};
 use crate::model::modes::{resonances, Root, F_REF_HZ};
 use crate::model::spectra::ModelChannel;
 use crate::model::{mean_flow, Condition, Linearisation, Model};
@@ -81,25 +81,8 @@ pub struct SimulateOptions {
 pub fn model_channels(craft: &Craft, trial: Option<&TrialRef>) -> Result<Vec<ModelChannel>, Error> {
     match trial {
         None => Ok(map_channels(craft, &craft_channels(craft))?),
-        Some(t) => trial_channels(craft, &t.load(None)?),
+        Some(t) => Ok(trial_channels(craft, &t.load(None)?)?),
     }
-}
-
-/// The model channels of a loaded trial: its channel names, positions and prefilters.
-pub fn trial_channels(
-    craft: &Craft,
-    trial: &crate::trial::Trial,
-) -> Result<Vec<ModelChannel>, Error> {
-    let specs: Vec<ChannelSpec> = trial
-        .channels
-        .iter()
-        .map(|c| ChannelSpec {
-            name: c.name.clone(),
-            x_m: c.x_m,
-            prefilter: c.prefilter,
-        })
-        .collect();
-    Ok(map_channels(craft, &specs)?)
 }
 
 /// The most frequencies `simulate` solves for (a few hundred MB of transfer functions).

@@ -18,6 +18,7 @@ pub mod lu;
 pub mod mean_flow;
 pub mod modes;
 pub mod rcs;
+mod solve;
 pub mod response;
 pub mod spectra;
 pub mod structured;
@@ -26,7 +27,8 @@ pub mod system;
 pub use consts::{Condition, Consts, AP, FP};
 pub use iterate::df_grid;
 pub use response::{Output, Rao};
-pub use system::{Frozen, Input, Linearisation, Model, Wave, Workspace};
+pub use solve::Workspace;
+pub use system::{Frozen, Input, Linearisation, Model, Wave};
 
 use crate::craft::Craft;
 

@@ -1,13 +1,10 @@
-//! Drawing the Chapter 2 figures from a trial manifest, checking the thesis's statements on the
-//! computed spectra, and writing `figures/README.md`.
-
-use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::path::Path;
+//! The Chapter 2 figures of one catalogue entry drawn from a trial's spectra, and the thesis's
+//! statements checked on those spectra. The command that draws the whole catalogue and writes
+//! `figures/README.md` belongs to the `figures chapter2` command.
 
 use num_complex::Complex64;
 
-use super::catalogue::{chapter2, Claim, Entry, Kind};
+use super::catalogue::{Claim, Entry, Kind};
 use super::chart::{colors, Band, Chart, Line};
 use super::{estimator_card, nice_max};
 use crate::ingest::Manifest;
@@ -24,11 +21,20 @@ pub struct TrialSpectra {
 }
 
 impl TrialSpectra {
-    /// Reads the entry `name` of `manifest` and estimates its spectra.
-    pub fn load(manifest: &Manifest, name: &str) -> Result<TrialSpectra, super::super::app::Error> {
-        let trial = manifest.load_trial(name, None)?;
+    /// The spectra of `trial` (all pairs, scipy's defaults with nperseg 512).
+    ///
+    /// # Errors
+    /// The trial is too short for the estimator.
+    pub fn new(trial: Trial) -> Result<TrialSpectra, crate::spectral::SpectralError> {
         let spectra = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::All)?;
         Ok(TrialSpectra { trial, spectra })
+    }
+
+    /// Reads the entry `name` of `manifest` and estimates its spectra; `Err` is the one-line
+    /// message of the failure (reading or estimating).
+    pub fn load(manifest: &Manifest, name: &str) -> Result<TrialSpectra, String> {
+        let trial = manifest.load_trial(name, None).map_err(|e| e.to_string())?;
+        TrialSpectra::new(trial).map_err(|e| e.to_string())
     }
 
     fn idx(&self, ch: &str) -> Result<usize, String> {
@@ -410,127 +416,4 @@ pub fn is_synthetic(e: &crate::ingest::ManifestEntry) -> bool {
         || e.notes
             .as_deref()
             .is_some_and(|n| n.to_ascii_lowercase().contains("synthetic"))
-}
-
-/// Draws every catalogue figure of `manifest` into `out` (PNG and SVG) and writes
-/// `out/README.md` with the thesis's statements and what the computed spectra show.
-pub fn run(manifest_path: &Path, out: &Path) -> Result<Outcome, super::super::app::Error> {
-    let manifest = Manifest::load(manifest_path)?;
-    let mut inputs = vec![manifest_path.to_path_buf()];
-    inputs.extend(manifest.trials.iter().map(|e| manifest.log_path(e)));
-    let mut folder = crate::output::OutputFolder::open(out, &inputs)?;
-    let mut names = vec!["README.md".to_string()];
-    for e in chapter2() {
-        names.extend(["png", "svg"].map(|ext| format!("{}.{ext}", e.id)));
-    }
-    folder.check(&names)?;
-    let mut cache: BTreeMap<&str, Result<TrialSpectra, String>> = BTreeMap::new();
-    let mut outcome = Outcome::default();
-    let mut readme = String::new();
-    let synthetic: Vec<&str> = manifest
-        .trials
-        .iter()
-        .filter(|e| is_synthetic(e))
-        .map(|e| e.name.as_str())
-        .collect();
-    let source = if manifest.trials.iter().all(is_synthetic) {
-        "from **synthetic** trials (made by cobble's model and a simulated recording chain; the thesis's recordings are not public)".to_string()
-    } else if synthetic.is_empty() {
-        "from recorded trials".to_string()
-    } else {
-        format!(
-            "from recorded trials and the synthetic ones {}",
-            synthetic.join(", ")
-        )
-    };
-    let _ = writeln!(
-        readme,
-        "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` {source}. Each figure is a PNG \
-(for reading) and an SVG (for print). For every figure: what the thesis says about it, and what cobble's figure shows, \
-read off the computed spectra. A claim marked *not reproduced* is one these trials do not show; the figure says so on \
-its card. The test `tests/figures.rs` recomputes these values and checks them.\n",
-        manifest_path.display(),
-        out.display()
-    );
-    let _ = writeln!(
-        readme,
-        "| figure | trial | thesis says | cobble's figure shows |\n|---|---|---|---|"
-    );
-    for e in chapter2() {
-        let ts = cache
-            .entry(e.trial)
-            .or_insert_with(|| TrialSpectra::load(&manifest, e.trial).map_err(|x| x.to_string()));
-        let ts = match ts {
-            Ok(t) => t,
-            Err(msg) => {
-                outcome.skipped.push((e.id.to_string(), msg.clone()));
-                continue;
-            }
-        };
-        let mut c = match chart(&e, ts) {
-            Ok(c) => c,
-            Err(msg) => {
-                outcome.skipped.push((e.id.to_string(), msg));
-                continue;
-            }
-        };
-        let evaluated: Result<Vec<(bool, String)>, String> = e
-            .claims
-            .iter()
-            .map(|(claim, _)| evaluate(&e, claim, ts))
-            .collect();
-        let evaluated = match evaluated {
-            Ok(v) => v,
-            Err(msg) => {
-                outcome.skipped.push((e.id.to_string(), msg));
-                continue;
-            }
-        };
-        let missed: Vec<&str> = evaluated
-            .iter()
-            .filter(|(holds, _)| !holds)
-            .map(|(_, m)| m.as_str())
-            .collect();
-        if !missed.is_empty() {
-            c.card.push(format!(
-                "not reproduced: the thesis shows {}; these data: {}",
-                e.thesis_says,
-                missed.join("; ")
-            ));
-        }
-        for ext in ["png", "svg"] {
-            super::render(&c, &folder.file(&format!("{}.{ext}", e.id))?)?;
-        }
-        let mut shows = Vec::new();
-        for ((_, expected), (holds, measured)) in e.claims.iter().zip(evaluated) {
-            let mark = match (holds, expected) {
-                (true, true) => "✓",
-                (false, false) => "✗ not reproduced",
-                (true, false) => "✓ (unexpectedly)",
-                (false, true) => "✗",
-            };
-            if holds != *expected {
-                outcome.surprises.push(format!("{}: {measured}", e.id));
-            }
-            shows.push(format!("{measured} {mark}"));
-        }
-        let _ = writeln!(
-            readme,
-            "| [{id}]({id}.png) (thesis {t}) | `{trial}` | {says} | {shows} |",
-            id = e.id,
-            t = e.thesis,
-            trial = e.trial,
-            says = e.thesis_says,
-            shows = shows.join("; ")
-        );
-        outcome.drawn.push(e.id.to_string());
-    }
-    if outcome.drawn.is_empty() {
-        // nothing drawn: no README claiming figures
-        return Ok(outcome);
-    }
-    crate::atomic::write_atomic(&folder.file("README.md")?, |w| {
-        std::io::Write::write_all(w, readme.as_bytes())
-    })?;
-    Ok(outcome)
 }

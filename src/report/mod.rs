@@ -1,7 +1,7 @@
 //! Batch reports: what a report holds per trial ([`TrialRecord`]), the trial analysis
 //! ([`analysis`]: statistics, resonances, ISO 2631-1 comfort), the summary table ([`summary`]:
 //! HTML, CSV, Parquet) and the static HTML pages ([`html`]). The batch itself (parallel trials,
-//! progress, the temporary folder renamed into place) is `app::report`.
+//! progress, the temporary folder renamed into place) is the `report` command's.
 //!
 //! Fed by `ingest`, `spectral`, `fit` and `plot`; the last stage of the pipeline.
 
