@@ -10,8 +10,7 @@ use cobble::app::sweep::SweepOptions;
 use cobble::design::optimise::{Constraint, Objective};
 use cobble::design::Axis;
 
-use crate::ConditionFlags;
-use crate::{parse_positive, parse_set};
+use super::args::{parse_positive, parse_set, ConditionFlags};
 
 /// The craft a design study starts from.
 #[derive(Debug, Args)]

@@ -1,4 +1,6 @@
-//! The argument structs of the `cobble` binary, grouped by command family (only `main.rs`
-//! uses them).
+//! The `cobble` binary's front end: argument structs and parsers ([`args`], [`design`]) and, per
+//! command, the call into the library and what it prints ([`commands`]). Only `main.rs` uses it.
 
+pub mod args;
+pub mod commands;
 pub mod design;

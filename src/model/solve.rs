@@ -23,12 +23,7 @@ impl Model {
     /// Assembles and solves the wave-forced system at encounter frequency `f_hz`; the state
     /// (per metre of wave amplitude) is left in `ws.sol.b`. Uses the structured solve
     /// ([`super::structured`]) and falls back to the dense LU where that declines.
-    pub fn solve_at(
-        &self,
-        fz: &Frozen,
-        f_hz: f64,
-        ws: &mut Workspace,
-    ) -> Result<Wave, ModelError> {
+    pub fn solve_at(&self, fz: &Frozen, f_hz: f64, ws: &mut Workspace) -> Result<Wave, ModelError> {
         self.solve_input(fz, f_hz, Input::Wave, ws)
     }
 

@@ -1,0 +1,380 @@
+//! The argument structs of `cobble`'s commands and their value parsers (clap derive).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use cobble::app::simulate::ConditionArgs;
+use cobble::craft::SpectrumKind;
+use cobble::spectral::{Average, Detrend, Scaling, Window};
+
+/// `cobble info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// Log file or MANIFEST.toml#NAME.
+    #[arg(value_name = "TRIAL")]
+    pub trial: String,
+    /// Sample rate for logs without a time column.
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub fs: Option<f64>,
+}
+
+/// `cobble modes`.
+#[derive(Debug, Args)]
+pub struct ModesArgs {
+    /// Craft file (cobble-craft/1 TOML).
+    #[arg(long, value_name = "CRAFT.toml")]
+    pub craft: PathBuf,
+    #[command(flatten)]
+    pub condition: ConditionFlags,
+    /// Highest damped frequency listed.
+    #[arg(long, value_name = "HZ", default_value_t = 20.0, value_parser = parse_positive)]
+    pub fmax: f64,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum FiguresCommand {
+    /// Draw figures 2.3–2.28 (PNG and SVG) and a README with the thesis's statements checked.
+    ///
+    /// A figure whose channel is missing from its trial is skipped with a warning; the exit
+    /// code is then 3 and the skipped figures are listed.
+    Chapter2 {
+        /// Trial manifest whose entries the catalogue names (bag_45kn, panel_45kn, …).
+        #[arg(
+            long,
+            value_name = "MANIFEST.toml",
+            default_value = "trials/trials.toml"
+        )]
+        manifest: PathBuf,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Measured auto-spectra with their χ² band and the model's (prefilter applied, bin
+    /// averaged), before and after a fit.
+    Overlay {
+        /// Log file or MANIFEST.toml#NAME.
+        #[arg(value_name = "TRIAL")]
+        trial: String,
+        /// Craft file (the model before a fit).
+        #[arg(long, value_name = "CRAFT.toml")]
+        craft: PathBuf,
+        /// Fitted craft file (fitted.toml), drawn as the model after the fit.
+        #[arg(long, value_name = "FIT.toml")]
+        params: Option<PathBuf>,
+        /// Highest frequency shown.
+        #[arg(long, value_name = "HZ", default_value_t = 12.0, value_parser = parse_positive)]
+        fmax: f64,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct ConditionFlags {
+    /// Speed (default: the craft file's [operation]).
+    #[arg(long, value_name = "KN", value_parser = parse_non_negative)]
+    pub speed_kn: Option<f64>,
+    /// Significant wave height (default: the craft file's [sea]); 0 for calm water.
+    #[arg(long, value_name = "M", value_parser = parse_non_negative)]
+    pub hs: Option<f64>,
+    /// Peak period (default: the craft file's [sea]).
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub tp: Option<f64>,
+    /// Sea spectrum: pm (Pierson–Moskowitz/ITTC) or jonswap.
+    #[arg(long, value_parser = parse_spectrum)]
+    pub spectrum: Option<SpectrumKind>,
+}
+
+impl ConditionFlags {
+    pub fn into_args(self) -> ConditionArgs {
+        ConditionArgs {
+            speed_kn: self.speed_kn,
+            hs: self.hs,
+            tp: self.tp,
+            spectrum: self.spectrum,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Craft file (cobble-craft/1 TOML).
+    #[arg(long, value_name = "CRAFT.toml")]
+    pub craft: PathBuf,
+    /// Take channels, positions and prefilters from this trial (log or MANIFEST.toml#NAME).
+    #[arg(
+        long,
+        value_name = "TRIAL",
+        visible_alias = "channels-from",
+        conflicts_with = "like"
+    )]
+    pub trial: Option<String>,
+    /// Like --trial, and on the frequency bins `cobble spectra TRIAL` writes (0 Hz left out),
+    /// in its pair order, so that the two tables join on (x, y, freq_hz).
+    #[arg(long, value_name = "TRIAL")]
+    pub like: Option<String>,
+    /// With --like: the nperseg of the spectra to match.
+    #[arg(long, value_name = "SAMPLES", default_value_t = 512, requires = "like")]
+    pub nperseg: usize,
+    #[command(flatten)]
+    pub condition: ConditionFlags,
+    /// Lowest encounter frequency.
+    #[arg(long, value_name = "HZ", default_value_t = 0.1, value_parser = parse_positive)]
+    pub fmin: f64,
+    /// Highest encounter frequency (default: 20 Hz; with --like, the trial's Nyquist frequency).
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub fmax: Option<f64>,
+    /// Frequency step.
+    #[arg(long, value_name = "HZ", default_value_t = 0.01, value_parser = parse_positive)]
+    pub df: f64,
+    /// Write transfer functions per metre of wave (channel,freq_hz,re,im,abs,deg,unit).
+    #[arg(long)]
+    pub rao: bool,
+    /// Output table, .csv or .parquet.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Craft file (cobble-craft/1 TOML).
+    #[arg(long, value_name = "CRAFT.toml")]
+    pub craft: PathBuf,
+    #[command(flatten)]
+    pub condition: ConditionFlags,
+    /// Duration of the record.
+    #[arg(long, value_name = "S", default_value_t = 120.0, value_parser = parse_positive)]
+    pub duration_s: f64,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Change a craft parameter by its key path, e.g. --set bag.dvc_dpc=6e-4 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+    pub set: Vec<(String, f64)>,
+    /// Take channels, positions and prefilters from this trial.
+    #[arg(long, value_name = "TRIAL")]
+    pub trial: Option<String>,
+    /// Trial name written in the metadata.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Output log: .csv, .parquet or .mcap.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Trial manifest (trials.toml).
+    #[arg(value_name = "MANIFEST.toml")]
+    pub manifest: PathBuf,
+    /// Report folder (replaced as a whole; must be absent, empty or an earlier report).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Craft file for every trial (default: each entry's craft_file).
+    #[arg(long, value_name = "CRAFT.toml")]
+    pub craft: Option<PathBuf>,
+    /// Calibrate every trial that has a craft file (rtf objective, 2 starts).
+    #[arg(long)]
+    pub fit: bool,
+    /// Free parameters of --fit, comma-separated (default by seal type).
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',', requires = "fit")]
+    pub free: Option<Vec<String>>,
+    /// Trials processed in parallel (0: one per core; never more than the trials).
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// Log file or MANIFEST.toml#NAME (several with --joint).
+    #[arg(value_name = "TRIAL", required = true, num_args = 1..)]
+    pub trials: Vec<String>,
+    /// Fit several trials of one craft together: craft parameters shared, `sea.*` per trial.
+    #[arg(long)]
+    pub joint: bool,
+    /// Craft file (starting values and fixed parameters).
+    #[arg(long, value_name = "CRAFT.toml")]
+    pub craft: PathBuf,
+    /// Free parameters by key path, comma-separated (e.g. bag.dvc_dpc,mass.pitch_inertia).
+    ///
+    /// Without --free, the defaults by seal type (what `report --fit` frees): a bag craft
+    /// bag.dvc_dpc, bag.dvb_dpc, seals.stern.mean_gap, mass.pitch_inertia; a panel craft
+    /// mass.pitch_inertia, seals.stern.mean_gap, fans.0.dq_dp. Any numeric craft key works;
+    /// sea.hs and sea.tp (objective psd) fit the sea state, one per trial with --joint.
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',')]
+    pub free: Vec<String>,
+    /// Bounds NAME=LO:HI (default: half and twice the craft value).
+    #[arg(long = "bound", value_name = "NAME=LO:HI", value_parser = parse_bound)]
+    pub bounds: Vec<(String, f64, f64)>,
+    /// Objective: rtf (relative transfer functions, no wave data needed) or psd (log
+    /// auto-spectra, which also fit the sea state: free sea.hs, sea.tp).
+    #[arg(long, default_value = "rtf", value_parser = ["rtf", "psd"])]
+    pub objective: String,
+    /// Fit band LO:HI.
+    #[arg(long, value_name = "LO:HI", default_value = "0.5:12", value_parser = parse_band)]
+    pub band: (f64, f64),
+    /// Pairs X:Y (reference first), comma-separated (default: every channel against p_aft).
+    #[arg(long, value_name = "X:Y,…", value_delimiter = ',', value_parser = parse_pair)]
+    pub pairs: Option<Vec<(String, String)>>,
+    /// Number of starts.
+    #[arg(long, default_value_t = 3)]
+    pub starts: usize,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// A finite number > 0 (a rate, a frequency, a duration).
+pub fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a positive finite number, found '{s}'")),
+    }
+}
+
+/// A finite number ≥ 0 (a speed, a wave height).
+pub fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("expected a finite number ≥ 0, found '{s}'")),
+    }
+}
+
+pub fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
+    let (k, r) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=LO:HI, found '{s}'"))?;
+    let (lo, hi) = parse_band(r)?;
+    Ok((k.to_string(), lo, hi))
+}
+
+pub fn parse_band(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected LO:HI, found '{s}'"))?;
+    let p = |x: &str| match x.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("'{x}' is not a finite number")),
+    };
+    Ok((p(a)?, p(b)?))
+}
+
+pub fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected KEY=VALUE, found '{s}'"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .ok()
+        .filter(|x: &f64| x.is_finite())
+        .ok_or_else(|| format!("'{v}' in --set {s} is not a finite number"))?;
+    Ok((k.trim().to_string(), v))
+}
+
+pub fn parse_spectrum(s: &str) -> Result<SpectrumKind, String> {
+    match s.to_ascii_lowercase().as_str() {
+        "pm" | "ittc" | "pierson-moskowitz" => Ok(SpectrumKind::Pm),
+        "jonswap" => Ok(SpectrumKind::Jonswap),
+        _ => Err(format!("expected pm or jonswap, found '{s}'")),
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct SpectraArgs {
+    /// Log file or MANIFEST.toml#NAME.
+    #[arg(value_name = "TRIAL")]
+    pub trial: String,
+    /// Channels to analyse, comma-separated (default: all).
+    #[arg(long, value_name = "A,B,…", value_delimiter = ',')]
+    pub channels: Option<Vec<String>>,
+    /// Cross pairs x:y, comma-separated (default: every pair of the channels).
+    #[arg(long, value_name = "X:Y,…", value_delimiter = ',', value_parser = parse_pair)]
+    pub pairs: Option<Vec<(String, String)>>,
+    /// Samples per segment.
+    #[arg(long, value_name = "SAMPLES", default_value_t = 512)]
+    pub nperseg: usize,
+    /// Overlap between segments (default: nperseg/2).
+    #[arg(long, value_name = "SAMPLES")]
+    pub noverlap: Option<usize>,
+    /// FFT length ≥ nperseg, zero-padded (default: nperseg).
+    #[arg(long, value_name = "SAMPLES")]
+    pub nfft: Option<usize>,
+    /// Window: hann, hamming, blackman, boxcar, tukey or tukey:ALPHA.
+    #[arg(long, default_value = "hann", value_parser = parse_window)]
+    pub window: Window,
+    /// Per-segment detrend: constant, linear or none.
+    #[arg(long, default_value = "constant", value_parser = parse_detrend)]
+    pub detrend: Detrend,
+    /// density (unit²/Hz) or spectrum (unit²).
+    #[arg(long, default_value = "density", value_parser = parse_scaling)]
+    pub scaling: Scaling,
+    /// Segment average: mean or median (scipy's median bias applied).
+    #[arg(long, default_value = "mean", value_parser = parse_average)]
+    pub average: Average,
+    /// Divide out each channel's analog prefilter (thesis chain, 4th order 40 Hz, when the log
+    /// gives none); refused above 0.8 × Nyquist.
+    #[arg(long)]
+    pub correct_prefilter: bool,
+    /// Highest frequency written.
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub fmax: Option<f64>,
+    /// Sample rate for logs without a time column.
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub fs: Option<f64>,
+    /// Print a JSON summary (per-channel statistics and spectral peaks) to stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Add the columns dof, ci_lo, ci_hi (χ² 95 % interval of auto-spectra), phase_unwrapped_deg
+    /// and coherence_sig (95 % significance level of the coherence).
+    #[arg(long)]
+    pub stats: bool,
+    /// Write channels of this unit's quantity in it (repeatable: --unit mmWc --unit g); others
+    /// in SI. Pa, kPa, mbar, mmWc, m/s^2, g, m, mm, rad, deg.
+    #[arg(long = "unit", value_name = "UNIT", value_parser = parse_unit)]
+    pub units: Vec<cobble::units::Unit>,
+    /// Output table, .csv or .parquet.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+pub fn parse_unit(s: &str) -> Result<cobble::units::Unit, String> {
+    cobble::units::Unit::parse(s).ok_or_else(|| {
+        format!(
+            "unknown unit '{s}'; expected one of {}",
+            cobble::units::Unit::accepted_list()
+        )
+    })
+}
+
+pub fn parse_pair(s: &str) -> Result<(String, String), String> {
+    match s.split_once(':') {
+        Some((a, b)) if !a.is_empty() && !b.is_empty() => Ok((a.to_string(), b.to_string())),
+        _ => Err(format!("expected X:Y, found '{s}'")),
+    }
+}
+
+pub fn parse_window(s: &str) -> Result<Window, String> {
+    Window::parse(s).ok_or_else(|| {
+        format!(
+            "unknown window '{s}'; expected hann, hamming, blackman, boxcar, tukey or tukey:ALPHA"
+        )
+    })
+}
+
+pub fn parse_detrend(s: &str) -> Result<Detrend, String> {
+    Detrend::parse(s).ok_or_else(|| format!("expected constant, linear or none, found '{s}'"))
+}
+
+pub fn parse_scaling(s: &str) -> Result<Scaling, String> {
+    Scaling::parse(s).ok_or_else(|| format!("expected density or spectrum, found '{s}'"))
+}
+
+pub fn parse_average(s: &str) -> Result<Average, String> {
+    Average::parse(s).ok_or_else(|| format!("expected mean or median, found '{s}'"))
+}

@@ -1,0 +1,287 @@
+//! What each command prints and its exit code: the library's option structs built from the
+//! arguments, the command run, its outcome shown (one function per command; `main.rs` only
+//! dispatches).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cobble::app::simulate::SimulateOptions;
+use cobble::app::{self, spectra::Estimator, Error};
+use cobble::ingest::TrialRef;
+
+use super::args::*;
+
+/// `cobble info`: the trial summary on stdout.
+pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
+    let InfoArgs { trial, fs } = a;
+    print!("{}", app::info::run(&TrialRef::parse(&trial), fs)?);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble spectra`: the table, and a JSON summary on stdout with `--json`.
+pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
+    let opts = app::spectra::SpectraOptions {
+        trial: TrialRef::parse(&a.trial),
+        fs_hz: a.fs,
+        channels: a.channels,
+        pairs: a.pairs,
+        estimator: Estimator {
+            window: a.window,
+            nperseg: a.nperseg,
+            noverlap: a.noverlap,
+            nfft: a.nfft,
+            detrend: a.detrend,
+            scaling: a.scaling,
+            average: a.average,
+        },
+        correct_prefilter: a.correct_prefilter,
+        correction_fraction: cobble::prefilter::DEFAULT_MAX_CORRECTION_FRACTION,
+        fmax_hz: a.fmax,
+        table: cobble::table::TableOptions {
+            stats: a.stats,
+            units: a.units,
+        },
+        out: a.out,
+    };
+    let summary = app::spectra::run(&opts)?;
+    if a.json {
+        let text =
+            serde_json::to_string_pretty(&summary).map_err(|e| Error::Internal(e.to_string()))?;
+        println!("{text}");
+    } else {
+        eprintln!("wrote {} rows to {}", summary.rows, summary.out);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble simulate`.
+pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
+    let like = a.like.is_some();
+    let opts = SimulateOptions {
+        craft: a.craft,
+        channels_from: a.trial.or(a.like).as_deref().map(TrialRef::parse),
+        condition: a.condition.into_args(),
+        grid: (
+            a.fmin,
+            a.fmax.unwrap_or(if like { f64::INFINITY } else { 20.0 }),
+            a.df,
+        ),
+        like_nperseg: like.then_some(a.nperseg),
+        rao: a.rao,
+        out: a.out.clone(),
+    };
+    let (lin, rows) = app::simulate::run(&opts)?;
+    eprintln!(
+        "wrote {rows} rows to {}; describing functions converged in {} iterations (sigma stern {:.4} m, bow {:.4} m)",
+        a.out.display(),
+        lin.iterations,
+        lin.sigma[0],
+        lin.sigma[1]
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble figures chapter2`: exit 3 when figures were skipped.
+pub fn chapter2(manifest: PathBuf, out: PathBuf) -> Result<ExitCode, Error> {
+    let o = app::figures::chapter2(&manifest, &out)?;
+    eprintln!(
+        "drew {} figures (PNG and SVG) and README.md in {}",
+        o.drawn.len(),
+        out.display()
+    );
+    for s in &o.surprises {
+        eprintln!("cobble: warning: claim not as catalogued: {s}");
+    }
+    if !o.skipped.is_empty() {
+        for (id, why) in &o.skipped {
+            eprintln!(
+                "cobble: skipped {id}: {}",
+                cobble::text::escape_controls(why)
+            );
+        }
+        eprintln!(
+            "cobble: {} figure(s) skipped: {}",
+            o.skipped.len(),
+            o.skipped
+                .iter()
+                .map(|s| s.0.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble figures overlay`.
+pub fn overlay(
+    trial: String,
+    craft: PathBuf,
+    params: Option<PathBuf>,
+    fmax: f64,
+    out: PathBuf,
+) -> Result<ExitCode, Error> {
+    let files = app::figures::overlay(&app::figures::OverlayOptions {
+        trial: TrialRef::parse(&trial),
+        craft,
+        params,
+        x_max: fmax,
+        out: out.clone(),
+    })?;
+    eprintln!(
+        "drew {} overlay files in {}",
+        2 * files.len(),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble fit`: the estimates table on stderr.
+pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
+    if a.trials.len() > 1 && !a.joint {
+        return Err(Error::Usage(format!(
+            "{} trials given: fit one, or several together with --joint",
+            a.trials.len()
+        )));
+    }
+    let done = app::fit::run(&app::fit::FitOptions {
+        trials: a.trials.iter().map(|t| TrialRef::parse(t)).collect(),
+        craft: a.craft,
+        free: a.free,
+        bounds: a.bounds,
+        objective: app::fit::Objective::parse(&a.objective)
+            .ok_or_else(|| Error::Usage(format!("unknown objective '{}'", a.objective)))?,
+        band: a.band,
+        pairs: a.pairs,
+        starts: a.starts,
+        out: a.out.clone(),
+    })?;
+    let r = &done.result;
+    for p in &r.parameters {
+        eprintln!(
+            "{:<28} {:>13.6e} ± {:.2e} (95 %: {:.6e} … {:.6e}){}{}",
+            p.path,
+            p.value,
+            p.std_error,
+            p.ci95.0,
+            p.ci95.1,
+            if p.at_bound { "  AT BOUND" } else { "" },
+            if p.not_identifiable {
+                "  NOT IDENTIFIABLE"
+            } else {
+                ""
+            }
+        );
+        if !p.correlated_with.is_empty() {
+            eprintln!(
+                "{:<28} correlated (|rho| > 0.95) with {}",
+                "",
+                p.correlated_with.join(", ")
+            );
+        }
+    }
+    eprintln!(
+        "chi2/dof {:.2}; {} of {} starts reached the best; wrote {} files to {}",
+        r.chi2_per_dof,
+        r.starts_at_best,
+        r.starts,
+        done.files().len(),
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble report`: exit 3 when trials failed.
+pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let o = app::report::run(&app::report::ReportOptions {
+        manifest: a.manifest,
+        out: a.out,
+        craft: a.craft,
+        fit: a.fit,
+        free: a.free,
+        jobs: a.jobs,
+        command,
+    })?;
+    eprintln!(
+        "report of {} trials in {}",
+        o.trials,
+        o.out.join("index.html").display()
+    );
+    if !o.failed.is_empty() {
+        for (name, why) in &o.failed {
+            eprintln!(
+                "cobble: trial {} failed: {}",
+                cobble::text::escape_controls(name),
+                cobble::text::escape_controls(why)
+            );
+        }
+        eprintln!(
+            "cobble: {} of {} trials failed: {}",
+            o.failed.len(),
+            o.trials,
+            o.failed
+                .iter()
+                .map(|f| f.0.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble synth`.
+pub fn synth(a: SynthArgs) -> Result<ExitCode, Error> {
+    let msg = app::synth::run(&app::synth::SynthOptions {
+        craft: a.craft,
+        condition: a.condition.into_args(),
+        duration_s: a.duration_s,
+        seed: a.seed,
+        set: a.set,
+        channels_from: a.trial.as_deref().map(TrialRef::parse),
+        name: a.name,
+        out: a.out,
+    })?;
+    eprintln!("{msg}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble sweep`: exit 3 when grid points failed.
+pub fn sweep(a: super::design::SweepArgs) -> Result<ExitCode, Error> {
+    let out = app::sweep::run(&a.into())?;
+    eprint!("{}", out.summary);
+    if !out.failed.is_empty() {
+        eprintln!("cobble: {} grid points failed:", out.failed.len());
+        for (at, why) in &out.failed {
+            eprintln!("  {at}: {why}");
+        }
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble rcs optimise`: the optimum on stdout.
+pub fn rcs_optimise(a: super::design::OptimiseArgs) -> Result<ExitCode, Error> {
+    let out = app::rcs::run(&a.into())?;
+    print!("{}", out.summary);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `cobble modes`: the roots on stdout, as a table or JSON.
+pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
+    let ModesArgs {
+        craft,
+        condition,
+        fmax,
+        json,
+    } = a;
+    let (text, roots) = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
+    if json {
+        let t = serde_json::to_string_pretty(&roots).map_err(|e| Error::Internal(e.to_string()))?;
+        println!("{t}");
+    } else {
+        print!("{text}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
