@@ -66,9 +66,10 @@ enum Command {
     /// summary.parquet and report.json (versions, input SHA-256, settings). The folder is built
     /// beside --out and renamed into place at the end. Exit 3 when some trials failed.
     Report(cli::args::ReportArgs),
-    /// The model over a grid of one or two craft keys: describing functions, roots, response
-    /// statistics (pressure std, Wk/Wf-weighted acceleration rms), leakage flows, fan power.
+    /// The model over a grid of one or two craft keys: state, roots, response, flows.
     ///
+    /// For each point: the describing functions, the roots, the response statistics (pressure
+    /// std, Wk/Wf-weighted acceleration rms), the leakage flows and the fan power.
     /// Each point converges the describing functions (warm-started from the previous point).
     /// Writes sweep.csv and sweep.parquet (one row per point), sweep_roots.csv (one row per point
     /// and resonance), sweep.json (settings and where each condition came from) and figures:

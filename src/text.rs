@@ -39,6 +39,48 @@ pub fn toml_error(text: &str, e: &toml::de::Error) -> String {
     }
 }
 
+/// "a, b or c": a list of choices for a message.
+pub fn or_list(choices: &[&str]) -> String {
+    match choices {
+        [] => String::new(),
+        [one] => (*one).to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+/// Parses `text` (trimmed, any case) as one of `names`, (name, value) pairs whose first entry
+/// for a value is its canonical name; `Err` lists the canonical names.
+pub fn parse_choice<T: Copy + PartialEq>(
+    text: &str,
+    names: &[(&'static str, T)],
+) -> Result<T, String> {
+    let t = text.trim().to_ascii_lowercase();
+    names
+        .iter()
+        .find(|(n, _)| *n == t)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| format!("expected {}, found '{text}'", or_list(&canonical(names))))
+}
+
+/// The canonical name of each value of `names` (its first entry), in order.
+pub fn canonical<T: PartialEq>(names: &[(&'static str, T)]) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for (i, (n, v)) in names.iter().enumerate() {
+        if names[..i].iter().all(|(_, w)| w != v) {
+            out.push(n);
+        }
+    }
+    out
+}
+
+/// The canonical name of `value` in `names`.
+pub fn name_of<T: PartialEq>(value: &T, names: &[(&'static str, T)]) -> &'static str {
+    names
+        .iter()
+        .find(|(_, v)| v == value)
+        .map_or("?", |(n, _)| n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,13 +10,25 @@ use common::{data, floats, json, rel_err_of_max};
 fn config(case: &serde_json::Value, fs: f64) -> WelchConfig {
     WelchConfig {
         fs_hz: fs,
-        window: Window::parse(case["window"].as_str().unwrap()).unwrap(),
+        window: case["window"].as_str().unwrap().parse::<Window>().unwrap(),
         nperseg: case["nperseg"].as_u64().unwrap() as usize,
         noverlap: case["noverlap"].as_u64().map(|v| v as usize),
         nfft: case["nfft"].as_u64().map(|v| v as usize),
-        detrend: Detrend::parse(case["detrend"].as_str().unwrap()).unwrap(),
-        scaling: Scaling::parse(case["scaling"].as_str().unwrap()).unwrap(),
-        average: Average::parse(case["average"].as_str().unwrap()).unwrap(),
+        detrend: case["detrend"]
+            .as_str()
+            .unwrap()
+            .parse::<Detrend>()
+            .unwrap(),
+        scaling: case["scaling"]
+            .as_str()
+            .unwrap()
+            .parse::<Scaling>()
+            .unwrap(),
+        average: case["average"]
+            .as_str()
+            .unwrap()
+            .parse::<Average>()
+            .unwrap(),
     }
 }
 

@@ -25,21 +25,19 @@ pub enum Objective {
     Psd,
 }
 
-impl Objective {
-    /// `rtf` or `psd`.
-    pub fn parse(s: &str) -> Option<Objective> {
-        match s {
-            "rtf" => Some(Objective::Rtf),
-            "psd" => Some(Objective::Psd),
-            _ => None,
-        }
-    }
+const OBJECTIVES: &[(&str, Objective)] = &[("rtf", Objective::Rtf), ("psd", Objective::Psd)];
 
-    fn name(self) -> &'static str {
-        match self {
-            Objective::Rtf => "rtf",
-            Objective::Psd => "psd",
-        }
+impl std::str::FromStr for Objective {
+    type Err = String;
+    /// `rtf` or `psd`.
+    fn from_str(s: &str) -> Result<Objective, String> {
+        crate::text::parse_choice(s, OBJECTIVES)
+    }
+}
+
+impl std::fmt::Display for Objective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(crate::text::name_of(self, OBJECTIVES))
     }
 }
 
@@ -73,7 +71,7 @@ pub struct FitOptions {
 struct FitReport<'a> {
     trials: Vec<String>,
     craft: String,
-    objective: &'static str,
+    objective: String,
     band_hz: (f64, f64),
     channels: Vec<String>,
     pairs: Vec<(String, String)>,
@@ -278,7 +276,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             .map(|t| t.name.as_str())
             .collect::<Vec<_>>()
             .join(", "),
-        opts.objective.name(),
+        opts.objective,
         opts.band.0,
         opts.band.1,
         free_names.join(", ")
@@ -289,7 +287,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     let report = FitReport {
         trials: trials.iter().map(|t| t.name.clone()).collect(),
         craft: opts.craft.display().to_string(),
-        objective: opts.objective.name(),
+        objective: opts.objective.to_string(),
         band_hz: opts.band,
         channels: trials[0].channels.iter().map(|c| c.name.clone()).collect(),
         pairs,

@@ -140,13 +140,13 @@ impl EstimatorCard {
         corrected_to: Option<f64>,
     ) -> EstimatorCard {
         EstimatorCard {
-            window: cfg.window.name(),
+            window: cfg.window.to_string(),
             nperseg: cfg.nperseg,
             noverlap: cfg.noverlap(),
             nfft: cfg.nfft(),
-            detrend: cfg.detrend.name().into(),
-            scaling: cfg.scaling.name().into(),
-            average: cfg.average.name().into(),
+            detrend: cfg.detrend.to_string(),
+            scaling: cfg.scaling.to_string(),
+            average: cfg.average.to_string(),
             df_hz: cfg.df_hz(),
             n_segments: spectra.n_segments,
             edof: spectra.edof,

@@ -213,8 +213,8 @@ pub struct FitArgs {
     pub bounds: Vec<(String, f64, f64)>,
     /// Objective: rtf (relative transfer functions, no wave data needed) or psd (log
     /// auto-spectra, which also fit the sea state: free sea.hs, sea.tp).
-    #[arg(long, default_value = "rtf", value_parser = ["rtf", "psd"])]
-    pub objective: String,
+    #[arg(long, default_value = "rtf", value_parser = parse_objective)]
+    pub objective: cobble::app::fit::Objective,
     /// Fit band LO:HI.
     #[arg(long, value_name = "LO:HI", default_value = "0.5:12", value_parser = parse_band)]
     pub band: (f64, f64),
@@ -360,21 +360,21 @@ pub fn parse_pair(s: &str) -> Result<(String, String), String> {
 }
 
 pub fn parse_window(s: &str) -> Result<Window, String> {
-    Window::parse(s).ok_or_else(|| {
-        format!(
-            "unknown window '{s}'; expected hann, hamming, blackman, boxcar, tukey or tukey:ALPHA"
-        )
-    })
+    s.parse()
 }
 
 pub fn parse_detrend(s: &str) -> Result<Detrend, String> {
-    Detrend::parse(s).ok_or_else(|| format!("expected constant, linear or none, found '{s}'"))
+    s.parse()
 }
 
 pub fn parse_scaling(s: &str) -> Result<Scaling, String> {
-    Scaling::parse(s).ok_or_else(|| format!("expected density or spectrum, found '{s}'"))
+    s.parse()
 }
 
 pub fn parse_average(s: &str) -> Result<Average, String> {
-    Average::parse(s).ok_or_else(|| format!("expected mean or median, found '{s}'"))
+    s.parse()
+}
+
+pub fn parse_objective(s: &str) -> Result<cobble::app::fit::Objective, String> {
+    s.parse()
 }

@@ -149,8 +149,7 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         craft: a.craft,
         free: a.free,
         bounds: a.bounds,
-        objective: app::fit::Objective::parse(&a.objective)
-            .ok_or_else(|| Error::Usage(format!("unknown objective '{}'", a.objective)))?,
+        objective: a.objective,
         band: a.band,
         pairs: a.pairs,
         starts: a.starts,

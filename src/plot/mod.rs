@@ -23,14 +23,14 @@ pub fn estimator_card(trial: &str, s: &CrossSpectra) -> Vec<String> {
         format!("trial: {trial}"),
         format!(
             "Welch: {} window, nperseg {}, overlap {}, nfft {}, df {:.4} Hz, {} averages (edof {:.0}), detrend {}, fs {} Hz",
-            c.window.name(),
+            c.window,
             c.nperseg,
             c.noverlap(),
             c.nfft(),
             c.df_hz(),
             s.n_segments,
             s.edof,
-            c.detrend.name(),
+            c.detrend,
             c.fs_hz
         ),
     ]

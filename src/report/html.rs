@@ -557,13 +557,13 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
         let _ = writeln!(
             s,
             "<h2>Estimator</h2><div class=\"card\">Welch: {} window, nperseg {}, overlap {}, nfft {}, Δf {:.4} Hz, detrend {}, {} averaging, fs {} Hz</div>",
-            w.window.name(),
+            w.window,
             w.nperseg,
             w.noverlap(),
             w.nfft(),
             w.df_hz(),
-            w.detrend.name(),
-            w.average.name(),
+            w.detrend,
+            w.average,
             w.fs_hz
         );
     }

@@ -12,25 +12,6 @@ pub enum Scaling {
     Spectrum,
 }
 
-impl Scaling {
-    /// Parses `density` or `spectrum`.
-    pub fn parse(text: &str) -> Option<Scaling> {
-        match text.trim().to_ascii_lowercase().as_str() {
-            "density" => Some(Scaling::Density),
-            "spectrum" => Some(Scaling::Spectrum),
-            _ => None,
-        }
-    }
-
-    /// The name as cobble writes it.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Scaling::Density => "density",
-            Scaling::Spectrum => "spectrum",
-        }
-    }
-}
-
 /// How segment estimates are averaged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -42,22 +23,40 @@ pub enum Average {
     Median,
 }
 
-impl Average {
-    /// Parses `mean` or `median`.
-    pub fn parse(text: &str) -> Option<Average> {
-        match text.trim().to_ascii_lowercase().as_str() {
-            "mean" => Some(Average::Mean),
-            "median" => Some(Average::Median),
-            _ => None,
-        }
-    }
+/// The names of [`Scaling`] (the first for each value is the one cobble writes).
+const NAMES_SCALING: &[(&str, Scaling)] = &[
+    ("density", Scaling::Density),
+    ("spectrum", Scaling::Spectrum),
+];
 
-    /// The name as cobble writes it.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Average::Mean => "mean",
-            Average::Median => "median",
-        }
+impl std::str::FromStr for Scaling {
+    type Err = String;
+    /// Parses `density` or `spectrum` (any case).
+    fn from_str(text: &str) -> Result<Scaling, String> {
+        crate::text::parse_choice(text, NAMES_SCALING)
+    }
+}
+
+impl std::fmt::Display for Scaling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(crate::text::name_of(self, NAMES_SCALING))
+    }
+}
+
+/// The names of [`Average`] (the first for each value is the one cobble writes).
+const NAMES_AVERAGE: &[(&str, Average)] = &[("mean", Average::Mean), ("median", Average::Median)];
+
+impl std::str::FromStr for Average {
+    type Err = String;
+    /// Parses `mean` or `median` (any case).
+    fn from_str(text: &str) -> Result<Average, String> {
+        crate::text::parse_choice(text, NAMES_AVERAGE)
+    }
+}
+
+impl std::fmt::Display for Average {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(crate::text::name_of(self, NAMES_AVERAGE))
     }
 }
 

@@ -12,26 +12,31 @@ pub enum Detrend {
     Linear,
 }
 
+/// The names of [`Detrend`] (the first for each value is the one cobble writes).
+const NAMES_DETREND: &[(&str, Detrend)] = &[
+    ("none", Detrend::None),
+    ("false", Detrend::None),
+    ("off", Detrend::None),
+    ("constant", Detrend::Constant),
+    ("mean", Detrend::Constant),
+    ("linear", Detrend::Linear),
+];
+
+impl std::str::FromStr for Detrend {
+    type Err = String;
+    /// Parses `none` (`false`, `off`), `constant` (`mean`) or `linear` (any case).
+    fn from_str(text: &str) -> Result<Detrend, String> {
+        crate::text::parse_choice(text, NAMES_DETREND)
+    }
+}
+
+impl std::fmt::Display for Detrend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(crate::text::name_of(self, NAMES_DETREND))
+    }
+}
+
 impl Detrend {
-    /// Parses `none` (or `false`), `constant`, `linear`.
-    pub fn parse(text: &str) -> Option<Detrend> {
-        match text.trim().to_ascii_lowercase().as_str() {
-            "none" | "false" | "off" => Some(Detrend::None),
-            "constant" | "mean" => Some(Detrend::Constant),
-            "linear" => Some(Detrend::Linear),
-            _ => None,
-        }
-    }
-
-    /// The name as cobble writes it.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Detrend::None => "none",
-            Detrend::Constant => "constant",
-            Detrend::Linear => "linear",
-        }
-    }
-
     /// Detrends `x` in place.
     pub fn apply(&self, x: &mut [f64]) {
         let n = x.len();

@@ -18,42 +18,58 @@ pub enum Window {
     Tukey(f64),
 }
 
-impl Window {
-    /// Parses `hann`, `hamming`, `blackman`, `boxcar` (`rect`), `tukey` (α = 0.5, scipy's
-    /// default) or `tukey:0.25`.
-    pub fn parse(text: &str) -> Option<Window> {
+/// The window names (the first for each family is the one cobble writes); `tukey` is α = 0.5,
+/// scipy's default, and `tukey:ALPHA` gives the taper.
+const NAMES: &[(&str, Window)] = &[
+    ("hann", Window::Hann),
+    ("hanning", Window::Hann),
+    ("hamming", Window::Hamming),
+    ("blackman", Window::Blackman),
+    ("boxcar", Window::Boxcar),
+    ("rect", Window::Boxcar),
+    ("rectangular", Window::Boxcar),
+    ("ones", Window::Boxcar),
+    ("tukey", Window::Tukey(0.5)),
+];
+
+impl std::str::FromStr for Window {
+    type Err = String;
+    /// Parses a name of [`NAMES`] or `tukey:ALPHA` (`tukey=ALPHA`) with 0 ≤ α ≤ 1 (any case).
+    fn from_str(text: &str) -> Result<Window, String> {
         let t = text.trim().to_ascii_lowercase();
-        Some(match t.as_str() {
-            "hann" | "hanning" => Window::Hann,
-            "hamming" => Window::Hamming,
-            "blackman" => Window::Blackman,
-            "boxcar" | "rect" | "rectangular" | "ones" => Window::Boxcar,
-            "tukey" => Window::Tukey(0.5),
-            _ => {
-                let a: f64 = t
-                    .strip_prefix("tukey:")
-                    .or_else(|| t.strip_prefix("tukey="))?
-                    .parse()
-                    .ok()?;
-                if !(0.0..=1.0).contains(&a) {
-                    return None;
-                }
-                Window::Tukey(a)
-            }
+        if let Some(a) = t
+            .strip_prefix("tukey:")
+            .or_else(|| t.strip_prefix("tukey="))
+        {
+            return match a.parse::<f64>() {
+                Ok(a) if (0.0..=1.0).contains(&a) => Ok(Window::Tukey(a)),
+                _ => Err(format!(
+                    "tukey taper '{a}': expected a fraction from 0 to 1"
+                )),
+            };
+        }
+        crate::text::parse_choice(&t, NAMES).map_err(|_| {
+            let mut names = crate::text::canonical(NAMES);
+            names.push("tukey:ALPHA");
+            format!(
+                "unknown window '{text}'; expected {}",
+                crate::text::or_list(&names)
+            )
         })
     }
+}
 
-    /// The name as cobble writes it (`tukey:0.5`).
-    pub fn name(&self) -> String {
+impl std::fmt::Display for Window {
+    /// The name as cobble writes it (`tukey:0.5` with its taper).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Window::Hann => "hann".into(),
-            Window::Hamming => "hamming".into(),
-            Window::Blackman => "blackman".into(),
-            Window::Boxcar => "boxcar".into(),
-            Window::Tukey(a) => format!("tukey:{a}"),
+            Window::Tukey(a) => f.pad(&format!("tukey:{a}")),
+            w => f.pad(crate::text::name_of(w, NAMES)),
         }
     }
+}
 
+impl Window {
     /// The periodic window of length `n`.
     pub fn periodic(&self, n: usize) -> Vec<f64> {
         let mut w = self.symmetric(n + 1);
@@ -176,10 +192,27 @@ mod tests {
             Window::Boxcar,
             Window::Tukey(0.25),
         ] {
-            assert_eq!(Window::parse(&w.name()), Some(w));
+            assert_eq!(w.to_string().parse::<Window>(), Ok(w));
         }
-        assert_eq!(Window::parse("tukey"), Some(Window::Tukey(0.5)));
-        assert_eq!(Window::parse("tukey:2"), None);
-        assert_eq!(Window::parse("kaiser"), None);
+        assert_eq!("Tukey".parse::<Window>(), Ok(Window::Tukey(0.5)));
+        assert_eq!("rect".parse::<Window>(), Ok(Window::Boxcar));
+        assert!("tukey:2".parse::<Window>().is_err());
+        let e = "kaiser".parse::<Window>().unwrap_err();
+        assert!(
+            e.contains("hann, hamming, blackman, boxcar, tukey or tukey:ALPHA"),
+            "{e}"
+        );
+        // the other choices, through the same table each
+        use crate::spectral::{Average, Detrend, Scaling};
+        for d in [Detrend::None, Detrend::Constant, Detrend::Linear] {
+            assert_eq!(d.to_string().parse::<Detrend>(), Ok(d));
+        }
+        assert_eq!("MEAN".parse::<Detrend>(), Ok(Detrend::Constant));
+        assert_eq!("median".parse::<Average>(), Ok(Average::Median));
+        assert_eq!(Scaling::Spectrum.to_string(), "spectrum");
+        assert_eq!(
+            "x".parse::<Scaling>().unwrap_err(),
+            "expected density or spectrum, found 'x'"
+        );
     }
 }
