@@ -15,6 +15,7 @@ use num_complex::Complex64;
 
 use super::hydro::Coeffs;
 use super::lu::Solver;
+use super::system::MU0;
 use super::system::{Frozen, Model};
 
 /// Reference frequency at which the sidehull coefficients are frozen [Hz].
@@ -157,7 +158,7 @@ pub fn vent_polynomial(
         (VentLocation::Bag, Some(ib)) => kk[(ib, n)] = r.density_ratio * r.k2 * a_s,
         _ => {
             for j in 0..=k.n_modes {
-                c[(2 + j, n)] = k.r(j, r.x) * k.rho_a * r.k2 * a_s;
+                c[(MU0 + j, n)] = k.r(j, r.x) * k.rho_a * r.k2 * a_s;
             }
         }
     }
@@ -170,7 +171,7 @@ pub fn vent_polynomial(
     match r.signal {
         RcsSignal::Pressure => {
             for l in 0..=k.n_modes {
-                kk[(n, 2 + l)] = -g * k.p0 * k.r(l, r.tap_x);
+                kk[(n, MU0 + l)] = -g * k.p0 * k.r(l, r.tap_x);
             }
         }
         RcsSignal::Velocity => {

@@ -5,6 +5,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::consts::{AP, FP};
+use super::system::MU0;
 use super::system::{Frozen, Input, Linearisation, Model, Wave};
 use super::ModelError;
 
@@ -79,7 +80,7 @@ impl Model {
         let motion = |xp: f64| x[0] - (xp + k.x_c) * x[1];
         match *out {
             Output::Pressure { x: xp } => {
-                (0..=k.n_modes).map(|j| x[2 + j] * k.r(j, xp)).sum::<C>() * k.p0
+                (0..=k.n_modes).map(|j| x[MU0 + j] * k.r(j, xp)).sum::<C>() * k.p0
             }
             Output::BagPressure => self.i_bag().map_or(C::new(0.0, 0.0), |ib| x[ib] * k.p0),
             Output::Acceleration { x: xp } => motion(xp) * (-wave.we * wave.we),
@@ -90,7 +91,7 @@ impl Model {
                 let xe = k.x_seal[e];
                 let mut z = motion(xe) - zeta(xe);
                 if let (true, Some(bag), Some(ib)) = (e == AP, &k.bag, self.i_bag()) {
-                    let p_aft: C = (0..=k.n_modes).map(|j| x[2 + j]).sum::<C>() * k.p0;
+                    let p_aft: C = (0..=k.n_modes).map(|j| x[MU0 + j]).sum::<C>() * k.p0;
                     z += x[ib] * (bag.dh_dpb * k.p0) + p_aft * bag.dh_dpc;
                 }
                 z

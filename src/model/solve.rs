@@ -5,6 +5,7 @@
 use num_complex::Complex64;
 
 use super::lu::Solver;
+use super::system::MU0;
 use super::system::{Frozen, Input, Model, Wave};
 use super::ModelError;
 
@@ -50,7 +51,7 @@ impl Model {
                 self.assemble(fz, s, &hy, None, &mut ws.sol);
                 let k = &self.k;
                 for j in 0..=k.n_modes {
-                    ws.sol.b[2 + j] = -s * (k.r(j, k.x_seal[e]) * k.rho_a * k.k2[e]);
+                    ws.sol.b[MU0 + j] = -s * (k.r(j, k.x_seal[e]) * k.rho_a * k.k2[e]);
                 }
             }
         }

@@ -20,6 +20,7 @@ use num_complex::Complex64;
 
 use super::consts::AP;
 use super::lu::Solver;
+use super::system::MU0;
 use super::system::{Frozen, Model};
 
 type C = Complex64;
@@ -86,7 +87,7 @@ pub fn solve(model: &Model, fz: &Frozen, s: C, sol: &mut Solver, sc: &mut Scratc
         for t in 0..r {
             uw += coef[t] * (u[t * m + j] * w[t * m + j]);
         }
-        sc.d[j] = sol.a[(2 + j) * n + 2 + j] - uw;
+        sc.d[j] = sol.a[(MU0 + j) * n + MU0 + j] - uw;
         dmax = dmax.max(sc.d[j].norm());
     }
     if sc.d.iter().any(|d| d.norm() < 1e-9 * dmax) {
@@ -96,9 +97,9 @@ pub fn solve(model: &Model, fz: &Frozen, s: C, sol: &mut Solver, sc: &mut Scratc
     let nr = 1 + ny;
     for j in 0..m {
         let inv = 1.0 / sc.d[j];
-        sc.x[j] = sol.b[2 + j] * inv;
+        sc.x[j] = sol.b[MU0 + j] * inv;
         for c in 0..ny {
-            sc.x[(1 + c) * m + j] = sol.a[(2 + j) * n + y_index(c)] * inv;
+            sc.x[(1 + c) * m + j] = sol.a[(MU0 + j) * n + y_index(c)] * inv;
         }
     }
     // Capacitance I + diag(c) Wᵀ D⁻¹ U (r × r) and diag(c) Wᵀ X (r × nr).
@@ -146,13 +147,13 @@ pub fn solve(model: &Model, fz: &Frozen, s: C, sol: &mut Solver, sc: &mut Scratc
         let ia = y_index(a);
         let mut rhs = sol.b[ia];
         for j in 0..m {
-            rhs -= sol.a[ia * n + 2 + j] * sc.x[j];
+            rhs -= sol.a[ia * n + MU0 + j] * sc.x[j];
         }
         sc.small.b[a] = rhs;
         for b in 0..ny {
             let mut v = sol.a[ia * n + y_index(b)];
             for j in 0..m {
-                v -= sol.a[ia * n + 2 + j] * sc.x[(1 + b) * m + j];
+                v -= sol.a[ia * n + MU0 + j] * sc.x[(1 + b) * m + j];
             }
             *sc.small.at(a, b) = v;
         }
@@ -167,7 +168,7 @@ pub fn solve(model: &Model, fz: &Frozen, s: C, sol: &mut Solver, sc: &mut Scratc
         for c in 0..ny {
             v -= sc.x[(1 + c) * m + j] * y[c];
         }
-        sol.b[2 + j] = v;
+        sol.b[MU0 + j] = v;
     }
     for c in 0..ny {
         sol.b[y_index(c)] = y[c];

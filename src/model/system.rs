@@ -18,6 +18,9 @@ use crate::craft::{RcsSignal, VentLocation};
 
 type C = Complex64;
 
+/// Index of μ_0 in the state `x = [η3, η5, μ_0 … μ_N, (μ_b)]`: μ_j is `x[MU0 + j]`.
+pub const MU0: usize = 2;
+
 /// The describing-function state the system is linearised about (MODEL.md §9.2, step 8).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Linearisation {
@@ -104,7 +107,7 @@ impl Model {
 
     /// Index of μ_j.
     pub fn i_mu(&self, j: usize) -> usize {
-        2 + j
+        MU0 + j
     }
 
     /// Index of μ_b (bag craft only).
@@ -232,7 +235,7 @@ impl Model {
         *sol.at(1, 1) = s2 * (h.inertia + hy.a[1][1]) + s * hy.b[1][1] + hy.c[1][1];
         *sol.at(1, 2) = C::new(xc * k.a_c * p0, 0.0);
         for j in 1..=k.n_modes {
-            *sol.at(1, 2 + j) = C::new(b * p0 * k.i_j(j), 0.0);
+            *sol.at(1, MU0 + j) = C::new(b * p0 * k.i_j(j), 0.0);
         }
         if let (Some(ib), Some(bag)) = (ib, &k.bag) {
             *sol.at(0, ib) = C::new(-bag.deck_area * p0, 0.0);
@@ -246,7 +249,7 @@ impl Model {
         });
         let lag = k.rcs.as_ref().map_or(C::new(1.0, 0.0), |r| r.lag(s));
         for j in 0..m {
-            let r = 2 + j;
+            let r = MU0 + j;
             let rj = [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])];
             let xi = if j == 0 { 0.0 } else { k.xi_extra };
             for c in 0..m {
@@ -260,7 +263,7 @@ impl Model {
                 if k.diagonal && j >= 1 && c >= 1 && c != j {
                     v = C::new(0.0, 0.0);
                 }
-                *sol.at(r, 2 + c) = v;
+                *sol.at(r, MU0 + c) = v;
             }
             let heave_gain = fz.n_e[AP] * rj[AP] + fz.n_e[FP] * rj[FP];
             let pitch_gain = fz.n_e[AP] * (k.x_seal[AP] + xc) * rj[AP]
@@ -281,7 +284,7 @@ impl Model {
         if let (Some(ib), Some(bag)) = (ib, &k.bag) {
             *sol.at(ib, ib) = p0 * (s * (bag.c_b + bag.dvb_dpb) + bag.g_tot + fz.vent_bag_g);
             for c in 0..m {
-                *sol.at(ib, 2 + c) = p0 * (s * bag.dvb_dpc - bag.g_cb);
+                *sol.at(ib, MU0 + c) = p0 * (s * bag.dvb_dpc - bag.g_cb);
             }
         }
         self.assemble_vent_feedback(fz, s, lag, sol);
@@ -314,8 +317,8 @@ impl Model {
                 };
                 for j in 0..=k.n_modes {
                     let w = s * (k.r(j, r.x) * k.rho_a * r.k2);
-                    *sol.at(2 + j, 0) += w * dx[0];
-                    *sol.at(2 + j, 1) += w * dx[1];
+                    *sol.at(MU0 + j, 0) += w * dx[0];
+                    *sol.at(MU0 + j, 1) += w * dx[1];
                 }
             }
             (VentLocation::Bag, Some(ib)) => {
@@ -323,7 +326,7 @@ impl Model {
                 match r.signal {
                     RcsSignal::Pressure => {
                         for c in 0..=k.n_modes {
-                            *sol.at(ib, 2 + c) += w * g * k.p0 * k.r(c, r.tap_x);
+                            *sol.at(ib, MU0 + c) += w * g * k.p0 * k.r(c, r.tap_x);
                         }
                     }
                     RcsSignal::Velocity | RcsSignal::Acceleration => {
