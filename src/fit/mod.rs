@@ -196,17 +196,13 @@ pub fn fit(
     }
     let (chi2, p, frozen) = best.ok_or_else(|| FitError::Data("no starts".into()))?;
     let problem = Problem::new(trials, free, frozen, &p);
-    summarise(
-        &problem,
-        trials,
-        free,
-        &p,
+    let best = Best {
+        p,
         chi2,
-        &chis,
         evaluations,
         termination,
-        starts.len(),
-    )
+    };
+    summarise(&problem, trials, free, best, &chis)
 }
 
 /// σ (AP, FP) of each trial converged at parameter values `p`, warm-started from `prev`.
@@ -218,8 +214,9 @@ fn converge_sigma(
 ) -> Result<Vec<[f64; 2]>, FitError> {
     let mut out = Vec::new();
     for (t, trial) in trials.iter().enumerate() {
-        let craft = problem::craft_of(trial, free, t, p)
-            .ok_or_else(|| FitError::Data("a parameter cannot be set".into()))?;
+        let craft = problem::craft_of(trial, free, t, p).map_err(|e| {
+            FitError::Data(format!("{}: a parameter cannot be set: {e}", trial.name))
+        })?;
         let model = Model::new(&craft, &Condition::of_craft(&craft));
         let start = prev[t].and_then(|s| model.linearisation_at(s).ok());
         let lin = model.linearise(&craft.solver, start.as_ref())?;
@@ -229,26 +226,21 @@ fn converge_sigma(
     Ok(out)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn summarise(
+/// The total-derivative Jacobian ∂r/∂p at `p`: central differences with steps of 1e-3 of the
+/// value (or of the bound range near zero), large against the 1e-6 tolerance of σ, and σ
+/// re-converged at every perturbed point, so that couplings through the describing functions
+/// (the stern gap with H_s through z_m/σ) show in the covariance. In p itself, not through the
+/// tanh map, whose slope vanishes at a bound.
+fn total_jacobian(
     problem: &Problem<'_>,
     trials: &[FitTrial],
     free: &[FreeParam],
     p: &[f64],
-    chi2: f64,
-    chis: &[f64],
-    evaluations: usize,
-    termination: String,
-    starts: usize,
-) -> Result<FitResult, FitError> {
-    let failed = || FitError::Data("the model failed at the optimum".into());
-    let (r, bins) = problem.residuals_with_bins(p).ok_or_else(failed)?;
-    // The Jacobian in p itself (not through the tanh map, whose slope vanishes at a bound), as
-    // total derivatives: σ re-converged at every perturbed point, so that couplings through the
-    // describing functions (the stern gap with H_s through z_m/σ) show in the covariance.
-    // Central differences with steps of 1e-3 of the value (or of the bound range near zero),
-    // large against the 1e-6 tolerance of σ.
-    let mut jp = DMatrix::zeros(r.len(), free.len());
+    n_residuals: usize,
+) -> Result<DMatrix<f64>, FitError> {
+    let failed =
+        |why: String| FitError::Data(format!("the model failed beside the optimum: {why}"));
+    let mut jp = DMatrix::zeros(n_residuals, free.len());
     let mut warm: Vec<Option<[f64; 2]>> = problem.sigma.iter().map(|s| Some(*s)).collect();
     for (c, f) in free.iter().enumerate() {
         let h = 1e-3 * p[c].abs().max(1e-3 * (f.hi - f.lo));
@@ -256,36 +248,48 @@ fn summarise(
             let mut q = p.to_vec();
             q[c] += sign * h;
             let sig = converge_sigma(trials, free, &q, &mut warm)?;
-            Problem::new(trials, free, sig, &q)
-                .residuals_at(&q)
-                .ok_or_else(failed)
+            let pr = Problem::new(trials, free, sig, &q);
+            pr.residuals_at(&q)
+                .ok_or_else(|| failed(pr.last_failure().unwrap_or_default()))
         };
         let (plus, minus) = (side(1.0)?, side(-1.0)?);
         jp.set_column(c, &((plus - minus) / (2.0 * h)));
     }
-    let n = r.len();
-    let k = free.len();
+    Ok(jp)
+}
+
+/// Bins up to this far apart carry correlated residuals (the Hann kernel spans ±2 bins).
+const LAG: usize = 3;
+
+/// The covariance of the parameters scaled by `scale` (|p|), from the scaled Jacobian `scaled`
+/// (rows: residuals `r` at (trial, bin) `bins`; `bins_per_trial` bins in each trial).
+///
+/// Sandwich (Newey–West) covariance A⁻¹ M A⁻¹ with A = JᵀJ (plus a whisper of ridge, so that a
+/// direction the data do not inform gets a huge variance and the flag instead of breaking the
+/// inverse). M sums the residual scores g_i = J_iᵀ r_i per trial and bin over every block (all
+/// pairs share the reference channel's estimation error at a bin, so their residuals are
+/// correlated), then over bins up to [`LAG`] apart with Bartlett weights. Counting every residual
+/// as independent made the intervals too narrow by a factor of about 2 in a 20-seed study. The
+/// variance of each parameter is the larger of the sandwich's and the classical χ²-scaled
+/// (JᵀJ)⁻¹ one (the meat is itself estimated from ~100 bins and can come out low); the
+/// correlations are the sandwich's. `None` when A cannot be inverted.
+pub fn sandwich_covariance(
+    scaled: &DMatrix<f64>,
+    r: &nalgebra::DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Option<DMatrix<f64>> {
+    let (n, k) = (scaled.nrows(), scaled.ncols());
     let dof = n.saturating_sub(k).max(1);
     let red = r.norm_squared() / dof as f64;
-    // Covariance in parameters scaled by |p|, with a whisper of ridge so that a direction the
-    // data do not inform gets a huge variance (and the flag) instead of breaking the inverse.
-    let scale: Vec<f64> = p.iter().map(|v| v.abs().max(1e-300)).collect();
-    let scaled = DMatrix::from_fn(jp.nrows(), k, |i, c| jp[(i, c)] * scale[c]);
-    let mut a = scaled.transpose() * &scaled;
+    let mut a = scaled.transpose() * scaled;
     let ridge = 1e-12 * a.trace().max(1e-300) / k as f64;
     for c in 0..k {
         a[(c, c)] += ridge;
     }
-    // Sandwich (Newey–West) covariance A⁻¹ M A⁻¹ with A = JᵀJ. M sums the residual scores
-    // g_i = J_iᵀ r_i per trial and bin over every block (all pairs share the reference channel's
-    // estimation error at a bin, so their residuals are correlated), then over bins up to LAG
-    // apart with Bartlett weights (the Hann kernel spans ±2 bins). Counting every residual as
-    // independent made the intervals too narrow by a factor of about 2 in a 20-seed study.
-    // For independent residuals this is (JᵀJ)⁻¹ scaled by the reduced χ².
-    const LAG: usize = 3;
-    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = trials
+    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = bins_per_trial
         .iter()
-        .map(|tr| vec![nalgebra::DVector::<f64>::zeros(k); tr.data.grid().bins.len()])
+        .map(|&nb| vec![nalgebra::DVector::<f64>::zeros(k); nb])
         .collect();
     for (i, &(t, bin)) in bins.iter().enumerate() {
         scores[t][bin] += scaled.row(i).transpose() * r[i];
@@ -304,10 +308,7 @@ fn summarise(
         }
     }
     let small = n as f64 / dof as f64;
-    // The variance of each parameter is the larger of the sandwich's and the classical
-    // χ²-scaled one (the sandwich's meat is itself estimated from ~100 bins and can come out
-    // low); the correlations are the sandwich's.
-    let cov = a.try_inverse().map(|inv| {
+    a.try_inverse().map(|inv| {
         let sw = &inv * &meat * &inv * small;
         let f: Vec<f64> = (0..k)
             .map(|c| {
@@ -315,47 +316,102 @@ fn summarise(
                 (classic / sw[(c, c)]).max(1.0).sqrt()
             })
             .collect();
-        DMatrix::from_fn(k, k, |i, j| sw[(i, j)] * f[i] * f[j] * scale[i] * scale[j])
-    });
-    let sv = scaled.svd(false, false).singular_values;
-    let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
+        DMatrix::from_fn(k, k, |i, j| sw[(i, j)] * f[i] * f[j])
+    })
+}
+
+/// The estimates with standard errors, 95 % intervals and flags (at a bound, not identifiable:
+/// SE > 50 % or none; correlated beyond |ρ| 0.95 with…) from the covariance `cov` of `p`, and the
+/// correlation matrix (NaN without a covariance).
+pub fn estimates(
+    free: &[FreeParam],
+    names: &[String],
+    p: &[f64],
+    cov: Option<&DMatrix<f64>>,
+) -> (Vec<Estimate>, Vec<Vec<f64>>) {
+    let k = free.len();
     let mut correlation = vec![vec![f64::NAN; k]; k];
-    if let Some(m) = &cov {
+    if let Some(m) = cov {
         for c in 0..k {
             for d in 0..k {
                 correlation[c][d] = m[(c, d)] / (m[(c, c)] * m[(d, d)]).sqrt();
             }
         }
     }
-    let mut parameters = Vec::new();
-    for c in 0..k {
-        let var = cov.as_ref().map_or(f64::INFINITY, |m| m[(c, c)]);
-        let se = var.max(0.0).sqrt();
-        let f = &free[c];
-        parameters.push(Estimate {
-            path: names[c].clone(),
-            value: p[c],
-            std_error: se,
-            ci95: (p[c] - 1.96 * se, p[c] + 1.96 * se),
-            at_bound: (p[c] - f.lo).abs() < 1e-3 * (f.hi - f.lo)
-                || (f.hi - p[c]).abs() < 1e-3 * (f.hi - f.lo),
-            not_identifiable: !se.is_finite() || se > 0.5 * p[c].abs(),
-            correlated_with: (0..k)
-                .filter(|&d| d != c && correlation[c][d].abs() > 0.95)
-                .map(|d| names[d].clone())
-                .collect(),
-        });
-    }
-    let at_best = chis.iter().filter(|&&x| x <= chi2 * 1.001 + 1e-9).count();
+    let parameters = (0..k)
+        .map(|c| {
+            let var = cov.map_or(f64::INFINITY, |m| m[(c, c)]);
+            let se = var.max(0.0).sqrt();
+            let f = &free[c];
+            Estimate {
+                path: names[c].clone(),
+                value: p[c],
+                std_error: se,
+                ci95: (p[c] - 1.96 * se, p[c] + 1.96 * se),
+                at_bound: (p[c] - f.lo).abs() < 1e-3 * (f.hi - f.lo)
+                    || (f.hi - p[c]).abs() < 1e-3 * (f.hi - f.lo),
+                not_identifiable: !se.is_finite() || se > 0.5 * p[c].abs(),
+                correlated_with: (0..k)
+                    .filter(|&d| d != c && correlation[c][d].abs() > 0.95)
+                    .map(|d| names[d].clone())
+                    .collect(),
+            }
+        })
+        .collect();
+    (parameters, correlation)
+}
+
+/// How the best of the starts ended.
+struct Best {
+    p: Vec<f64>,
+    chi2: f64,
+    evaluations: usize,
+    termination: String,
+}
+
+/// The fit's result at the best point: Jacobian, covariance, estimates.
+fn summarise(
+    problem: &Problem<'_>,
+    trials: &[FitTrial],
+    free: &[FreeParam],
+    best: Best,
+    chis: &[f64],
+) -> Result<FitResult, FitError> {
+    let p = &best.p;
+    let (r, bins) = problem.residuals_with_bins(p).ok_or_else(|| {
+        FitError::Data(format!(
+            "the model failed at the optimum: {}",
+            problem.last_failure().unwrap_or_default()
+        ))
+    })?;
+    let jp = total_jacobian(problem, trials, free, p, r.len())?;
+    let (n, k) = (r.len(), free.len());
+    let dof = n.saturating_sub(k).max(1);
+    let scale: Vec<f64> = p.iter().map(|v| v.abs().max(1e-300)).collect();
+    let scaled = DMatrix::from_fn(n, k, |i, c| jp[(i, c)] * scale[c]);
+    let per_trial: Vec<usize> = trials.iter().map(|t| t.data.grid().bins.len()).collect();
+    let cov = sandwich_covariance(&scaled, &r, &bins, &per_trial)
+        .map(|c| DMatrix::from_fn(k, k, |i, j| c[(i, j)] * scale[i] * scale[j]));
+    let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
+    let (parameters, correlation) = estimates(free, &names, p, cov.as_ref());
+    let at_best = chis
+        .iter()
+        .filter(|&&x| x <= best.chi2 * 1.001 + 1e-9)
+        .count();
     Ok(FitResult {
         parameters,
         correlation,
-        singular_values: sv.iter().copied().collect(),
-        chi2_per_dof: chi2 / dof as f64,
+        singular_values: scaled
+            .svd(false, false)
+            .singular_values
+            .iter()
+            .copied()
+            .collect(),
+        chi2_per_dof: best.chi2 / dof as f64,
         n_residuals: n,
-        evaluations,
-        termination,
-        starts,
+        evaluations: best.evaluations,
+        termination: best.termination,
+        starts: chis.len(),
         starts_at_best: at_best,
     })
 }
@@ -446,4 +502,99 @@ pub fn expand_joint(free: &[FreeParam], n_trials: usize) -> Vec<FreeParam> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DVector;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A straight-line regression: the Jacobian X (n × 2), residuals of iid noise at the fit.
+    fn regression(
+        n: usize,
+        repeat: usize,
+        seed: u64,
+    ) -> (DMatrix<f64>, DVector<f64>, Vec<(usize, usize)>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 0.3).unwrap();
+        let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+        let e: Vec<f64> = (0..n).map(|_| noise.sample(&mut rng)).collect();
+        // `repeat` rows per bin share the bin's error (the pairs of one reference channel)
+        let rows = n * repeat;
+        let j = DMatrix::from_fn(rows, 2, |i, c| if c == 0 { x[i / repeat] } else { 1.0 });
+        let y = DVector::from_fn(rows, |i, _| 2.0 * x[i / repeat] + 1.0 + e[i / repeat]);
+        let beta = (j.transpose() * &j).try_inverse().unwrap() * j.transpose() * &y;
+        let r = &y - &j * beta;
+        let bins = (0..rows).map(|i| (0, i / repeat)).collect();
+        (j, r, bins)
+    }
+
+    fn classic(j: &DMatrix<f64>, r: &DVector<f64>) -> DMatrix<f64> {
+        let dof = (j.nrows() - j.ncols()) as f64;
+        (j.transpose() * j).try_inverse().unwrap() * (r.norm_squared() / dof)
+    }
+
+    #[test]
+    fn sandwich_equals_the_classical_covariance_for_independent_residuals() {
+        let (j, r, bins) = regression(4000, 1, 7);
+        let sw = sandwich_covariance(&j, &r, &bins, &[4000]).unwrap();
+        let cl = classic(&j, &r);
+        for c in 0..2 {
+            let ratio = sw[(c, c)] / cl[(c, c)];
+            // never below the classical one (the floor), and close to it for iid residuals
+            assert!((1.0 - 1e-12..1.15).contains(&ratio), "{c}: {ratio}");
+        }
+    }
+
+    #[test]
+    fn sandwich_counts_residuals_that_share_a_bin() {
+        // four rows per bin with one error: the data hold n, not 4n, independent values, so
+        // the variance is about four times the classical one that counts every row
+        let (j, r, bins) = regression(2000, 4, 11);
+        let sw = sandwich_covariance(&j, &r, &bins, &[2000]).unwrap();
+        let cl = classic(&j, &r);
+        for c in 0..2 {
+            let ratio = sw[(c, c)] / cl[(c, c)];
+            assert!((3.3..4.8).contains(&ratio), "{c}: {ratio}");
+        }
+    }
+
+    #[test]
+    fn estimates_flag_bounds_identifiability_and_correlation() {
+        let free = |lo: f64, hi: f64| FreeParam {
+            path: "x".into(),
+            lo,
+            hi,
+            trial: None,
+        };
+        let fr = [free(0.0, 10.0), free(0.0, 10.0), free(1.0, 3.0)];
+        let names: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let p = [2.0, 5.0, 1.0];
+        // a and b correlated 0.99; c at its lower bound; b's SE 3 > 50 % of 5
+        let sd = [0.1, 3.0, 0.01];
+        let rho = |i: usize, j: usize| {
+            if i == j {
+                1.0
+            } else if i + j == 1 {
+                0.99
+            } else {
+                0.0
+            }
+        };
+        let cov = DMatrix::from_fn(3, 3, |i, j| rho(i, j) * sd[i] * sd[j]);
+        let (e, corr) = estimates(&fr, &names, &p, Some(&cov));
+        assert!((e[0].std_error - 0.1).abs() < 1e-12);
+        assert!((e[0].ci95.1 - (2.0 + 1.96 * 0.1)).abs() < 1e-12);
+        assert_eq!(e[0].correlated_with, vec!["b".to_string()]);
+        assert!(e[1].not_identifiable && !e[0].not_identifiable);
+        assert!(e[2].at_bound && !e[0].at_bound);
+        assert!((corr[0][1] - 0.99).abs() < 1e-12);
+        let (none, corr) = estimates(&fr, &names, &p, None);
+        assert!(none
+            .iter()
+            .all(|e| e.not_identifiable && e.std_error.is_infinite()));
+        assert!(corr[0][1].is_nan());
+    }
 }

@@ -179,6 +179,8 @@ pub struct Problem<'a> {
     /// Frozen gap rms per trial.
     pub sigma: Vec<[f64; 2]>,
     u: DVector<f64>,
+    /// Why the model last failed to give residuals (the solver only sees `None`).
+    failure: std::sync::Mutex<Option<String>>,
 }
 
 impl<'a> Problem<'a> {
@@ -198,6 +200,7 @@ impl<'a> Problem<'a> {
             free,
             sigma,
             u,
+            failure: std::sync::Mutex::new(None),
         }
     }
 
@@ -224,25 +227,46 @@ impl<'a> Problem<'a> {
         let mut out = Vec::new();
         let mut where_ = Vec::new();
         let mut bins = Vec::new();
+        let fail = |why: String| {
+            if let Ok(mut f) = self.failure.lock() {
+                *f = Some(why);
+            }
+        };
         for (t, trial) in self.trials.iter().enumerate() {
-            let craft = craft_of(trial, self.free, t, p)?;
+            let craft = craft_of(trial, self.free, t, p)
+                .map_err(|e| fail(format!("{}: {e}", trial.name)))
+                .ok()?;
             bins.clear();
-            trial_residuals(trial, &craft, self.sigma[t], &mut out, &mut bins).ok()?;
+            trial_residuals(trial, &craft, self.sigma[t], &mut out, &mut bins)
+                .map_err(|e| fail(format!("{}: {e}", trial.name)))
+                .ok()?;
             where_.extend(bins.iter().map(|&k| (t, k)));
         }
         Some((DVector::from_vec(out), where_))
     }
+
+    /// Why the model last failed to give residuals, if it did (a parameter the craft refuses,
+    /// a mean flow with no balance), for the message of a failed fit.
+    pub fn last_failure(&self) -> Option<String> {
+        self.failure.lock().ok().and_then(|f| f.clone())
+    }
 }
 
-/// The craft of trial `t` with the shared parameters and `t`'s own set to `p`.
-pub fn craft_of(trial: &FitTrial, free: &[FreeParam], t: usize, p: &[f64]) -> Option<Craft> {
+/// The craft of trial `t` with the shared parameters and `t`'s own set to `p`; `Err` says which
+/// value the craft refuses and why.
+pub fn craft_of(
+    trial: &FitTrial,
+    free: &[FreeParam],
+    t: usize,
+    p: &[f64],
+) -> Result<Craft, String> {
     let mut c = trial.base.clone();
     for (f, &v) in free.iter().zip(p) {
         if f.trial.is_none_or(|k| k == t) {
-            c = set_number(&c, &f.path, v).ok()?;
+            c = set_number(&c, &f.path, v)?;
         }
     }
-    Some(c)
+    Ok(c)
 }
 
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
