@@ -39,6 +39,19 @@ pub fn toml_error(text: &str, e: &toml::de::Error) -> String {
     }
 }
 
+/// A piece of input quoted in a message: control characters escaped, and cut to 60 characters
+/// (with "…") so that one bad cell cannot fill the terminal.
+pub fn quote_input(s: &str) -> String {
+    const MAX: usize = 60;
+    let e = escape_controls(s);
+    if e.chars().count() <= MAX {
+        e
+    } else {
+        let cut: String = e.chars().take(MAX).collect();
+        format!("{cut}…")
+    }
+}
+
 /// "a, b or c": a list of choices for a message.
 pub fn or_list(choices: &[&str]) -> String {
     match choices {

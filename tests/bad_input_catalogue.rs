@@ -236,3 +236,56 @@ fn every_command_meets_bad_craft_files_as_bad_input() {
         }
     }
 }
+
+/// Found by fuzzing (fuzz/run.sh, csv target): a quoted header cell or sample with a line
+/// break made the library's message span several lines (the CLI escaped it, a library caller
+/// would not have). Channel names with control characters are now refused, and every piece of
+/// input quoted in a message is escaped and cut.
+#[test]
+fn fuzz_findings_messages_stay_on_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = "9".repeat(500);
+    let cases = [
+        (
+            "name_break.csv",
+            "time_s,\"p_a\nft\"\n0,1\n0.01,2\n".to_string(),
+            "control character",
+        ),
+        (
+            "cell_break.csv",
+            "time_s,p_aft\n0,\"1\n2\"\n0.01,2\n".to_string(),
+            "expected a number",
+        ),
+        (
+            "cell_long.csv",
+            format!("time_s,p_aft\n0,{long}x\n0.01,2\n"),
+            "…",
+        ),
+        (
+            "key_tab.csv",
+            "# speed_kn: 1\t\n# speed_kn: 2\ntime_s,p_aft\n0,1\n".to_string(),
+            "twice",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let e = cobble::ingest::read_trial(&p, &Default::default())
+            .unwrap_err()
+            .to_string();
+        assert!(!e.contains('\n') && !e.contains('\t'), "{name}: {e}");
+        assert!(e.contains(needle) && e.contains(name), "{name}: {e}");
+        assert!(e.chars().count() < 300, "{name}: {e}");
+    }
+}
+
+/// Found by fuzzing (fuzz/run.sh, parquet target, from the pyarrow-written seeds): a footer
+/// claiming a negative column-chunk length made the parquet crate panic, and cobble exit 1.
+/// The input is the fuzzer's, kept as found.
+#[test]
+fn fuzz_findings_a_corrupt_parquet_footer_is_bad_input() {
+    let p = Path::new(ROOT).join("tests/data/fuzz_parquet_negative_offset.parquet");
+    let o = cobble(&["info", p.to_str().unwrap()], Path::new(ROOT));
+    assert_bad_input(&o, &["info"], "fuzz_parquet_negative_offset.parquet", false);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("corrupt footer"));
+}

@@ -10,7 +10,8 @@ use std::path::Path;
 
 use super::error::{IngestError, Location};
 use super::table::{
-    is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable, RowLocations,
+    bad_name, is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable,
+    RowLocations,
 };
 
 /// The first line that is neither blank nor a `#` comment (the header), however many comment
@@ -139,11 +140,11 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                     col_of_field.push(Field::Skip);
                     continue;
                 }
-                if name.is_empty() {
+                if let Some(why) = bad_name(&name) {
                     return Err(IngestError::BadHeader {
                         path: path.to_path_buf(),
                         location: Location::Line(line),
-                        detail: format!("column {} has no name", i + 1),
+                        detail: format!("column {} {why}", i + 1),
                     });
                 }
                 if unit.as_deref().is_some_and(str::is_empty) {
@@ -216,7 +217,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                     path: path.to_path_buf(),
                     location: Location::Line(line),
                     channel: name(),
-                    found: String::from_utf8_lossy(cell).into_owned(),
+                    found: crate::text::quote_input(&String::from_utf8_lossy(cell)),
                 })?;
             if !v.is_finite() {
                 return Err(IngestError::NonFinite {

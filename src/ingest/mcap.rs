@@ -113,7 +113,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
                         let sensor = ch.topic.strip_prefix("/sensors/").map(str::to_string);
                         if sensor
                             .as_deref()
-                            .is_some_and(|n| n.is_empty() || n.contains('/'))
+                            .is_some_and(|n| n.contains('/') || super::table::bad_name(n).is_some())
                         {
                             return Err(IngestError::McapMessage {
                                 path: path.to_path_buf(),
@@ -200,7 +200,7 @@ fn push_message(
                     path: path.to_path_buf(),
                     location: Location::Message(index),
                     channel: channel.to_string(),
-                    found: v.to_string(),
+                    found: crate::text::quote_input(&v.to_string()),
                 })?;
                 if x.is_finite() {
                     Ok(x)

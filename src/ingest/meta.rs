@@ -46,14 +46,14 @@ fn number(path: &Path, key: &str, value: &str) -> Result<f64, IngestError> {
         .filter(|v| v.is_finite())
         .ok_or_else(|| IngestError::BadMetadata {
             path: path.to_path_buf(),
-            key: key.into(),
-            value: value.into(),
+            key: crate::text::quote_input(key),
+            value: crate::text::quote_input(value),
             expected: "a finite number".into(),
         })?;
     check_range(key, x).map_err(|expected| IngestError::BadMetadata {
         path: path.to_path_buf(),
-        key: key.into(),
-        value: value.into(),
+        key: crate::text::quote_input(key),
+        value: crate::text::quote_input(value),
         expected,
     })?;
     Ok(x)
@@ -88,8 +88,8 @@ pub fn pressure_pa(path: &Path, key: &str, value: &str) -> Result<f64, IngestErr
     let (num, unit) = v.split_at(split);
     let bad = || IngestError::BadMetadata {
         path: path.to_path_buf(),
-        key: key.into(),
-        value: value.into(),
+        key: crate::text::quote_input(key),
+        value: crate::text::quote_input(value),
         expected: "a pressure such as '470 mmWc', '4.6 kPa' or '4609' (Pa)".into(),
     };
     let x: f64 = num.trim().parse().map_err(|_| bad())?;
@@ -107,8 +107,8 @@ pub fn pressure_pa(path: &Path, key: &str, value: &str) -> Result<f64, IngestErr
 fn prefilter(path: &Path, key: &str, value: &str) -> Result<PrefilterSpec, IngestError> {
     PrefilterSpec::parse(value).ok_or_else(|| IngestError::BadMetadata {
         path: path.to_path_buf(),
-        key: key.into(),
-        value: value.into(),
+        key: crate::text::quote_input(key),
+        value: crate::text::quote_input(value),
         expected: format!(
             "'order=N, cutoff_hz=F' with N in 1..={} and F a positive frequency",
             PrefilterSpec::MAX_ORDER
@@ -130,9 +130,9 @@ pub fn parse_pairs<'a>(
             Some(first) if first != value => {
                 return Err(IngestError::RepeatedKey {
                     path: path.to_path_buf(),
-                    key: key.into(),
-                    first: first.into(),
-                    second: value.into(),
+                    key: crate::text::quote_input(key),
+                    first: crate::text::quote_input(first),
+                    second: crate::text::quote_input(value),
                 })
             }
             _ => {}
@@ -146,8 +146,8 @@ pub fn parse_pairs<'a>(
                     Some(
                         SealType::parse(value).ok_or_else(|| IngestError::BadMetadata {
                             path: path.to_path_buf(),
-                            key: key.into(),
-                            value: value.into(),
+                            key: crate::text::quote_input(key),
+                            value: crate::text::quote_input(value),
                             expected: "bag or panel".into(),
                         })?,
                     )
@@ -168,8 +168,8 @@ pub fn parse_pairs<'a>(
                         .split_once('=')
                         .ok_or_else(|| IngestError::BadMetadata {
                             path: path.to_path_buf(),
-                            key: key.into(),
-                            value: value.into(),
+                            key: crate::text::quote_input(key),
+                            value: crate::text::quote_input(value),
                             expected: "channel=position pairs such as 'acc_bow=14, p_aft=-12'"
                                 .into(),
                         })?;
@@ -182,7 +182,7 @@ pub fn parse_pairs<'a>(
                     let unit = Unit::parse(value).ok_or_else(|| IngestError::UnknownUnit {
                         path: path.to_path_buf(),
                         channel: ch.into(),
-                        unit: value.into(),
+                        unit: crate::text::quote_input(value),
                     })?;
                     out.channels.entry(ch.into()).or_default().unit = Some(unit);
                 }

@@ -13,7 +13,8 @@ use std::path::Path;
 
 use super::error::{IngestError, Location};
 use super::table::{
-    is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable, RowLocations,
+    bad_name, is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable,
+    RowLocations,
 };
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> IngestError {
@@ -82,13 +83,45 @@ fn extend_f64(
     Ok(())
 }
 
+/// Checks the column chunks' byte ranges the footer claims (offsets and sizes not negative, and
+/// inside the file) before any is read: the parquet crate asserts them and would panic on a
+/// corrupt footer (found by fuzzing, fuzz/run.sh).
+fn check_chunks(
+    path: &Path,
+    meta: &parquet::file::metadata::ParquetMetaData,
+    file_len: u64,
+) -> Result<(), IngestError> {
+    for (g, rg) in meta.row_groups().iter().enumerate() {
+        for c in rg.columns() {
+            let start = c.dictionary_page_offset().unwrap_or(c.data_page_offset());
+            let len = c.compressed_size();
+            let fits = start >= 0
+                && len >= 0
+                && (start as u64)
+                    .checked_add(len as u64)
+                    .is_some_and(|end| end <= file_len);
+            if !fits {
+                return Err(IngestError::Parquet {
+                    path: path.to_path_buf(),
+                    detail: format!(
+                        "corrupt footer: row group {g}, column '{}' claims bytes {start} + {len} of a {file_len}-byte file",
+                        crate::text::quote_input(&c.column_path().string())
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads a Parquet log into a [`RawTable`].
 pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| corrupt(path, e))?;
+    let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
+    check_chunks(path, builder.metadata(), file_len)?;
     let meta = builder.metadata().file_metadata();
     // The row count is a claim of the file: reserve no more than its bytes could hold.
-    let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
     let n_rows = usize::try_from(meta.num_rows())
         .unwrap_or(0)
         .min(usize::try_from(file_len.saturating_mul(8)).unwrap_or(usize::MAX))
@@ -113,11 +146,11 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
             target.push(None);
             continue;
         }
-        if name.is_empty() {
+        if let Some(why) = bad_name(&name) {
             return Err(IngestError::BadHeader {
                 path: path.to_path_buf(),
                 location: Location::Sample(0),
-                detail: format!("column {} has no name", i + 1),
+                detail: format!("column {} {why}", i + 1),
             });
         }
         if is_time_name(&name) {

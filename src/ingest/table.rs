@@ -98,6 +98,22 @@ pub fn time_factor(name: &str, unit: Option<&str>) -> Result<f64, String> {
     Ok(f)
 }
 
+/// Why a channel name cannot be used, if it cannot: empty, or holding a control character (a
+/// line break inside a quoted header cell, a NUL), which no message or table could show on one
+/// line.
+pub fn bad_name(name: &str) -> Option<String> {
+    if name.is_empty() {
+        Some("has no name".into())
+    } else if name.chars().any(char::is_control) {
+        Some(format!(
+            "has a name with a control character (a line break inside a quoted cell?): '{}'",
+            crate::text::escape_controls(name)
+        ))
+    } else {
+        None
+    }
+}
+
 /// Splits a header cell `name [unit]` into the name and the unit text.
 pub fn split_header(cell: &str) -> (String, Option<String>) {
     let cell = cell.trim();
@@ -115,7 +131,7 @@ pub fn parse_unit(path: &std::path::Path, channel: &str, text: &str) -> Result<U
     Unit::parse(text).ok_or_else(|| IngestError::UnknownUnit {
         path: path.to_path_buf(),
         channel: channel.to_string(),
-        unit: text.to_string(),
+        unit: crate::text::quote_input(text),
     })
 }
 

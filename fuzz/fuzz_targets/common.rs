@@ -1,0 +1,44 @@
+//! Shared by the reader targets: the input written to a file of the format's extension (the
+//! readers open paths, as the commands do), then read as a trial. The contract checked: the
+//! reader returns a trial or a typed error whose message is one line; it never panics (a
+//! panic aborts the fuzzer, which records the input), and libFuzzer's -rss_limit_mb and
+//! -timeout catch unbounded allocation and hangs.
+
+#![allow(dead_code)] // each target uses a part
+
+use std::io::Write;
+use std::path::PathBuf;
+
+/// A per-process scratch file with extension `ext` (in /dev/shm when there is one).
+pub fn scratch(ext: &str) -> PathBuf {
+    let dir = if std::path::Path::new("/dev/shm").is_dir() {
+        PathBuf::from("/dev/shm")
+    } else {
+        std::env::temp_dir()
+    };
+    dir.join(format!("cobble-fuzz-{}.{ext}", std::process::id()))
+}
+
+/// Writes `data` to the scratch file and reads it as a trial (time column, or 100 Hz).
+pub fn read_as(ext: &str, data: &[u8]) {
+    let path = scratch(ext);
+    {
+        let mut f = std::fs::File::create(&path).expect("scratch file");
+        f.write_all(data).expect("scratch write");
+    }
+    let options = cobble::ingest::IngestOptions {
+        fs_hz: Some(100.0),
+        ..Default::default()
+    };
+    match cobble::ingest::read_trial(&path, &options) {
+        Ok(trial) => {
+            for c in &trial.channels {
+                assert!(c.samples.iter().all(|v| v.is_finite()), "non-finite sample kept");
+            }
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(!msg.contains('\n'), "multi-line error: {msg}");
+        }
+    }
+}

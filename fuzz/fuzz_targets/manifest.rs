@@ -1,0 +1,14 @@
+//! The trial manifest parser on arbitrary bytes (a manifest whose logs do not exist must be an
+//! error naming them, never a panic).
+#![no_main]
+
+#[path = "common.rs"]
+mod common;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let path = common::scratch("toml");
+    std::fs::write(&path, data).expect("scratch write");
+    if let Err(e) = cobble::ingest::Manifest::load(&path) {
+        assert!(!e.to_string().contains('\n'), "multi-line error: {e}");
+    }
+});
