@@ -4,15 +4,19 @@
 # a panic stops with a non-zero exit and leaves the input in fuzz/artifacts/TARGET/; turn it into
 # a regression test (tests/hostile.rs or tests/mutants.rs) before fixing it.
 #
+# Built with -O: debug assertions and overflow checks in cobble only (fuzz/Cargo.toml), not in
+# the dependencies.
+#
 # Needs cargo-fuzz (`cargo install cargo-fuzz --locked`). It runs on the stable toolchain:
 # `--sanitizer none` (the readers are safe Rust; the coverage instrumentation needs no nightly
 # flag), so no `+nightly` is needed.
 #
-#   fuzz/run.sh          # 60 s per target, as .ci/run does
+#   fuzz/run.sh ci       # the fixed budget .ci/run uses (seed 1, a run count per target)
+#   fuzz/run.sh 60       # 60 s per target
 #   fuzz/run.sh 3600     # an hour per target
 set -euo pipefail
 cd "$(dirname "$0")/.."
-secs="${1:-60}"
+secs="${1:-ci}"
 root="$(pwd)"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
@@ -28,13 +32,21 @@ seed parquet tests/data/pq_*.parquet tests/data/pyarrow_trial.parquet
 seed mcap tests/data/py_*.mcap
 seed manifest trials/trials.toml
 seed craft trials/crafts/*.toml
-cargo fuzz build --sanitizer none
+cargo fuzz build -O --sanitizer none
+declare -A runs=([csv]=200000 [parquet]=60000 [mcap]=150000 [manifest]=150000 [craft]=40000)
 summary=()
 for t in csv parquet mcap manifest craft; do
   mkdir -p "$work/corpus/$t"
   log="$work/$t.log"
-  if ! cargo fuzz run --sanitizer none "$t" "$work/corpus/$t" "$work/seeds/$t" -- \
-      -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
+  if [ "$secs" = ci ]; then
+    # a fixed, reproducible budget: seed 1 and a run count per target (about 30-60 s each on
+    # 2 cores), so that what passes here passes in CI
+    budget=(-seed=1 -runs="${runs[$t]}")
+  else
+    budget=(-max_total_time="$secs")
+  fi
+  if ! cargo fuzz run -O --sanitizer none "$t" "$work/corpus/$t" "$work/seeds/$t" -- \
+      "${budget[@]}" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
       -print_final_stats=1 >"$log" 2>&1; then
     tail -40 "$log"
     echo "fuzz target $t failed; the input is in fuzz/artifacts/$t/" >&2
@@ -42,6 +54,6 @@ for t in csv parquet mcap manifest craft; do
   fi
   execs=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}')
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
-  summary+=("$t: ${execs:-?} executions in ${secs} s, coverage ${cov:-?} edges, no crash")
+  summary+=("$t: ${execs:-?} executions ($secs), coverage ${cov:-?} edges, no crash")
 done
 printf '%s\n' "${summary[@]}"

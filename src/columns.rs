@@ -51,28 +51,25 @@ impl Column {
     }
 }
 
-/// A text column.
-pub fn text(name: &str, heading: &str, v: Vec<Option<String>>) -> Column {
+fn column(name: &str, heading: &str, values: Values) -> Column {
     Column {
         name: name.into(),
         heading: heading.into(),
         group: String::new(),
         decimals: None,
         title: String::new(),
-        values: Values::Text(v),
+        values,
     }
+}
+
+/// A text column.
+pub fn text(name: &str, heading: &str, v: Vec<Option<String>>) -> Column {
+    column(name, heading, Values::Text(v))
 }
 
 /// A number column.
 pub fn number(name: &str, heading: &str, v: Vec<Option<f64>>) -> Column {
-    Column {
-        name: name.into(),
-        heading: heading.into(),
-        group: String::new(),
-        decimals: None,
-        title: String::new(),
-        values: Values::Number(v),
-    }
+    column(name, heading, Values::Number(v))
 }
 
 /// Writes the columns as CSV (empty fields for missing values; numbers in Rust's shortest

@@ -48,3 +48,28 @@ pub mod units;
 pub mod frame;
 
 pub use app::Error;
+
+thread_local! {
+    static FOREIGN: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, which calls into a third-party decoder that may panic on corrupt input, and turns
+/// such a panic into `Err(message)`. Only for decoders of untrusted files (Parquet); a panic in
+/// cobble's own code is a bug and must stay one.
+pub fn catch_foreign<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    FOREIGN.with(|c| c.set(true));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    FOREIGN.with(|c| c.set(false));
+    r.map_err(|p| {
+        p.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "a panic without a message".into())
+    })
+}
+
+/// Whether the current thread is inside [`catch_foreign`] (the binary's panic hook then stays
+/// quiet: the panic becomes an ordinary bad-input error).
+pub fn foreign_panic_expected() -> bool {
+    FOREIGN.with(|c| c.get())
+}

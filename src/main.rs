@@ -137,7 +137,9 @@ fn main() -> ExitCode {
     cobble::atomic::install_signal_cleanup();
     // A panic is a bug, never the user's fault: report it as an internal error (exit 1).
     std::panic::set_hook(Box::new(|info| {
-        eprintln!("cobble: internal error (please report): {info}");
+        if !cobble::foreign_panic_expected() {
+            eprintln!("cobble: internal error (please report): {info}");
+        }
     }));
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(code)) => code,

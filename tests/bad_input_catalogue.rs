@@ -289,3 +289,25 @@ fn fuzz_findings_a_corrupt_parquet_footer_is_bad_input() {
     assert_bad_input(&o, &["info"], "fuzz_parquet_negative_offset.parquet", false);
     assert!(String::from_utf8_lossy(&o.stderr).contains("corrupt footer"));
 }
+
+/// Found by fuzzing (fuzz/run.sh, mcap target): an uncompressed chunk whose records run past its
+/// claimed length. The mcap crate's reader overflows a subtraction there (a debug-assertion
+/// panic in mcap 0.26); in release it wraps and the reader ends in an error, which must stay an
+/// exit 2 naming the file. The input is the fuzzer's, kept as found.
+#[test]
+fn fuzz_findings_an_overlong_mcap_chunk_is_bad_input() {
+    let p = Path::new(ROOT).join("tests/data/fuzz_mcap_chunk_overflow.mcap");
+    let o = cobble(&["info", p.to_str().unwrap()], Path::new(ROOT));
+    assert_bad_input(&o, &["info"], "fuzz_mcap_chunk_overflow.mcap", false);
+}
+
+/// Found by fuzzing (fuzz/run.sh, parquet target): a data page whose variable-length integer
+/// runs over 10 bytes makes the parquet crate assert inside its decoder; the Parquet reader
+/// catches that panic (`cobble::catch_foreign`) and reports a corrupt file, exit 2.
+#[test]
+fn fuzz_findings_a_corrupt_parquet_page_is_bad_input() {
+    let p = Path::new(ROOT).join("tests/data/fuzz_parquet_vlq.parquet");
+    let o = cobble(&["info", p.to_str().unwrap()], Path::new(ROOT));
+    assert_bad_input(&o, &["info"], "fuzz_parquet_vlq.parquet", false);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("decoder gave up"));
+}

@@ -19,8 +19,24 @@ pub fn scratch(ext: &str) -> PathBuf {
     dir.join(format!("cobble-fuzz-{}.{ext}", std::process::id()))
 }
 
+/// libFuzzer's hook aborts on every panic; a panic of a third-party decoder that cobble catches
+/// (`cobble::catch_foreign`, the Parquet reader) is an ordinary bad-input error, so the hook is
+/// wrapped to let those unwind. Any other panic still aborts (and is a finding).
+fn let_foreign_panics_unwind() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let fuzzer_hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !cobble::foreign_panic_expected() {
+                fuzzer_hook(info);
+            }
+        }));
+    });
+}
+
 /// Writes `data` to the scratch file and reads it as a trial (time column, or 100 Hz).
 pub fn read_as(ext: &str, data: &[u8]) {
+    let_foreign_panics_unwind();
     let path = scratch(ext);
     {
         let mut f = std::fs::File::create(&path).expect("scratch file");

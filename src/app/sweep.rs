@@ -326,19 +326,26 @@ fn unit_suffix(q: Quantity) -> &'static str {
     }
 }
 
-/// The sweep table: one row per grid point.
-pub fn columns(axes: &[Axis], points: &[SweepPoint]) -> Vec<Column> {
-    let mut cols: Vec<Column> = axes
-        .iter()
+/// One column per swept key, its value at each of `points`.
+fn key_columns<'a>(
+    axes: &[Axis],
+    points: impl Iterator<Item = &'a SweepPoint> + Clone,
+) -> Vec<Column> {
+    axes.iter()
         .enumerate()
         .map(|(i, a)| {
             number(
                 &a.key,
                 &a.key,
-                points.iter().map(|p| Some(p.values[i])).collect(),
+                points.clone().map(|p| Some(p.values[i])).collect(),
             )
         })
-        .collect();
+        .collect()
+}
+
+/// The sweep table: one row per grid point.
+pub fn columns(axes: &[Axis], points: &[SweepPoint]) -> Vec<Column> {
+    let mut cols = key_columns(axes, points.iter());
     cols.push(text(
         "status",
         "status",
@@ -470,17 +477,7 @@ pub fn root_columns(axes: &[Axis], points: &[SweepPoint]) -> Vec<Column> {
         .filter_map(|p| p.outcome.as_ref().ok().map(|e| (p, e)))
         .flat_map(|(p, e)| e.roots.iter().enumerate().map(move |(i, r)| (p, i, r)))
         .collect();
-    let mut cols: Vec<Column> = axes
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            number(
-                &a.key,
-                &a.key,
-                rows.iter().map(|r| Some(r.0.values[i])).collect(),
-            )
-        })
-        .collect();
+    let mut cols = key_columns(axes, rows.iter().map(|r| r.0));
     let num = |name: &str, f: &dyn Fn(&crate::model::modes::Root) -> f64| {
         number(name, name, rows.iter().map(|r| Some(f(r.2))).collect())
     };

@@ -26,6 +26,21 @@ impl Checker<'_> {
         }
     }
 
+    /// `Ok` when `ok`, else the failure of `key` at `value` for `reason`.
+    fn ensure(
+        &self,
+        ok: bool,
+        key: &str,
+        value: impl std::fmt::Display,
+        reason: &str,
+    ) -> Result<(), CraftError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.fail(key, value, reason))
+        }
+    }
+
     fn positive(&self, key: &str, v: f64) -> Result<(), CraftError> {
         if v.is_finite() && v > 0.0 {
             Ok(())
@@ -259,43 +274,39 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
             "a bag vent needs a bag craft (a [bag] table)",
         ));
     }
-    if !(c.operation.speed_kn.is_finite() && c.operation.speed_kn >= 0.0) {
-        return Err(k.fail(
-            "operation.speed_kn",
-            c.operation.speed_kn,
-            "must be zero or positive",
-        ));
-    }
-    if c.operation.heading_deg != 0.0 {
-        return Err(k.fail(
-            "operation.heading_deg",
-            c.operation.heading_deg,
-            "only head seas (0) are modelled",
-        ));
-    }
-    k.non_negative("sea.hs", c.sea.hs)?;
-    if c.sea.hs > 30.0 {
-        return Err(k.fail(
-            "sea.hs",
-            c.sea.hs,
-            "must be at most 30 m (no sea is higher)",
-        ));
-    }
-    k.positive("sea.tp", c.sea.tp)?;
-    if !(c.sea.jonswap_gamma >= 1.0 && c.sea.jonswap_gamma.is_finite()) {
-        return Err(k.fail(
-            "sea.jonswap_gamma",
-            c.sea.jonswap_gamma,
-            "must be at least 1",
-        ));
-    }
-    if c.sea.spreading_s != 0.0 {
-        return Err(k.fail(
-            "sea.spreading_s",
-            c.sea.spreading_s,
-            "only long-crested seas (0) are modelled so far",
-        ));
-    }
+    let (op, sea) = (&c.operation, &c.sea);
+    k.ensure(
+        op.speed_kn.is_finite() && op.speed_kn >= 0.0,
+        "operation.speed_kn",
+        op.speed_kn,
+        "must be zero or positive",
+    )?;
+    k.ensure(
+        op.heading_deg == 0.0,
+        "operation.heading_deg",
+        op.heading_deg,
+        "only head seas (0) are modelled",
+    )?;
+    k.non_negative("sea.hs", sea.hs)?;
+    k.ensure(
+        sea.hs <= 30.0,
+        "sea.hs",
+        sea.hs,
+        "must be at most 30 m (no sea is higher)",
+    )?;
+    k.positive("sea.tp", sea.tp)?;
+    k.ensure(
+        sea.jonswap_gamma >= 1.0 && sea.jonswap_gamma.is_finite(),
+        "sea.jonswap_gamma",
+        sea.jonswap_gamma,
+        "must be at least 1",
+    )?;
+    k.ensure(
+        sea.spreading_s == 0.0,
+        "sea.spreading_s",
+        sea.spreading_s,
+        "only long-crested seas (0) are modelled so far",
+    )?;
     for (name, pos) in &c.sensors {
         match pos {
             SensorPos::At(x) if name.starts_with("p_") => {

@@ -263,15 +263,10 @@ fn merit(c: &Candidate, problem: &Problem, worst: f64) -> f64 {
 /// When no point of the coarse grid is feasible (the message says the smallest violation found).
 pub fn optimise(problem: &Problem) -> Result<Optimum, String> {
     let axes = problem.axes;
-    let grid: Vec<Vec<f64>> = match axes {
-        [a] => a.values().into_iter().map(|v| vec![v]).collect(),
-        [a, b] => a
-            .values()
-            .into_iter()
-            .flat_map(|u| b.values().into_iter().map(move |v| vec![u, v]))
-            .collect(),
-        _ => return Err("rcs optimise varies one or two keys".into()),
-    };
+    if axes.is_empty() || axes.len() > 2 {
+        return Err("rcs optimise varies one or two keys".into());
+    }
+    let grid = super::sweep::grid_values(axes);
     let mut history = Vec::new();
     let mut last: Option<Linearisation> = None;
     for v in &grid {

@@ -91,6 +91,20 @@ impl Axis {
     }
 }
 
+/// The grid of one or two axes, the first outer: each point's values in the order of the axes
+/// (empty for more than two).
+pub fn grid_values(axes: &[Axis]) -> Vec<Vec<f64>> {
+    match axes {
+        [a] => a.values().into_iter().map(|v| vec![v]).collect(),
+        [a, b] => a
+            .values()
+            .into_iter()
+            .flat_map(|u| b.values().into_iter().map(move |v| vec![u, v]))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// One grid point: the swept values (one per axis) and what the model gave, or why not.
 #[derive(Debug, Clone)]
 pub struct SweepPoint {
@@ -127,16 +141,8 @@ pub fn crafts(craft: &Craft, axes: &[Axis]) -> Result<Vec<(Vec<f64>, Craft)>, St
             }
         }
     }
-    let grid: Vec<Vec<f64>> = match axes {
-        [a] => a.values().into_iter().map(|v| vec![v]).collect(),
-        [a, b] => a
-            .values()
-            .into_iter()
-            .flat_map(|u| b.values().into_iter().map(move |v| vec![u, v]))
-            .collect(),
-        _ => unreachable!("one or two axes (checked)"),
-    };
-    grid.into_iter()
+    grid_values(axes)
+        .into_iter()
         .map(|vals| {
             let mut c = craft.clone();
             for (a, v) in axes.iter().zip(&vals) {

@@ -115,7 +115,24 @@ fn check_chunks(
 }
 
 /// Reads a Parquet log into a [`RawTable`].
+///
+/// The parquet crate asserts some invariants of the encoded pages instead of returning an error
+/// (a variable-length integer over 10 bytes, found by fuzzing): a panic inside it is caught
+/// here and becomes a "corrupt Parquet" error naming the file, not an internal error. The panic
+/// hook stays quiet meanwhile ([`crate::foreign_panic_expected`]).
 pub fn read(path: &Path) -> Result<RawTable, IngestError> {
+    crate::catch_foreign(|| read_unguarded(path)).unwrap_or_else(|why| {
+        Err(IngestError::Parquet {
+            path: path.to_path_buf(),
+            detail: format!(
+                "the Parquet decoder gave up: {}",
+                crate::text::quote_input(&why)
+            ),
+        })
+    })
+}
+
+fn read_unguarded(path: &Path) -> Result<RawTable, IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| corrupt(path, e))?;
     let file_len = std::fs::metadata(path).map_or(0, |m| m.len());

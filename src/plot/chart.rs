@@ -288,15 +288,27 @@ where
             .draw()
             .map_err(|x| e(&x))?;
     }
-    for (i, line) in c.card.iter().enumerate() {
-        card.draw(&Text::new(
+    draw_card(&card, &c.card)?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// The text card under a figure: one line each, 13 px DejaVu Sans.
+pub(super) fn draw_card<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    lines: &[String],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    for (i, line) in lines.iter().enumerate() {
+        area.draw(&Text::new(
             line.clone(),
             (16, 4 + 18 * i as i32),
             ("sans-serif", 13).into_font().color(&BLACK),
         ))
-        .map_err(|x| e(&x))?;
+        .map_err(|x| x.to_string())?;
     }
-    root.present().map_err(|x| e(&x))?;
     Ok(())
 }
 

@@ -181,14 +181,7 @@ impl Figure for Heatmap {
             ))
             .map_err(|x| e(&x))?;
         }
-        for (i, line) in self.card.iter().enumerate() {
-            card.draw(&Text::new(
-                line.clone(),
-                (16, 4 + 18 * i as i32),
-                ("sans-serif", 13).into_font().color(&BLACK),
-            ))
-            .map_err(|x| e(&x))?;
-        }
+        super::chart::draw_card(&card, &self.card)?;
         root.present().map_err(|x| e(&x))?;
         Ok(())
     }
