@@ -311,3 +311,17 @@ fn fuzz_findings_a_corrupt_parquet_page_is_bad_input() {
     assert_bad_input(&o, &["info"], "fuzz_parquet_vlq.parquet", false);
     assert!(String::from_utf8_lossy(&o.stderr).contains("decoder gave up"));
 }
+
+/// Found by fuzzing (fuzz/run.sh ci in a fresh clone, mcap target): a chunk naming an unknown
+/// compression (`l\n4`). Exit 2, the compression quoted on the same line.
+#[test]
+fn fuzz_findings_an_unknown_mcap_compression_is_bad_input() {
+    let p = Path::new(ROOT).join("tests/data/fuzz_mcap_compression.mcap");
+    let o = cobble(&["info", p.to_str().unwrap()], Path::new(ROOT));
+    assert_bad_input(&o, &["info"], "fuzz_mcap_compression.mcap", false);
+    // the library's message itself is one line (the decoder quoted the file's bytes)
+    let e = cobble::ingest::read_trial(&p, &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains('\n') && e.contains("compression"), "{e}");
+}

@@ -84,10 +84,11 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     let mut pairs: Vec<(String, String)> = Vec::new();
     let mut channel_pairs: Vec<(String, String)> = Vec::new();
     let mut messages = 0usize;
+    // the decoder's message quotes the file's bytes (a compression name): keep it on one line
     let damaged = |messages: usize, detail: String| IngestError::Mcap {
         path: path.to_path_buf(),
         messages,
-        detail,
+        detail: crate::text::escape_controls(&detail),
     };
     while let Some(event) = reader.next_event() {
         match event.map_err(|e| damaged(messages, e.to_string()))? {
@@ -176,9 +177,9 @@ fn push_message(
     let index = stream.time.len();
     let bad = |detail: String| IngestError::McapMessage {
         path: path.to_path_buf(),
-        topic: stream.topic.clone(),
+        topic: crate::text::escape_controls(&stream.topic),
         location: Location::Message(index),
-        detail,
+        detail: crate::text::escape_controls(&detail),
     };
     let UniqueObject(obj) =
         serde_json::from_slice(data).map_err(|e| bad(format!("expected a JSON object: {e}")))?;
