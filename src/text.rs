@@ -94,6 +94,27 @@ pub fn name_of<T: PartialEq>(value: &T, names: &[(&'static str, T)]) -> &'static
         .map_or("?", |(n, _)| n)
 }
 
+/// `FromStr` and `Display` for a choice enum over its name table (`(name, value)` pairs, the
+/// first name of each value the one written): parsing is [`parse_choice`], display
+/// [`name_of`] (padded like a `str`).
+#[macro_export]
+macro_rules! choice_names {
+    ($ty:ty, $names:expr) => {
+        impl std::str::FromStr for $ty {
+            type Err = String;
+            fn from_str(text: &str) -> Result<$ty, String> {
+                $crate::text::parse_choice(text, $names)
+            }
+        }
+
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.pad($crate::text::name_of(self, $names))
+            }
+        }
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,6 +6,8 @@
 //! opening is a bag leak G_bl; zero gain is no vent. The design commands are checked for the
 //! properties the issue lists (monotone root, ignored key, optimum against a brute-force sweep).
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -119,23 +121,13 @@ fn structured_solve_equals_dense_lu_for_every_vent() {
         let m = Model::new(&c, &cond(&c));
         let lin = m.linearise(&c.solver, None).unwrap();
         let fz = m.freeze(&lin);
-        let mut ws = m.workspace();
-        let mut dense = Solver::new(m.n_unknowns());
-        for f in [0.3, 1.7, 4.9, 7.3, 12.0, 31.0] {
-            let w = m.wave(f);
-            let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
-            let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
-            m.assemble(&fz, C::new(0.0, w.we), &hy, Some((w, f3, f5)), &mut dense);
-            dense.solve().unwrap();
-            m.solve_at(&fz, f, &mut ws).unwrap();
-            let norm = dense.b.iter().map(|v| v.norm()).fold(0.0, f64::max);
-            for (a, b) in ws.sol.b.iter().zip(&dense.b) {
-                assert!(
-                    (a - b).norm() <= 1e-9 * norm,
-                    "{label} at {f} Hz: {a} vs {b}"
-                );
-            }
-        }
+        common::assert_structured_equals_dense(
+            &m,
+            &fz,
+            &[0.3, 1.7, 4.9, 7.3, 12.0, 31.0],
+            1e-9,
+            &label,
+        );
     }
 }
 

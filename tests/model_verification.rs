@@ -1,5 +1,7 @@
 //! The verification tests of MODEL.md §18, one test each.
 
+mod common;
+
 use cobble::craft::{set_number, Craft};
 use cobble::model::lu::Solver;
 use cobble::model::modes::{eigenvalues, F_REF_HZ};
@@ -392,23 +394,13 @@ fn structured_solve_equals_dense_lu() {
         let m = Model::new(&c, &Condition::of_craft(&c));
         let lin = cobble::model::mean_flow::close(&m.k, c.mean_flow.closure, [0.05, 0.06]).unwrap();
         let fz = m.freeze(&lin);
-        let mut ws = m.workspace();
-        let mut dense = Solver::new(m.n_unknowns());
-        for f in [0.05, 0.7, 1.9, 4.99, 6.1179, 10.3, 25.0, 39.0] {
-            let w = m.wave(f);
-            let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
-            let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
-            m.assemble(&fz, C::new(0.0, w.we), &hy, Some((w, f3, f5)), &mut dense);
-            dense.solve().unwrap();
-            m.solve_at(&fz, f, &mut ws).unwrap();
-            let norm = dense.b.iter().map(|v| v.norm()).fold(0.0, f64::max);
-            for (a, b) in ws.sol.b.iter().zip(&dense.b) {
-                assert!(
-                    (a - b).norm() <= 1e-10 * norm,
-                    "{name} {changes:?} f {f}: {a} vs {b}"
-                );
-            }
-        }
+        common::assert_structured_equals_dense(
+            &m,
+            &fz,
+            &[0.05, 0.7, 1.9, 4.99, 6.1179, 10.3, 25.0, 39.0],
+            1e-10,
+            &format!("{name} {changes:?}"),
+        );
     }
     // Diagonal coupling: the structured solve declines, the dense one is used.
     let c = craft("ses35_panel");

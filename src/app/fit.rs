@@ -27,19 +27,7 @@ pub enum Objective {
 
 const OBJECTIVES: &[(&str, Objective)] = &[("rtf", Objective::Rtf), ("psd", Objective::Psd)];
 
-impl std::str::FromStr for Objective {
-    type Err = String;
-    /// `rtf` or `psd`.
-    fn from_str(s: &str) -> Result<Objective, String> {
-        crate::text::parse_choice(s, OBJECTIVES)
-    }
-}
-
-impl std::fmt::Display for Objective {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(crate::text::name_of(self, OBJECTIVES))
-    }
-}
+crate::choice_names!(Objective, OBJECTIVES);
 
 /// What `cobble fit` is asked to do.
 #[derive(Debug, Clone)]

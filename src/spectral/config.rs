@@ -29,36 +29,12 @@ const NAMES_SCALING: &[(&str, Scaling)] = &[
     ("spectrum", Scaling::Spectrum),
 ];
 
-impl std::str::FromStr for Scaling {
-    type Err = String;
-    /// Parses `density` or `spectrum` (any case).
-    fn from_str(text: &str) -> Result<Scaling, String> {
-        crate::text::parse_choice(text, NAMES_SCALING)
-    }
-}
-
-impl std::fmt::Display for Scaling {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(crate::text::name_of(self, NAMES_SCALING))
-    }
-}
+crate::choice_names!(Scaling, NAMES_SCALING);
 
 /// The names of [`Average`] (the first for each value is the one cobble writes).
 const NAMES_AVERAGE: &[(&str, Average)] = &[("mean", Average::Mean), ("median", Average::Median)];
 
-impl std::str::FromStr for Average {
-    type Err = String;
-    /// Parses `mean` or `median` (any case).
-    fn from_str(text: &str) -> Result<Average, String> {
-        crate::text::parse_choice(text, NAMES_AVERAGE)
-    }
-}
-
-impl std::fmt::Display for Average {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(crate::text::name_of(self, NAMES_AVERAGE))
-    }
-}
+crate::choice_names!(Average, NAMES_AVERAGE);
 
 /// The largest segment and FFT length [samples] (2^20: 3 h at 100 Hz; the accumulator holds
 /// nfft/2 + 1 complex sums per channel pair).

@@ -22,19 +22,7 @@ const NAMES_DETREND: &[(&str, Detrend)] = &[
     ("linear", Detrend::Linear),
 ];
 
-impl std::str::FromStr for Detrend {
-    type Err = String;
-    /// Parses `none` (`false`, `off`), `constant` (`mean`) or `linear` (any case).
-    fn from_str(text: &str) -> Result<Detrend, String> {
-        crate::text::parse_choice(text, NAMES_DETREND)
-    }
-}
-
-impl std::fmt::Display for Detrend {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(crate::text::name_of(self, NAMES_DETREND))
-    }
-}
+crate::choice_names!(Detrend, NAMES_DETREND);
 
 impl Detrend {
     /// Detrends `x` in place.

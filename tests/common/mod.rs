@@ -77,3 +77,32 @@ impl Gauss {
         (0..n).map(|_| self.next()).collect()
     }
 }
+
+/// Asserts that the structured solve (`Model::solve_at`) equals the dense LU of the assembled
+/// wave-forced system at each of `freqs` [Hz], to `tol` relative to the state's largest entry.
+pub fn assert_structured_equals_dense(
+    m: &cobble::model::Model,
+    fz: &cobble::model::Frozen,
+    freqs: &[f64],
+    tol: f64,
+    label: &str,
+) {
+    let mut ws = m.workspace();
+    let mut dense = cobble::model::lu::Solver::new(m.n_unknowns());
+    for &f in freqs {
+        let w = m.wave(f);
+        let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
+        let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
+        let s = num_complex::Complex64::new(0.0, w.we);
+        m.assemble(fz, s, &hy, Some((w, f3, f5)), &mut dense);
+        dense.solve().unwrap();
+        m.solve_at(fz, f, &mut ws).unwrap();
+        let norm = dense.b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for (a, b) in ws.sol.b.iter().zip(&dense.b) {
+            assert!(
+                (a - b).norm() <= tol * norm,
+                "{label} at {f} Hz: {a} vs {b}"
+            );
+        }
+    }
+}
