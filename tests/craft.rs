@@ -77,7 +77,29 @@ fn non_physical_values_are_rejected_with_the_reason() {
             "closure = \"steen_mean\"",
             "seals.bow.mean_gap",
         ),
-        ("dq_dp = -1.427603e-2", "dq_dp = 1.4e-2", "fans.0.dq_dp"),
+        ("dq_dp = -1.427603e-2", "dq_dp = nan", "fans.0.dq_dp"),
+        // a fan curve must be a function of p with two points or more, cover p0 and agree
+        // with q0 and dq_dp there
+        (
+            "dq_dp = -1.427603e-2",
+            "dq_dp = -1.427603e-2\ncurve = [[0.0, 200.0]]",
+            "fans.0.curve",
+        ),
+        (
+            "dq_dp = -1.427603e-2",
+            "dq_dp = -1.427603e-2\ncurve = [[0.0, 200.0], [3000.0, 180.0], [3000.0, 170.0], [9000.0, 90.0]]",
+            "fans.0.curve",
+        ),
+        (
+            "dq_dp = -1.427603e-2",
+            "dq_dp = -1.427603e-2\ncurve = [[0.0, 200.0], [3000.0, 180.0]]",
+            "fans.0.curve",
+        ),
+        (
+            "dq_dp = -1.427603e-2",
+            "dq_dp = -1.427603e-2\ncurve = [[0.0, 230.0], [9000.0, 100.0]]",
+            "fans.0.q0",
+        ),
     ] {
         assert!(base.contains(from), "{from}");
         let e = parse(&base.replacen(from, to, 1)).unwrap_err();
@@ -85,6 +107,28 @@ fn non_physical_values_are_rejected_with_the_reason() {
         assert!(matches!(e, CraftError::Invalid { .. }), "{msg}");
         assert!(msg.contains(key), "{key}: {msg}");
     }
+}
+
+#[test]
+fn a_fan_curve_with_a_stall_side_loads_and_a_positive_slope_is_accepted() {
+    let base = reference("ses35_bag.toml");
+    // the straight line through (p0, Q0) with the file's slope, as points: loads unchanged
+    let p0 = 4609.1255_f64;
+    let (q0, s) = (150.0, -1.427603e-2);
+    let line = format!(
+        "dq_dp = -1.427603e-2\ncurve = [[{}, {}], [{}, {}]]",
+        p0 - 2000.0,
+        q0 - 2000.0 * s,
+        p0 + 2000.0,
+        q0 + 2000.0 * s
+    );
+    let c = parse(&base.replacen("dq_dp = -1.427603e-2", &line, 1)).unwrap();
+    assert_eq!(c.fans[0].curve.as_ref().map(Vec::len), Some(2));
+    let round = parse(&c.to_toml()).unwrap();
+    assert_eq!(round, c);
+    // a fan on the rising (stall) side of its curve: positive slope at p0
+    let c = parse(&base.replacen("dq_dp = -1.427603e-2", "dq_dp = 5.0e-3", 1)).unwrap();
+    assert_eq!(c.fans[0].dq_dp, 5.0e-3);
 }
 
 #[test]

@@ -170,12 +170,9 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
     for (i, f) in c.fans.iter().enumerate() {
         k.inside(&format!("fans.{i}.x"), f.x, half)?;
         k.positive(&format!("fans.{i}.q0"), f.q0)?;
-        if !(f.dq_dp.is_finite() && f.dq_dp <= 0.0) {
-            return Err(k.fail(
-                &format!("fans.{i}.dq_dp"),
-                f.dq_dp,
-                "fan slope must be zero or negative",
-            ));
+        k.finite(&format!("fans.{i}.dq_dp"), f.dq_dp)?;
+        if let Some(points) = &f.curve {
+            check_fan_curve(&k, i, f, points, cu.p0)?;
         }
     }
     k.at("seals.bow.x", c.seals.bow.x, half)?;
@@ -375,4 +372,45 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
         ));
     }
     Ok(())
+}
+
+/// A fan curve must be a curve (see [`super::fan_curve::FanCurve::from_points`]), cover p0, and
+/// agree there with `q0` (0.5 %) and `dq_dp` (2 % of the largest secant slope of the table), so
+/// that the frequency-domain model's line is the curve's tangent.
+fn check_fan_curve(
+    k: &Checker,
+    i: usize,
+    f: &super::Fan,
+    points: &[[f64; 2]],
+    p0: f64,
+) -> Result<(), CraftError> {
+    let key = format!("fans.{i}.curve");
+    let curve = super::fan_curve::FanCurve::from_points(points)
+        .map_err(|e| k.fail(&key, format!("{} points", points.len()), &e))?;
+    let (lo, hi) = curve.range();
+    k.ensure(
+        lo <= p0 && p0 <= hi,
+        &key,
+        format!("{lo}…{hi} Pa"),
+        &format!("the curve must cover the mean cushion pressure p0 = {p0} Pa"),
+    )?;
+    let (q, dq) = curve.eval(p0);
+    k.ensure(
+        (q - f.q0).abs() <= 5e-3 * f.q0,
+        &format!("fans.{i}.q0"),
+        f.q0,
+        &format!("the fan curve gives {q:.6} m³/s at p0 = {p0} Pa; set q0 to that value"),
+    )?;
+    let scale = points
+        .windows(2)
+        .map(|w| ((w[1][1] - w[0][1]) / (w[1][0] - w[0][0])).abs())
+        .fold(0.0, f64::max);
+    k.ensure(
+        (dq - f.dq_dp).abs() <= 0.02 * scale.max(1e-12),
+        &format!("fans.{i}.dq_dp"),
+        f.dq_dp,
+        &format!(
+            "the fan curve's slope at p0 = {p0} Pa is {dq:.6e} m³/(s Pa); set dq_dp to that value"
+        ),
+    )
 }

@@ -8,6 +8,7 @@
 //! [`crate::model`].
 
 mod check;
+pub mod fan_curve;
 mod paths;
 
 pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};
@@ -136,7 +137,12 @@ pub struct Sidehulls {
     pub excitation: bool,
 }
 
-/// One lift fan (quasi-static, linearised).
+/// One lift fan (quasi-static).
+///
+/// The frequency-domain model uses the straight line through (p0, Q0) with slope ∂Q/∂p; the
+/// time-domain model ([`crate::model::nonlinear`]) uses `curve` when it is given, that line
+/// otherwise. A curve must agree with `q0` and `dq_dp` at p0 (checked), so both models see the
+/// same fan where they overlap.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Fan {
@@ -144,8 +150,14 @@ pub struct Fan {
     pub x: f64,
     /// Mean volume flow Q0 at p0 [m³/s].
     pub q0: f64,
-    /// Fan-curve slope ∂Q/∂p [m³/(s Pa)], negative.
+    /// Fan-curve slope ∂Q/∂p at p0 [m³/(s Pa)]: negative on the working side of the curve,
+    /// zero or positive on its stall side (which destabilises the heave–uniform mode).
     pub dq_dp: f64,
+    /// The fan curve as points (excess pressure [Pa], volume flow [m³/s]) in increasing
+    /// pressure, interpolated monotonically between the points (PCHIP) and extended by the end
+    /// slopes beyond them; it must cover p0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curve: Option<Vec<[f64; 2]>>,
 }
 
 /// A seal's mean gap: a number [m] or solved from the mean-flow balance.

@@ -17,6 +17,7 @@ pub mod leakage;
 pub mod lu;
 pub mod mean_flow;
 pub mod modes;
+pub mod nonlinear;
 pub mod rcs;
 pub mod response;
 mod solve;
@@ -58,6 +59,17 @@ pub enum ModelError {
         f_hz: f64,
         /// Column.
         column: usize,
+    },
+    /// A feature the chosen model does not cover.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The time-domain integration blew up or left the model's range.
+    #[error("time-domain integration stopped at t = {t_s:.4} s: {detail}")]
+    Unstable {
+        /// Simulation time [s].
+        t_s: f64,
+        /// What happened and the state then.
+        detail: String,
     },
     /// A channel the model cannot produce.
     #[error("channel '{channel}': {detail}")]

@@ -106,3 +106,8 @@ pub fn assert_structured_equals_dense(
         }
     }
 }
+
+/// Path of a file in the repository.
+pub fn repo(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}

@@ -1,0 +1,203 @@
+//! Fixed-step classical Runge–Kutta (RK4) integration of [`Plant::derivative`], the outputs of
+//! the state, and the checks that stop a run that blew up.
+//!
+//! Why RK4 with a fixed step: the equations are non-stiff once the acoustic modes are resolved
+//! (the fastest rate is ω_N of the highest retained mode; leakage, fan and bag relaxation rates
+//! are one to two orders slower), outputs are wanted on a fixed grid, and a fixed step makes a
+//! run reproducible bit for bit. The step is ≤ 1/ω_N ([`max_step`]), where RK4's amplitude
+//! error per step on the highest mode is (ω_N h)⁶/144 ≈ 0.7 % and on the modes that matter
+//! (≤ 12 Hz, ω h ≤ 0.08) below 10⁻⁸ per step. The max(0, ·) of the leakage area is a kink, not a
+//! jump: the derivative is Lipschitz, so the local error of a step that crosses it is O(h³)
+//! instead of O(h⁵), and with a bounded number of crossings per second the global order stays
+//! ≥ 3 (measured in the tests by step halving).
+
+use super::forcing::Drive;
+use super::plant::{drive, Flows, Plant, HEAVE, HEAVE_RATE, MU, PITCH, PITCH_RATE};
+use crate::model::{ModelError, Output};
+
+/// The largest step [s]: 1/ω_N of the highest acoustic mode (and at most 5 ms without modes).
+pub fn max_step(plant: &Plant) -> f64 {
+    let w = plant.k.omega_j.last().copied().unwrap_or(0.0);
+    if w > 0.0 {
+        (1.0 / w).min(5e-3)
+    } else {
+        5e-3
+    }
+}
+
+/// The step for outputs every `1/fs` s: the output interval divided into the fewest equal
+/// steps no longer than `max` [s]; returns (step, steps per output).
+pub fn step_for_rate(fs: f64, max: f64) -> (f64, usize) {
+    let n = ((1.0 / fs) / max).ceil().max(1.0) as usize;
+    (1.0 / (fs * n as f64), n)
+}
+
+/// An RK4 integrator of one plant under one drive.
+pub struct Integrator<'a> {
+    plant: &'a Plant,
+    /// State and time.
+    y: Vec<f64>,
+    t: f64,
+    dt: f64,
+    k: [Vec<f64>; 4],
+    tmp: Vec<f64>,
+    w: Vec<f64>,
+    /// k[0] holds f(t, y) for the current state.
+    k1_valid: bool,
+    flows: Flows,
+    extra_x: Vec<f64>,
+}
+
+impl<'a> Integrator<'a> {
+    /// Starts at state `y0`, time `t0` [s], step `dt` [s]; the drive carries ζ also at
+    /// `extra_x` (for wave outputs away from the seals).
+    pub fn new(plant: &'a Plant, y0: Vec<f64>, t0: f64, dt: f64, extra_x: &[f64]) -> Self {
+        let n = y0.len();
+        Integrator {
+            plant,
+            y: y0,
+            t: t0,
+            dt,
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            tmp: vec![0.0; n],
+            w: vec![0.0; plant.n_drive(extra_x.len())],
+            k1_valid: false,
+            flows: Flows::default(),
+            extra_x: extra_x.to_vec(),
+        }
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Mutable state (to set a perturbation before the first step).
+    pub fn state_mut(&mut self) -> &mut [f64] {
+        self.k1_valid = false;
+        &mut self.y
+    }
+
+    /// The current time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The step [s].
+    pub fn step_s(&self) -> f64 {
+        self.dt
+    }
+
+    /// The drive vector at the current time (after [`Integrator::refresh`] or a sample).
+    pub fn drive_now(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// Evaluates f(t, y) at the current state (cached for the next step).
+    pub fn refresh(&mut self, drive: &mut dyn Drive) -> Flows {
+        if !self.k1_valid {
+            drive.at(self.t, &mut self.w);
+            self.flows = self.plant.derivative(&self.y, &self.w, &mut self.k[0]);
+            self.k1_valid = true;
+        }
+        self.flows
+    }
+
+    /// One RK4 step; an error when the new state is not finite or leaves the model's range.
+    pub fn step(&mut self, drive: &mut dyn Drive) -> Result<(), ModelError> {
+        self.refresh(drive);
+        let (h, t) = (self.dt, self.t);
+        let [k1, k2, k3, k4] = &mut self.k;
+        let tmp = &mut self.tmp;
+        let y = &mut self.y;
+        let stage = |tmp: &mut [f64], y: &[f64], slope: &[f64], c: f64| {
+            for ((t, y), s) in tmp.iter_mut().zip(y).zip(slope) {
+                *t = y + c * s;
+            }
+        };
+        stage(tmp, y, k1, 0.5 * h);
+        drive.at(t + 0.5 * h, &mut self.w);
+        self.plant.derivative(tmp, &self.w, k2);
+        stage(tmp, y, k2, 0.5 * h);
+        self.plant.derivative(tmp, &self.w, k3);
+        stage(tmp, y, k3, h);
+        drive.at(t + h, &mut self.w);
+        self.plant.derivative(tmp, &self.w, k4);
+        for (i, v) in y.iter_mut().enumerate() {
+            *v += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        self.t = t + h;
+        self.k1_valid = false;
+        self.check()
+    }
+
+    /// Stops a run whose state is not finite, whose cushion volume or absolute pressure is no
+    /// longer positive, or whose motions are beyond any craft (|η3| > 100 m, |η5| > 1 rad).
+    fn check(&self) -> Result<(), ModelError> {
+        let y = &self.y;
+        let k = &self.plant.k;
+        let what = if y.iter().any(|v| !v.is_finite()) {
+            Some("the state is no longer finite")
+        } else if self.plant.p_atm() + k.p0 * (1.0 + y[MU]) <= 0.0 {
+            Some("the cushion pressure fell below vacuum")
+        } else if y[HEAVE].abs() > 100.0 || y[PITCH].abs() > 1.0 {
+            Some("the motions grew beyond any craft")
+        } else {
+            None
+        };
+        match what {
+            None => Ok(()),
+            Some(w) => Err(ModelError::Unstable {
+                t_s: self.t,
+                detail: format!(
+                    "{w} (step {:.3e} s): heave {:.4e} m, pitch {:.4e} rad, uniform pressure {:.4e} Pa; a smaller step (--dt-s) or a milder condition may help",
+                    self.dt,
+                    y[HEAVE],
+                    y[PITCH],
+                    k.p0 * y[MU]
+                ),
+            }),
+        }
+    }
+
+    /// The value of `out` at the current state [SI]; dynamic quantities about the mean state
+    /// (pressures, gaps), as the frequency-domain outputs.
+    pub fn output(&mut self, drive: &mut dyn Drive, out: &Output) -> f64 {
+        let flows = self.refresh(drive);
+        let p = self.plant;
+        let y = &self.y;
+        let dy = &self.k[0];
+        match *out {
+            Output::Pressure { x } => p.pressure_at(y, x),
+            Output::BagPressure => p.bag_pressure(y),
+            Output::Acceleration { x } => dy[HEAVE_RATE] - (x + p.k.x_c) * dy[PITCH_RATE],
+            Output::Heave => y[HEAVE],
+            Output::Pitch => y[PITCH],
+            Output::Gap(e) => flows.gap[e] - p.z_m[e],
+            Output::Wave { x } => {
+                if x == p.k.x_seal[0] {
+                    self.w[drive::ZETA_AP]
+                } else if x == p.k.x_seal[1] {
+                    self.w[drive::ZETA_FP]
+                } else {
+                    let base = drive::PUMP + p.n + 1;
+                    self.extra_x
+                        .iter()
+                        .position(|&e| e == x)
+                        .map_or(f64::NAN, |i| self.w[base + i])
+                }
+            }
+        }
+    }
+
+    /// The slope f(t, y) of the current state (after [`Integrator::refresh`]).
+    pub fn slope(&self) -> &[f64] {
+        &self.k[0]
+    }
+
+    /// η̈3, η̈5 at the current state.
+    pub fn accelerations(&mut self, drive: &mut dyn Drive) -> [f64; 2] {
+        self.refresh(drive);
+        [self.k[0][HEAVE_RATE], self.k[0][PITCH_RATE]]
+    }
+}
