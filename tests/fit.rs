@@ -40,6 +40,8 @@ fn with(base: &Craft, sets: &[(&str, f64)]) -> Craft {
 fn synth(dir: &Path, truth: &Craft, seed: u64, duration_s: f64) -> PathBuf {
     let log = dir.join(format!("t{seed}.parquet"));
     let spec = SynthSpec {
+        engine: Default::default(),
+        max_dt_s: None,
         craft: truth.clone(),
         condition: Condition::of_craft(truth),
         channels: map_channels(truth, &craft_channels(truth)).unwrap(),

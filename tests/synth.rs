@@ -24,6 +24,8 @@ fn spec(craft: &str, duration_s: f64, seed: u64) -> SynthSpec {
     let craft = Craft::load(&root().join(format!("trials/crafts/{craft}.toml"))).unwrap();
     let channels = map_channels(&craft, &craft_channels(&craft)).unwrap();
     SynthSpec {
+        engine: Default::default(),
+        max_dt_s: None,
         condition: Condition::of_craft(&craft),
         craft,
         channels,

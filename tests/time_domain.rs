@@ -180,3 +180,214 @@ fn a_released_mode_rings_at_the_linear_root() {
         }
     }
 }
+
+/// Runs the time-domain model of `c` (sea of the craft file with H_s = `hs`) for `duration` s
+/// at 400 Hz (true signals are not anti-alias filtered: the rate keeps folding out of 1–12 Hz)
+/// into a CSV and reads it back as a trial.
+fn simulated_trial(
+    c: &Craft,
+    hs: f64,
+    duration: f64,
+    seed: u64,
+) -> (cobble::trial::Trial, cobble::synth::SynthSpec) {
+    use cobble::model::channels::{craft_channels, map_channels};
+    use cobble::synth::{simulate_log, Engine, SynthSpec};
+    let mut cond = Condition::of_craft(c);
+    cond.sea = Spectrum::pm(hs, cond.sea.tp);
+    let mut c = c.clone();
+    c.synth.flutter_area_rms = [0.0, 0.0]; // the sea alone (flutter on a shut seal rectifies)
+    let c = &c;
+    let spec = SynthSpec {
+        engine: Engine::Nonlinear,
+        max_dt_s: None,
+        craft: c.clone(),
+        condition: cond,
+        // true signals: no prefilter
+        channels: map_channels(c, &craft_channels(c))
+            .unwrap()
+            .into_iter()
+            .map(|mut ch| {
+                ch.prefilter = None;
+                ch
+            })
+            .collect(),
+        duration_s: duration,
+        seed,
+        extra: Vec::new(),
+        name: None,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("td.csv");
+    simulate_log(&spec, 400.0, &path).unwrap();
+    let trial = cobble::ingest::read_trial(&path, &Default::default()).unwrap();
+    (trial, spec)
+}
+
+#[test]
+fn small_waves_give_the_frequency_domain_spectra() {
+    use cobble::spectral::{chi2_interval_factors, estimate, Pairs, WelchConfig};
+    for name in ["ses35_panel", "ses35_bag"] {
+        let c = craft(name);
+        let hs = 0.02; // σ of the gaps ≈ 5 mm: no seal gap opens or closes
+        let (trial, spec) = simulated_trial(&c, hs, 300.0, 1);
+        let mut cfg = WelchConfig::new(trial.fs_hz);
+        cfg.nperseg = 2048;
+        let est = estimate(&trial, &cfg, &Pairs::AutoOnly).unwrap();
+        // the model with every input of the run (sea and seal flutter), no prefilter
+        let expected = cobble::synth::expected::Expected::new(&spec).unwrap();
+        let (lo, hi) = chi2_interval_factors(est.edof, 0.95);
+        let df = trial.fs_hz / cfg.nperseg as f64;
+        let window = cfg.window.periodic(cfg.nperseg);
+        let offs = cobble::spectral::bin_offsets(df, 4, 16);
+        let weight = cobble::spectral::spectral_weights(&window, trial.fs_hz, &offs);
+        for (i, ch) in spec.channels.iter().enumerate() {
+            assert_eq!(trial.channels[i].name, ch.name);
+            let (mut inside, mut total) = (0, 0);
+            for (b, &f) in est.freqs_hz.iter().enumerate() {
+                if !(1.0..=12.0).contains(&f) {
+                    continue;
+                }
+                // the model seen through the Hann window (its spectral weight over ±4 bins)
+                let fine: Vec<f64> = offs.iter().map(|d| (f + d).abs().max(1e-3)).collect();
+                let s: f64 = expected
+                    .analog(i, i, &fine)
+                    .unwrap()
+                    .iter()
+                    .zip(&weight)
+                    .map(|(v, w)| v.re * w)
+                    .sum();
+                let m = est.values[i][b].re;
+                total += 1;
+                if s >= lo * m && s <= hi * m {
+                    inside += 1;
+                }
+            }
+            let share = inside as f64 / total as f64;
+            println!(
+                "{name} {}: {inside}/{total} bins in the 95 % interval",
+                ch.name
+            );
+            assert!(share >= 0.9, "{name} {}: {inside} of {total}", ch.name);
+        }
+    }
+}
+
+/// The complex amplitude at angular frequency `w` of `y` sampled every `dt` from `t0` over an
+/// integer number of periods: (2/M) Σ y e^{−iωt}.
+fn amplitude(y: &[f64], t0: f64, dt: f64, w: f64) -> C {
+    let m = y.len() as f64;
+    y.iter()
+        .enumerate()
+        .map(|(n, v)| C::from_polar(*v, -w * (t0 + n as f64 * dt)))
+        .sum::<C>()
+        * (2.0 / m)
+}
+
+#[test]
+fn regular_small_waves_give_the_transfer_functions() {
+    use cobble::model::nonlinear::Sines;
+    let freqs = [1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0];
+    for name in ["ses35_panel", "ses35_bag"] {
+        let c = craft(name);
+        let (model, lin, plant) = calm(&c, 45.0);
+        let waves: Vec<(f64, f64, f64)> = freqs
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| (1e-4, f, 0.7 * i as f64))
+            .collect();
+        let mut drive = Sines::new(&model, &plant, &waves, &[]);
+        let dt = 1e-3;
+        let mut it = Integrator::new(&plant, plant.rest(), 0.0, dt, &[]);
+        // 20 s to settle, then 10 s: every component has an integer number of periods
+        while it.time() < 20.0 - 0.5 * dt {
+            it.step(&mut drive).unwrap();
+        }
+        let mut outs: Vec<(&str, Output)> = vec![
+            ("p_aft", Output::Pressure { x: -12.0 }),
+            ("p_fwd", Output::Pressure { x: 12.0 }),
+            ("acc_bow", Output::Acceleration { x: 14.0 }),
+            ("acc_cg", Output::Acceleration { x: 0.0 }),
+        ];
+        if plant.i_bag().is_some() {
+            outs.push(("p_bag", Output::BagPressure));
+        }
+        let mut rec = vec![Vec::new(); outs.len()];
+        let t0 = it.time();
+        for _ in 0..10_000 {
+            for (r, (_, o)) in rec.iter_mut().zip(&outs) {
+                r.push(it.output(&mut drive, o));
+            }
+            it.step(&mut drive).unwrap();
+        }
+        let rao = model.rao(&lin, &freqs).unwrap();
+        for ((label, o), r) in outs.iter().zip(&rec) {
+            let h = model.transfer(&rao, o);
+            for (q, &f) in freqs.iter().enumerate() {
+                let got =
+                    amplitude(r, t0, dt, 2.0 * PI * f) / C::from_polar(waves[q].0, waves[q].2);
+                let want = h[q];
+                let mag = got.norm() / want.norm() - 1.0;
+                let deg = (got / want).arg().to_degrees();
+                assert!(
+                    mag.abs() < 0.01 && deg.abs() < 1.0,
+                    "{name} {label} at {f} Hz: time domain {:.5e} @ {:.2}°, frequency domain {:.5e} @ {:.2}°",
+                    got.norm(),
+                    got.arg().to_degrees(),
+                    want.norm(),
+                    want.arg().to_degrees()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn step_halving_converges_through_the_leakage_kink() {
+    use cobble::model::nonlinear::Sines;
+    let c = craft("ses35_panel");
+    let (model, _, plant) = calm(&c, 45.0);
+    // waves that open the planing stern's gap (mean −0.10 m) for part of every cycle, with the
+    // cushion staying above ambient (the orifice's √p is smooth there)
+    let waves = [(0.06, 2.0, 0.0), (0.09, 5.3, 1.0)];
+    // the heave [m] and uniform pressure [Pa] every millisecond over 3 s, and the share of the
+    // time the stern gap is open
+    let run = |dt: f64| {
+        let mut drive = Sines::new(&model, &plant, &waves, &[]);
+        let mut it = Integrator::new(&plant, plant.rest(), 0.0, dt, &[]);
+        let per_ms = (1e-3 / dt).round() as usize;
+        let (mut open, mut rec) = (0usize, Vec::new());
+        for n in 0..3000 * per_ms {
+            let f = it.refresh(&mut drive);
+            if f.gap[0] > 0.0 {
+                open += 1;
+            }
+            if n % per_ms == 0 {
+                rec.push((it.state()[HEAVE], plant.k.p0 * it.state()[MU]));
+            }
+            it.step(&mut drive).unwrap();
+        }
+        (rec, open as f64 / (3000 * per_ms) as f64)
+    };
+    let (reference, open) = run(1e-3 / 128.0);
+    // the stern gap really opens and closes: the kink is crossed twice per wave cycle
+    assert!(open > 0.05 && open < 0.95, "stern open {open:.2}");
+    let err = |dt: f64| {
+        let (rec, _) = run(dt);
+        rec.iter().zip(&reference).fold(0.0f64, |m, (a, b)| {
+            m.max(((a.0 - b.0) / 0.05).abs())
+                .max(((a.1 - b.1) / 1000.0).abs())
+        })
+    };
+    let dts = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
+    let e: Vec<f64> = dts.iter().map(|&dt| err(dt)).collect();
+    let orders: Vec<f64> = e.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let shown: Vec<String> = e.iter().map(|v| format!("{v:.2e}")).collect();
+    println!("largest scaled errors against a 1/128 ms reference {shown:?}, orders {orders:.2?}");
+    // each halving gains accuracy, and by ≥ 2.5 orders on average: the kink costs the
+    // fourth order only at the steps that cross it, where the gain scatters (1.8 … 3.9 here)
+    let mean = (e[0] / e[e.len() - 1]).log2() / (e.len() - 1) as f64;
+    assert!(
+        orders.iter().all(|&p| p > 1.0) && mean > 2.5,
+        "orders {orders:?} (mean {mean:.2}) from errors {e:?}"
+    );
+}

@@ -74,6 +74,8 @@ pub struct SimulateOptions {
     /// Write transfer functions instead of spectra.
     pub rao: bool,
     /// Output table (.csv or .parquet).
+    /// Craft parameters to change, `key.path = value`.
+    pub set: Vec<(String, f64)>,
     pub out: PathBuf,
 }
 
@@ -122,7 +124,7 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
         crate::table::EXTENSIONS
     };
     crate::output::check_file(&opts.out, extensions, &inputs)?;
-    let craft = Craft::load(&opts.craft)?;
+    let craft = super::synth::apply_sets(&Craft::load(&opts.craft)?, &opts.set)?;
     let (channels, f) = match (opts.like_nperseg, &opts.channels_from) {
         (Some(nperseg), Some(t)) => {
             let trial = t.load(None)?;

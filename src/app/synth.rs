@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use crate::craft::{get_number, Craft};
 use crate::ingest::TrialRef;
-use crate::synth::{synthesise, SynthSpec};
+use crate::synth::{simulate_log, synthesise, Engine, SynthSpec};
 
 use super::simulate::{model_channels, ConditionArgs};
 use super::Error;
@@ -28,6 +28,10 @@ pub struct SynthOptions {
     pub name: Option<String>,
     /// Output log (.csv, .parquet, .mcap).
     pub out: PathBuf,
+    /// The model that makes the true signals.
+    pub engine: Engine,
+    /// Largest time-domain step [s] (nonlinear engine).
+    pub max_dt_s: Option<f64>,
 }
 
 /// The craft with `--set` changes applied; each change must name an existing number.
@@ -38,8 +42,9 @@ pub fn apply_sets(craft: &Craft, sets: &[(String, f64)]) -> Result<Craft, Error>
 /// The longest record `synth` makes [s] (1000 h: streamed, so a bound on run time, not memory).
 pub const MAX_DURATION_S: f64 = 3.6e6;
 
-/// Runs `cobble synth`.
-pub fn run(opts: &SynthOptions) -> Result<String, Error> {
+/// The checked spec of `opts`: output extension, duration and step in range, craft loaded and
+/// changed, condition and channels resolved.
+fn spec_of(opts: &SynthOptions) -> Result<SynthSpec, Error> {
     let mut inputs = vec![opts.craft.clone()];
     inputs.extend(opts.channels_from.iter().flat_map(TrialRef::input_paths));
     crate::output::check_file(
@@ -53,6 +58,13 @@ pub fn run(opts: &SynthOptions) -> Result<String, Error> {
             "--duration-s {}: expected a positive duration of at most {MAX_DURATION_S} s (1000 h)",
             opts.duration_s
         )));
+    }
+    if let Some(dt) = opts.max_dt_s {
+        if !(dt.is_finite() && dt > 0.0 && dt <= 0.1) {
+            return Err(Error::Usage(format!(
+                "--dt-s {dt}: expected a time step above 0 and at most 0.1 s"
+            )));
+        }
     }
     let base = Craft::load(&opts.craft)?;
     let craft = apply_sets(&base, &opts.set)?;
@@ -69,7 +81,9 @@ pub fn run(opts: &SynthOptions) -> Result<String, Error> {
         })
         .collect();
     extra.push(("craft_file".into(), opts.craft.display().to_string()));
-    let spec = SynthSpec {
+    Ok(SynthSpec {
+        engine: opts.engine,
+        max_dt_s: opts.max_dt_s,
         craft,
         condition,
         channels,
@@ -77,17 +91,47 @@ pub fn run(opts: &SynthOptions) -> Result<String, Error> {
         seed: opts.seed,
         extra,
         name: opts.name.clone(),
-    };
-    let lin = synthesise(&spec, &opts.out).map_err(|e| match e {
-        crate::synth::SynthError::Model(m) => Error::Model(m).in_craft(&opts.craft),
+    })
+}
+
+fn synth_error(e: crate::synth::SynthError, craft: &std::path::Path) -> Error {
+    match e {
+        crate::synth::SynthError::Model(m) => Error::Model(m).in_craft(craft),
         crate::synth::SynthError::Write(w) => Error::Write(w),
         crate::synth::SynthError::Settings(s) => Error::Usage(s),
-    })?;
+    }
+}
+
+/// Runs `cobble simulate --time-domain`: the nonlinear model's true signals at `fs` Hz.
+pub fn time_domain(opts: &SynthOptions, fs: f64) -> Result<String, Error> {
+    if !(fs.is_finite() && fs > 0.0 && fs <= 1e5) {
+        return Err(Error::Usage(format!(
+            "--fs {fs}: expected a sample rate above 0 and at most 100000 Hz"
+        )));
+    }
+    let spec = spec_of(opts)?;
+    let run = simulate_log(&spec, fs, &opts.out).map_err(|e| synth_error(e, &opts.craft))?;
     Ok(format!(
-        "wrote {} s of {} channels to {} (describing functions: {} iterations, sigma stern {:.4} m, bow {:.4} m)",
+        "wrote {} s of {} channels at {fs} Hz to {} (nonlinear time-domain model, RK4 step {:.3e} s; seal mean gaps from the describing functions: stern {:.4} m, bow {:.4} m)",
         opts.duration_s,
         spec.channels.len(),
         opts.out.display(),
+        run.step_s,
+        run.lin.z_m[0],
+        run.lin.z_m[1]
+    ))
+}
+
+/// Runs `cobble synth`.
+pub fn run(opts: &SynthOptions) -> Result<String, Error> {
+    let spec = spec_of(opts)?;
+    let lin = synthesise(&spec, &opts.out).map_err(|e| synth_error(e, &opts.craft))?;
+    Ok(format!(
+        "wrote {} s of {} channels to {} ({} engine; describing functions: {} iterations, sigma stern {:.4} m, bow {:.4} m)",
+        opts.duration_s,
+        spec.channels.len(),
+        opts.out.display(),
+        opts.engine,
         lin.iterations,
         lin.sigma[0],
         lin.sigma[1]

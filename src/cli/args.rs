@@ -7,6 +7,7 @@ use clap::{Args, Subcommand};
 use cobble::app::simulate::ConditionArgs;
 use cobble::craft::SpectrumKind;
 use cobble::spectral::{Average, Detrend, Scaling, Window};
+use cobble::synth::Engine;
 
 /// `cobble info`.
 #[derive(Debug, Args)]
@@ -135,7 +136,26 @@ pub struct SimulateArgs {
     /// Write transfer functions per metre of wave (channel,freq_hz,re,im,abs,deg,unit).
     #[arg(long)]
     pub rao: bool,
-    /// Output table, .csv or .parquet.
+    /// Integrate the nonlinear time-domain model instead and write the sensors' true signals
+    /// as a trial log (.csv, .parquet or .mcap; SI units).
+    #[arg(long, conflicts_with_all = ["rao", "like"])]
+    pub time_domain: bool,
+    /// With --time-domain: duration of the record.
+    #[arg(long, value_name = "S", default_value_t = 120.0, value_parser = parse_positive)]
+    pub duration_s: f64,
+    /// With --time-domain: seed of the sea and flutter realisation (the same as synth's).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// With --time-domain: sample rate of the log.
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = parse_positive)]
+    pub fs: f64,
+    /// With --time-domain: largest integration step (default 1/ω of the highest acoustic mode).
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub dt_s: Option<f64>,
+    /// Change a craft parameter by its key path (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+    pub set: Vec<(String, f64)>,
+    /// Output table, .csv or .parquet (a log with --time-domain).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
 }
@@ -162,6 +182,12 @@ pub struct SynthArgs {
     /// Trial name written in the metadata.
     #[arg(long)]
     pub name: Option<String>,
+    /// The model behind the recording chain: linear (frequency domain) or nonlinear (time domain).
+    #[arg(long, default_value = "linear", value_parser = parse_engine)]
+    pub engine: Engine,
+    /// With --engine nonlinear: largest integration step.
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub dt_s: Option<f64>,
     /// Output log: .csv, .parquet or .mcap.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -376,5 +402,9 @@ pub fn parse_average(s: &str) -> Result<Average, String> {
 }
 
 pub fn parse_objective(s: &str) -> Result<cobble::app::fit::Objective, String> {
+    s.parse()
+}
+
+pub fn parse_engine(s: &str) -> Result<Engine, String> {
     s.parse()
 }

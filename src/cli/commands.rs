@@ -56,6 +56,25 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
 
 /// `cobble simulate`.
 pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
+    if a.time_domain {
+        let msg = app::synth::time_domain(
+            &app::synth::SynthOptions {
+                craft: a.craft,
+                condition: a.condition.into_args(),
+                duration_s: a.duration_s,
+                seed: a.seed,
+                set: a.set,
+                channels_from: a.trial.as_deref().map(TrialRef::parse),
+                name: None,
+                out: a.out,
+                engine: cobble::synth::Engine::Nonlinear,
+                max_dt_s: a.dt_s,
+            },
+            a.fs,
+        )?;
+        eprintln!("{msg}");
+        return Ok(ExitCode::SUCCESS);
+    }
     let like = a.like.is_some();
     let opts = SimulateOptions {
         craft: a.craft,
@@ -68,6 +87,7 @@ pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
         ),
         like_nperseg: like.then_some(a.nperseg),
         rao: a.rao,
+        set: a.set,
         out: a.out.clone(),
     };
     let (lin, rows) = app::simulate::run(&opts)?;
@@ -241,6 +261,8 @@ pub fn synth(a: SynthArgs) -> Result<ExitCode, Error> {
         channels_from: a.trial.as_deref().map(TrialRef::parse),
         name: a.name,
         out: a.out,
+        engine: a.engine,
+        max_dt_s: a.dt_s,
     })?;
     eprintln!("{msg}");
     Ok(ExitCode::SUCCESS)

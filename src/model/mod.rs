@@ -97,6 +97,7 @@ impl Model {
         Model {
             k: Consts::new(craft, cond),
             hulls: hydro::Hulls::new(craft),
+            hydro_frozen_hz: None,
         }
     }
 }

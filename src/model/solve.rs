@@ -38,7 +38,10 @@ impl Model {
         ws: &mut Workspace,
     ) -> Result<Wave, ModelError> {
         let wave = self.wave(f_hz);
-        let hy = self.hulls.coeffs(wave.we, self.k.encounter.u_mps);
+        let w_hydro = self
+            .hydro_frozen_hz
+            .map_or(wave.we, |f| 2.0 * std::f64::consts::PI * f);
+        let hy = self.hulls.coeffs(w_hydro, self.k.encounter.u_mps);
         let s = C::new(0.0, wave.we);
         match input {
             Input::Wave => {

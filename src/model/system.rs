@@ -97,6 +97,10 @@ pub struct Model {
     pub k: Consts,
     /// Sidehulls and rigid-body mass.
     pub hulls: Hulls,
+    /// Evaluate the sidehull added mass, damping and restoring at this frequency [Hz] instead
+    /// of the encounter frequency (`None`, the default): the frozen coefficients of the modal
+    /// analysis and the time-domain model, for comparisons with them.
+    pub hydro_frozen_hz: Option<f64>,
 }
 
 impl Model {

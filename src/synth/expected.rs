@@ -19,9 +19,14 @@ pub struct Expected<'a> {
 }
 
 impl<'a> Expected<'a> {
-    /// For `spec` (the describing functions are converged as `synth` does).
+    /// For `spec` (the describing functions are converged as `synth` does). For the nonlinear
+    /// engine, the small-amplitude limit: its sidehull coefficients are frozen at
+    /// [`crate::model::modes::F_REF_HZ`] as the time-domain model's are.
     pub fn new(spec: &'a SynthSpec) -> Result<Expected<'a>, ModelError> {
-        let (model, lin) = super::linearised(spec)?;
+        let (mut model, lin) = super::linearised(spec)?;
+        if spec.engine == super::Engine::Nonlinear {
+            model.hydro_frozen_hz = Some(crate::model::modes::F_REF_HZ);
+        }
         let fz = model.freeze(&lin);
         let inputs = excitations(&model, &spec.craft.synth);
         Ok(Expected {

@@ -17,6 +17,7 @@
 pub mod chain;
 pub mod expected;
 pub mod fir;
+pub mod nonlinear;
 
 use num_complex::Complex64;
 use rand::{Rng, SeedableRng};
@@ -39,9 +40,28 @@ use fir::{ChannelFilters, OutputScratch, Plans};
 /// Design length of the impulse responses at the internal rate (16.4 s at 1 kHz).
 pub const FIR_TAPS: usize = 16384;
 
+/// Which model makes the true signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Engine {
+    /// The frequency-domain model: every channel filtered from the noise by its transfer
+    /// functions (the default).
+    #[default]
+    Linear,
+    /// The nonlinear time-domain model driven by the same noise ([`nonlinear`]).
+    Nonlinear,
+}
+
+const ENGINES: &[(&str, Engine)] = &[("linear", Engine::Linear), ("nonlinear", Engine::Nonlinear)];
+
+crate::choice_names!(Engine, ENGINES);
+
 /// What to synthesise.
 #[derive(Debug, Clone)]
 pub struct SynthSpec {
+    /// The engine.
+    pub engine: Engine,
+    /// Largest time-domain step [s] (nonlinear engine; default from the fastest mode).
+    pub max_dt_s: Option<f64>,
     /// The craft (with any `--set` changes applied).
     pub craft: Craft,
     /// Speed and sea.
@@ -78,7 +98,7 @@ pub fn linearised(spec: &SynthSpec) -> Result<(Model, Linearisation), ModelError
 }
 
 struct ChannelState {
-    filters: ChannelFilters,
+    filters: Option<ChannelFilters>,
     analog: Option<DiscreteFilter>,
     adc: Adc,
     noise: f64,
@@ -132,7 +152,7 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
     let n = FIR_TAPS;
     let f: Vec<f64> = (1..=n / 2).map(|k| k as f64 * fs_int / n as f64).collect();
     let mut designs: Vec<Vec<Vec<Complex64>>> = vec![Vec::new(); spec.channels.len()];
-    for (input, s) in &inputs {
+    for (input, s) in inputs.iter().filter(|_| spec.engine == Engine::Linear) {
         let rao = model.response(&fz, &f, *input)?;
         for (c, ch) in spec.channels.iter().enumerate() {
             let h = model.transfer(&rao, &ch.output);
@@ -173,7 +193,7 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
                 _ => (0.0, Adc::new(set.adc_bits, 16.0, 1.0)),
             };
             ChannelState {
-                filters: ChannelFilters { h },
+                filters: (spec.engine == Engine::Linear).then_some(ChannelFilters { h }),
                 analog: DiscreteFilter::new(ch.prefilter.as_ref(), 1.0 / fs_int),
                 adc,
                 noise,
@@ -185,31 +205,30 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
         })
         .collect();
 
-    // The sink.
-    let header = LogHeader {
-        metadata: metadata(spec, &model),
-        channels: spec
-            .channels
-            .iter()
-            .map(|c| SinkChannel {
-                name: c.name.clone(),
-                unit: log_unit(c.output.quantity()),
-                x_m: match c.output {
-                    Output::Pressure { x } | Output::Acceleration { x } | Output::Wave { x } => {
-                        Some(x)
-                    }
-                    _ => None,
-                },
-                prefilter: c.prefilter.as_ref().map(|b| PrefilterSpec {
-                    order: b.order(),
-                    cutoff_hz: b.cutoff_hz(),
-                }),
-            })
-            .collect(),
-        fs_hz: fs_out,
-        t0_s: 0.0,
-        float32: set.adc_bits <= 24,
+    let header = log_header(spec, &model, fs_out, log_unit, set.adc_bits <= 24);
+    let plant = match spec.engine {
+        Engine::Nonlinear => Some(crate::model::nonlinear::Plant::new(craft, &model, &lin)?),
+        Engine::Linear => None,
     };
+    let outputs: Vec<Output> = spec.channels.iter().map(|c| c.output).collect();
+    let mut source = match &plant {
+        Some(p) => {
+            let extra = nonlinear::extra_wave_positions(p, &outputs);
+            let drive = nonlinear::SeaDrive::new(&model, p, &inputs, &extra, spec.seed, fs_int, n);
+            let t0 = drive.start_s();
+            Some(nonlinear::TimeDomainSource::new(
+                p,
+                Box::new(drive),
+                outputs.clone(),
+                &extra,
+                fs_int,
+                t0,
+                spec.max_dt_s,
+            ))
+        }
+        None => None,
+    };
+    let mut td_bufs: Vec<Vec<f64>> = vec![vec![0.0; n]; spec.channels.len()];
     let mut out = sink::create(path, &header)?;
 
     // White-noise inputs, overlap-save buffers [previous N | new N].
@@ -228,17 +247,26 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
     let mut phase = 0usize; // internal samples since the last recorded one, mod `dec`
     let mut warmup = true; // the first block primes the analog filters and is not recorded
     while written < n_out {
-        for ((b, r), s) in bufs.iter_mut().zip(rngs.iter_mut()).zip(spectra.iter_mut()) {
-            b.copy_within(n.., 0);
-            for v in b[n..].iter_mut() {
-                *v = r.sample(StandardNormal);
+        if let Some(src) = source.as_mut() {
+            src.fill(&mut td_bufs)?;
+            for (st, b) in states.iter_mut().zip(td_bufs.iter_mut()) {
+                std::mem::swap(&mut st.internal, b);
             }
-            work.copy_from_slice(b);
-            plans.forward(&mut work, s, &mut fwd_scratch);
+        } else {
+            for ((b, r), s) in bufs.iter_mut().zip(rngs.iter_mut()).zip(spectra.iter_mut()) {
+                b.copy_within(n.., 0);
+                for v in b[n..].iter_mut() {
+                    *v = r.sample(StandardNormal);
+                }
+                work.copy_from_slice(b);
+                plans.forward(&mut work, s, &mut fwd_scratch);
+            }
         }
         let start_phase = phase;
         states.par_iter_mut().for_each(|st| {
-            plans.output(&st.filters, &spectra, &mut st.work, &mut st.internal);
+            if let Some(f) = &st.filters {
+                plans.output(f, &spectra, &mut st.work, &mut st.internal);
+            }
             if let Some(a) = st.analog.as_mut() {
                 a.run(&mut st.internal);
             }
@@ -266,10 +294,122 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
     Ok(lin)
 }
 
+/// The header of a log of `spec`'s channels at `fs` Hz, each written in `unit(quantity)`.
+fn log_header(
+    spec: &SynthSpec,
+    model: &Model,
+    fs: f64,
+    unit: fn(Quantity) -> Unit,
+    float32: bool,
+) -> LogHeader {
+    LogHeader {
+        metadata: metadata(spec, model),
+        channels: spec
+            .channels
+            .iter()
+            .map(|c| SinkChannel {
+                name: c.name.clone(),
+                unit: unit(c.output.quantity()),
+                x_m: match c.output {
+                    Output::Pressure { x } | Output::Acceleration { x } | Output::Wave { x } => {
+                        Some(x)
+                    }
+                    _ => None,
+                },
+                prefilter: c.prefilter.as_ref().map(|b| PrefilterSpec {
+                    order: b.order(),
+                    cutoff_hz: b.cutoff_hz(),
+                }),
+            })
+            .collect(),
+        fs_hz: fs,
+        t0_s: 0.0,
+        float32,
+    }
+}
+
+/// The SI unit of a quantity (true-signal logs).
+pub fn si_unit(q: Quantity) -> Unit {
+    match q {
+        Quantity::Pressure => Unit::Pa,
+        other => log_unit(other),
+    }
+}
+
+/// What [`simulate_log`] did.
+#[derive(Debug, Clone)]
+pub struct TimeDomainRun {
+    /// The frequency-domain linearisation whose mean gaps the run used.
+    pub lin: Linearisation,
+    /// The integration step [s].
+    pub step_s: f64,
+    /// Samples written per channel.
+    pub samples: usize,
+}
+
+/// Integrates the nonlinear time-domain model of `spec` (the sea and flutter of its craft from
+/// the seeded noise, after a warm-up of one impulse-response length) and streams the channels'
+/// true signals, sampled at `fs` Hz without a recording chain, to `path` in SI units.
+pub fn simulate_log(
+    spec: &SynthSpec,
+    fs: f64,
+    path: &std::path::Path,
+) -> Result<TimeDomainRun, SynthError> {
+    if !(spec.duration_s.is_finite() && spec.duration_s > 0.0) {
+        return Err(SynthError::Settings(format!(
+            "duration {} s: expected a positive duration",
+            spec.duration_s
+        )));
+    }
+    let craft = &spec.craft;
+    let fs_int = craft.synth.internal_rate_hz;
+    let (model, lin) = linearised(spec)?;
+    let plant = crate::model::nonlinear::Plant::new(craft, &model, &lin)?;
+    let outputs: Vec<Output> = spec.channels.iter().map(|c| c.output).collect();
+    let extra = nonlinear::extra_wave_positions(&plant, &outputs);
+    let inputs = excitations(&model, &craft.synth);
+    let drive =
+        nonlinear::SeaDrive::new(&model, &plant, &inputs, &extra, spec.seed, fs_int, FIR_TAPS);
+    let t0 = drive.start_s();
+    let mut src = nonlinear::TimeDomainSource::new(
+        &plant,
+        Box::new(drive),
+        outputs,
+        &extra,
+        fs,
+        t0,
+        spec.max_dt_s,
+    );
+    src.skip_to(0.0)?;
+    // true signals: no recording chain, so no prefilter to declare
+    let mut header = log_header(spec, &model, fs, si_unit, false);
+    header.channels.iter_mut().for_each(|c| c.prefilter = None);
+    let mut out = sink::create(path, &header)?;
+    let n_out = (spec.duration_s * fs).round() as usize;
+    let block = 4096usize;
+    let mut bufs: Vec<Vec<f64>> = vec![Vec::new(); spec.channels.len()];
+    let mut written = 0;
+    while written < n_out {
+        let take = block.min(n_out - written);
+        bufs.iter_mut().for_each(|b| b.resize(take, 0.0));
+        src.fill(&mut bufs)?;
+        let cols: Vec<&[f64]> = bufs.iter().map(Vec::as_slice).collect();
+        out.write_block(&cols)?;
+        written += take;
+    }
+    out.finish()?;
+    Ok(TimeDomainRun {
+        lin,
+        step_s: src.step_s(),
+        samples: n_out,
+    })
+}
+
 fn metadata(spec: &SynthSpec, model: &Model) -> Metadata {
     let c = &spec.craft;
     let mut extra = std::collections::BTreeMap::new();
     extra.insert("synthetic".into(), "true".into());
+    extra.insert("engine".into(), spec.engine.to_string());
     extra.insert("seed".into(), spec.seed.to_string());
     extra.insert("tp_s".into(), model.k.sea.tp.to_string());
     extra.insert(
@@ -289,8 +429,12 @@ fn metadata(spec: &SynthSpec, model: &Model) -> Metadata {
         p0_pa: Some(model.k.p0),
         date: None,
         notes: Some(format!(
-            "synthetic trial made by cobble {} from the frequency-domain model (seed {})",
+            "synthetic trial made by cobble {} from the {} model (seed {})",
             env!("CARGO_PKG_VERSION"),
+            match spec.engine {
+                Engine::Linear => "frequency-domain",
+                Engine::Nonlinear => "nonlinear time-domain",
+            },
             spec.seed
         )),
         extra,

@@ -7,9 +7,12 @@
 //! run reproducible bit for bit. The step is ≤ 1/ω_N ([`max_step`]), where RK4's amplitude
 //! error per step on the highest mode is (ω_N h)⁶/144 ≈ 0.7 % and on the modes that matter
 //! (≤ 12 Hz, ω h ≤ 0.08) below 10⁻⁸ per step. The max(0, ·) of the leakage area is a kink, not a
-//! jump: the derivative is Lipschitz, so the local error of a step that crosses it is O(h³)
-//! instead of O(h⁵), and with a bounded number of crossings per second the global order stays
-//! ≥ 3 (measured in the tests by step halving).
+//! jump: the derivative is Lipschitz, so only a step that crosses it loses the fourth order
+//! (its local error is O(h³)). Measured by step halving in waves that open and shut the panel's
+//! stern gap twice per cycle: the largest error falls by 2^3.9, 2^3.5, 2^1.8, 2^3.4 per halving
+//! from 1 ms to 1/16 ms (3.1 orders on average; the scatter is where the kink falls in a step).
+//! A cushion pressure near vacuum (√p at p → 0, violent slamming) costs more order: such a run
+//! is outside the model anyway.
 
 use super::forcing::Drive;
 use super::plant::{drive, Flows, Plant, HEAVE, HEAVE_RATE, MU, PITCH, PITCH_RATE};

@@ -1,0 +1,257 @@
+//! The nonlinear engine behind `synth --engine nonlinear` and `simulate --time-domain`: the
+//! random sea as a drive of [`crate::model::nonlinear`] ([`SeaDrive`]) and the integrated
+//! craft as a source of channel samples ([`TimeDomainSource`]).
+//!
+//! The sea drive filters the same seeded white-noise streams as the linear synthesis
+//! ([`super::fir`], stream i for excitation i of [`crate::model::excitation::excitations`]) with
+//! the drive channels' transfer functions ([`crate::model::nonlinear::forcing::wave_transfer`]),
+//! on the same internal grid and with the same time origin: with the same seed both engines
+//! meet the same waves and the same seal flutter, sample for sample. Between grid points the
+//! drive is interpolated by cubic Catmull–Rom (the sea is band-limited far below the internal
+//! rate: at 1 kHz the interpolation error of a 10 Hz component is 4·10⁻⁷).
+
+use num_complex::Complex64;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use super::fir::{ChannelFilters, OutputScratch, Plans};
+use super::Excitation;
+use crate::model::nonlinear::forcing::wave_transfer;
+use crate::model::nonlinear::plant::drive;
+use crate::model::nonlinear::{max_step, step_for_rate, Drive, Integrator, Plant};
+use crate::model::{Input, Model, ModelError, Output};
+
+/// The random sea (and seal flutter) as a drive, streamed block by block.
+pub struct SeaDrive {
+    plans: Plans,
+    filters: Vec<ChannelFilters>,
+    rngs: Vec<ChaCha8Rng>,
+    bufs: Vec<Vec<f64>>,
+    spectra: Vec<Vec<Complex64>>,
+    fwd_scratch: Vec<Complex64>,
+    work: Vec<f64>,
+    scratch: Vec<OutputScratch>,
+    /// Per drive channel: the previous and the current block (2N samples).
+    grid: Vec<Vec<f64>>,
+    /// Global grid index of `grid[c][0]`.
+    base: i64,
+    fs: f64,
+    /// Time of grid index 0 [s].
+    t0: f64,
+}
+
+impl SeaDrive {
+    /// The drive of `inputs` (the sea and the flutter of the craft's `[synth]`) on `plant`, with
+    /// ζ also at `extra_x`, for `seed`, on a grid of `fs` Hz with impulse responses of `taps`
+    /// samples. Grid time starts at −taps/fs (the linear synthesis' warm-up block).
+    pub fn new(
+        model: &Model,
+        plant: &Plant,
+        inputs: &[Excitation],
+        extra_x: &[f64],
+        seed: u64,
+        fs: f64,
+        taps: usize,
+    ) -> SeaDrive {
+        let plans = Plans::new(taps);
+        let n = taps;
+        let n_drive = plant.n_drive(extra_x.len());
+        let f: Vec<f64> = (1..=n / 2).map(|k| k as f64 * fs / n as f64).collect();
+        let wave: Vec<Vec<Complex64>> = f
+            .iter()
+            .map(|&fk| wave_transfer(model, plant, extra_x, fk))
+            .collect();
+        let filters = (0..n_drive)
+            .map(|c| ChannelFilters {
+                h: inputs
+                    .iter()
+                    .map(|(input, s)| {
+                        let mut g = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
+                        for (k, &fk) in f.iter().enumerate() {
+                            let t = match input {
+                                Input::Wave => wave[k][c],
+                                Input::Leak(e) if c == drive::FLUTTER + e => {
+                                    Complex64::new(1.0, 0.0)
+                                }
+                                Input::Leak(_) => Complex64::new(0.0, 0.0),
+                            };
+                            g[k + 1] = t * (s(fk) * fs / 2.0).sqrt();
+                        }
+                        plans.design(&g)
+                    })
+                    .collect(),
+            })
+            .collect();
+        let master = |stream: u64| {
+            let mut r = ChaCha8Rng::seed_from_u64(seed);
+            r.set_stream(stream);
+            r
+        };
+        let mut rngs: Vec<ChaCha8Rng> = (0..inputs.len()).map(|i| master(i as u64)).collect();
+        let mut bufs: Vec<Vec<f64>> = vec![vec![0.0; 2 * n]; inputs.len()];
+        for (b, r) in bufs.iter_mut().zip(rngs.iter_mut()) {
+            for v in b[n..].iter_mut() {
+                *v = r.sample(StandardNormal);
+            }
+        }
+        let scratch = (0..n_drive).map(|_| OutputScratch::new(&plans)).collect();
+        let mut d = SeaDrive {
+            spectra: vec![vec![Complex64::new(0.0, 0.0); n + 1]; inputs.len()],
+            fwd_scratch: vec![Complex64::new(0.0, 0.0); plans.forward_scratch_len()],
+            work: vec![0.0; 2 * n],
+            grid: vec![vec![0.0; 2 * n]; n_drive],
+            base: -2 * (n as i64),
+            fs,
+            t0: -(n as f64) / fs,
+            plans,
+            filters,
+            rngs,
+            bufs,
+            scratch,
+        };
+        d.advance(); // the first block: grid indices 0 … N−1
+        d
+    }
+
+    /// The time the drive starts at [s] (−taps/fs).
+    pub fn start_s(&self) -> f64 {
+        self.t0
+    }
+
+    /// Filters the next block of noise into the current half of the grid.
+    fn advance(&mut self) {
+        let n = self.plans.n;
+        for ((b, r), s) in self
+            .bufs
+            .iter_mut()
+            .zip(self.rngs.iter_mut())
+            .zip(self.spectra.iter_mut())
+        {
+            b.copy_within(n.., 0);
+            for v in b[n..].iter_mut() {
+                *v = r.sample(StandardNormal);
+            }
+            self.work.copy_from_slice(b);
+            self.plans.forward(&mut self.work, s, &mut self.fwd_scratch);
+        }
+        for ((g, f), w) in self
+            .grid
+            .iter_mut()
+            .zip(&self.filters)
+            .zip(self.scratch.iter_mut())
+        {
+            g.copy_within(n.., 0);
+            if self.spectra.is_empty() {
+                g[n..].iter_mut().for_each(|v| *v = 0.0);
+            } else {
+                self.plans.output(f, &self.spectra, w, &mut g[n..]);
+            }
+        }
+        self.base += n as i64;
+    }
+}
+
+impl Drive for SeaDrive {
+    fn at(&mut self, t: f64, w: &mut [f64]) {
+        let n = self.plans.n as i64;
+        let u = (t - self.t0) * self.fs;
+        let i = u.floor() as i64;
+        let frac = u - i as f64;
+        while i + 2 >= self.base + 2 * n {
+            self.advance();
+        }
+        let at = |g: &[f64], j: i64| {
+            let idx = (j - self.base).clamp(0, 2 * n - 1) as usize;
+            g[idx]
+        };
+        for (wc, g) in w.iter_mut().zip(&self.grid) {
+            let (p0, p1, p2, p3) = (at(g, i - 1), at(g, i), at(g, i + 1), at(g, i + 2));
+            // Catmull–Rom
+            let t = frac;
+            *wc = p1
+                + 0.5
+                    * t
+                    * (p2 - p0
+                        + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3
+                            + t * (3.0 * (p1 - p2) + p3 - p0)));
+        }
+    }
+}
+
+/// The integrated craft as a source of channel samples at a fixed rate.
+pub struct TimeDomainSource<'a> {
+    integrator: Integrator<'a>,
+    drive: Box<dyn Drive + 'a>,
+    outputs: Vec<Output>,
+    steps_per_sample: usize,
+}
+
+/// The wave positions `outputs` ask for that are not the seals' (the drive carries ζ there).
+pub fn extra_wave_positions(plant: &Plant, outputs: &[Output]) -> Vec<f64> {
+    let mut x: Vec<f64> = outputs
+        .iter()
+        .filter_map(|o| match o {
+            Output::Wave { x } if !plant.k.x_seal.contains(x) => Some(*x),
+            _ => None,
+        })
+        .collect();
+    x.dedup();
+    x
+}
+
+impl<'a> TimeDomainSource<'a> {
+    /// Samples `outputs` every 1/`fs` s from time `t0`, integrating `plant` from rest under
+    /// `drive` with steps of at most `max_dt` s (default: [`max_step`]); `extra_x` as given to
+    /// the drive.
+    pub fn new(
+        plant: &'a Plant,
+        drive: Box<dyn Drive + 'a>,
+        outputs: Vec<Output>,
+        extra_x: &[f64],
+        fs: f64,
+        t0: f64,
+        max_dt: Option<f64>,
+    ) -> TimeDomainSource<'a> {
+        let (dt, steps) = step_for_rate(fs, max_dt.unwrap_or_else(|| max_step(plant)));
+        TimeDomainSource {
+            integrator: Integrator::new(plant, plant.rest(), t0, dt, extra_x),
+            drive,
+            outputs,
+            steps_per_sample: steps,
+        }
+    }
+
+    /// The integration step [s].
+    pub fn step_s(&self) -> f64 {
+        self.integrator.step_s()
+    }
+
+    /// The current time [s].
+    pub fn time(&self) -> f64 {
+        self.integrator.time()
+    }
+
+    /// Fills `out[c][i]` with output c at the next `out[0].len()` sample times.
+    pub fn fill(&mut self, out: &mut [Vec<f64>]) -> Result<(), ModelError> {
+        let n = out.first().map_or(0, Vec::len);
+        for i in 0..n {
+            for (col, o) in out.iter_mut().zip(&self.outputs) {
+                col[i] = self.integrator.output(self.drive.as_mut(), o);
+            }
+            for _ in 0..self.steps_per_sample {
+                self.integrator.step(self.drive.as_mut())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Integrates without recording until `t` [s].
+    pub fn skip_to(&mut self, t: f64) -> Result<(), ModelError> {
+        let dt = self.integrator.step_s();
+        while self.integrator.time() < t - 0.5 * dt {
+            self.integrator.step(self.drive.as_mut())?;
+        }
+        Ok(())
+    }
+}
