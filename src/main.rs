@@ -75,6 +75,14 @@ enum Command {
     /// and resonance), sweep.json (settings and where each condition came from) and figures:
     /// each statistic against the key, or maps over two keys. Exit 3 when some points failed.
     Sweep(cli::design::SweepArgs),
+    /// Limit cycles over one craft key: linear stability, time domain, harmonic balance.
+    ///
+    /// For each value: the largest real part among the roots (as `modes`), the outcome of a small
+    /// perturbation of the uniform pressure released in calm water and integrated by the
+    /// nonlinear time-domain model (decays, limit_cycle or diverges; amplitude and frequency), and
+    /// the harmonic-balance prediction of the cycle. Writes limit_cycles.csv, limit_cycles.json
+    /// (settings, onsets) and a bifurcation figure. Exit 3 when some values failed.
+    LimitCycles(cli::design::LimitCycleArgs),
     /// Ride-control design on a craft.
     #[command(subcommand)]
     Rcs(cli::design::RcsCommand),
@@ -101,6 +109,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
         Command::Fit(a) => c::fit(a),
         Command::Report(a) => c::report(a),
         Command::Sweep(a) => c::sweep(a),
+        Command::LimitCycles(a) => c::limit_cycles(a),
         Command::Rcs(cli::design::RcsCommand::Optimise(a)) => c::rcs_optimise(a),
         Command::Modes(a) => c::modes(a),
     }

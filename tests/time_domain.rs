@@ -391,3 +391,72 @@ fn step_halving_converges_through_the_leakage_kink() {
         "orders {orders:?} (mean {mean:.2}) from errors {e:?}"
     );
 }
+
+#[test]
+fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
+    use cobble::design::limit_cycles::{run, Watch};
+    use cobble::design::Axis;
+    use cobble::model::nonlinear::limit_cycle::Outcome;
+    let c = craft("ses35_panel");
+    let axis: Axis = "fans.0.dq_dp=-0.015:0.03:12".parse().unwrap();
+    let calm_at_rest = |c: &Craft| {
+        let mut cond = Condition::of_craft(c);
+        cond.u_mps = 0.0;
+        cond.sea = Spectrum::pm(0.0, cond.sea.tp);
+        Ok(cond)
+    };
+    let watch = Watch {
+        x_ref: -12.0,
+        duration_s: 60.0,
+        fmax_hz: 20.0,
+    };
+    let study = run(&c, &calm_at_rest, &axis, &watch);
+    for (v, p) in &study.points {
+        let p = p.as_ref().unwrap();
+        println!(
+            "{v:+.4}: max Re {:+.3} /s at {:.2} Hz; growth {:+.3} /s; {} amp {:?} Pa heave {:?} m at {:?} Hz; hb {:?}",
+            p.max_re_per_s, p.root_freq_hz, p.run.growth_per_s, p.run.outcome, p.run.amplitude_pa, p.run.amplitude_heave_m, p.run.freq_hz, p.hb
+        );
+    }
+    println!(
+        "onsets: linear {:?}, time domain {:?}",
+        study.onset_linear, study.onset_time_domain
+    );
+    let mut unstable = 0;
+    for (v, p) in &study.points {
+        let p = p.as_ref().unwrap();
+        if p.max_re_per_s < 0.0 {
+            assert_eq!(p.run.outcome, Outcome::Decays, "{v}");
+            assert!(p.hb.is_none(), "{v}");
+            continue;
+        }
+        assert_ne!(p.run.outcome, Outcome::Decays, "{v}");
+        unstable += 1;
+        if unstable <= 2 {
+            // just past the onset: a bounded periodic cycle at the heave–uniform root, where
+            // harmonic balance puts it
+            assert_eq!(p.run.outcome, Outcome::LimitCycle, "{v}");
+            let (amp, f) = (p.run.amplitude_pa.unwrap(), p.run.freq_hz.unwrap());
+            let (hb_amp, hb_f) = p.hb.unwrap();
+            assert!(
+                (hb_amp / amp - 1.0).abs() < 0.15,
+                "{v}: {hb_amp} vs {amp} Pa"
+            );
+            assert!((hb_f / f - 1.0).abs() < 0.02, "{v}: {hb_f} vs {f} Hz");
+            assert!(
+                (f / p.root_freq_hz - 1.0).abs() < 0.05,
+                "{v}: {f} vs root {}",
+                p.root_freq_hz
+            );
+        }
+    }
+    assert!(unstable >= 2);
+    let (lin, td) = (
+        study.onset_linear.unwrap(),
+        study.onset_time_domain.unwrap(),
+    );
+    assert!(
+        (lin - td).abs() < 0.02 * (axis.hi - axis.lo),
+        "onsets {lin} vs {td}"
+    );
+}

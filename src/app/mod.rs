@@ -7,6 +7,7 @@
 pub mod figures;
 pub mod fit;
 pub mod info;
+pub mod limit_cycles;
 pub mod rcs;
 pub mod report;
 pub mod simulate;

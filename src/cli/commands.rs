@@ -268,6 +268,20 @@ pub fn synth(a: SynthArgs) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `cobble limit-cycles`: exit 3 when values failed.
+pub fn limit_cycles(a: super::design::LimitCycleArgs) -> Result<ExitCode, Error> {
+    let out = app::limit_cycles::run(&a.into())?;
+    eprint!("{}", out.summary);
+    if !out.failed.is_empty() {
+        eprintln!("cobble: {} values failed:", out.failed.len());
+        for (v, why) in &out.failed {
+            eprintln!("  {v}: {why}");
+        }
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `cobble sweep`: exit 3 when grid points failed.
 pub fn sweep(a: super::design::SweepArgs) -> Result<ExitCode, Error> {
     let out = app::sweep::run(&a.into())?;

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
+use cobble::app::limit_cycles::LimitCycleOptions;
 use cobble::app::rcs::RcsOptions;
 use cobble::app::sweep::SweepOptions;
 use cobble::design::optimise::{Constraint, Objective};
@@ -57,6 +58,38 @@ impl From<SweepArgs> for SweepOptions {
             fmax_hz: a.study.fmax,
             out: a.out,
             progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        }
+    }
+}
+
+/// `cobble limit-cycles`.
+#[derive(Debug, Args)]
+pub struct LimitCycleArgs {
+    #[command(flatten)]
+    pub study: StudyCraft,
+    /// A numeric craft key and its values, N from LO to HI, e.g. fans.0.dq_dp=-0.015:0.03:12
+    /// (a positive fan slope is the stall side of the fan curve).
+    #[arg(long, value_name = "KEY=LO:HI:N", value_parser = parse_axis)]
+    pub sweep: Axis,
+    /// Time-domain run per value (the outcome compares its last two 20 s windows).
+    #[arg(long, value_name = "S", default_value_t = 60.0, value_parser = parse_positive)]
+    pub duration_s: f64,
+    /// Output folder (limit_cycles.csv, limit_cycles.json, limit_cycles.png/.svg).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+impl From<LimitCycleArgs> for LimitCycleOptions {
+    fn from(a: LimitCycleArgs) -> LimitCycleOptions {
+        LimitCycleOptions {
+            craft: a.study.craft,
+            params: a.study.params,
+            sets: a.study.set,
+            condition: a.study.condition.into_args(),
+            axis: a.sweep,
+            duration_s: a.duration_s,
+            fmax_hz: a.study.fmax,
+            out: a.out,
         }
     }
 }

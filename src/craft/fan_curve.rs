@@ -76,7 +76,8 @@ impl FanCurve {
     /// slope.
     pub fn eval(&self, p: f64) -> (f64, f64) {
         let n = self.p.len();
-        if p <= self.p[0] {
+        // (a NaN pressure, from a state that blew up, falls into this branch and stays NaN)
+        if p.is_nan() || p <= self.p[0] {
             return (self.q[0] + self.d[0] * (p - self.p[0]), self.d[0]);
         }
         if p >= self.p[n - 1] {

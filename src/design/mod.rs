@@ -9,6 +9,7 @@
 //! Fed by `craft`, `model`, `comfort`; read by `plot` and the `sweep`/`rcs` commands.
 
 pub mod evaluate;
+pub mod limit_cycles;
 pub mod optimise;
 pub mod sweep;
 

@@ -51,9 +51,64 @@ pub fn mean_area(a_const: f64, beam: f64, z_m: f64, sigma: f64) -> f64 {
     a_const + beam * mean_opening(z_m, sigma)
 }
 
+/// Sinusoidal-input describing function of max(0, z) for z = z_m + a sin θ (harmonic balance):
+/// the first-harmonic gain N_s = (1/(πa)) ∫ max(0, z) sin θ dθ = ½ + (asin u + u√(1 − u²))/π
+/// with u = z_m/a clipped to [−1, 1] (1 for a gap that never shuts, 0 for one that never opens).
+pub fn sine_gain(z_m: f64, a: f64) -> f64 {
+    if a <= 0.0 {
+        return gain(z_m, 0.0);
+    }
+    let u = (z_m / a).clamp(-1.0, 1.0);
+    0.5 + (u.asin() + u * (1.0 - u * u).sqrt()) / std::f64::consts::PI
+}
+
+/// The mean of max(0, z_m + a sin θ) over a cycle [m]:
+/// (a/π)(√(1 − u²) + u(π/2 + asin u)), u = z_m/a clipped to [−1, 1].
+pub fn sine_mean_opening(z_m: f64, a: f64) -> f64 {
+    if a <= 0.0 {
+        return z_m.max(0.0);
+    }
+    let u = z_m / a;
+    if u >= 1.0 {
+        return z_m;
+    }
+    if u <= -1.0 {
+        return 0.0;
+    }
+    a / std::f64::consts::PI * ((1.0 - u * u).sqrt() + u * (0.5 * std::f64::consts::PI + u.asin()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sinusoidal_describing_functions_against_quadrature() {
+        let n = 20_000;
+        for (zm, a) in [
+            (0.1, 0.3),
+            (-0.1, 0.25),
+            (0.0, 0.2),
+            (0.3, 0.1),
+            (-0.3, 0.1),
+        ] {
+            let (mut g, mut m) = (0.0, 0.0);
+            for i in 0..n {
+                let th = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n as f64;
+                let v = (zm + a * th.sin()).max(0.0);
+                g += v * th.sin();
+                m += v;
+            }
+            let (g, m) = (g * 2.0 / (n as f64 * a), m / n as f64);
+            assert!((g - sine_gain(zm, a)).abs() < 1e-6, "gain {zm} {a}: {g}");
+            assert!(
+                (m - sine_mean_opening(zm, a)).abs() < 1e-6,
+                "mean {zm} {a}: {m}"
+            );
+        }
+        assert_eq!(sine_gain(0.2, 0.0), 1.0);
+        assert_eq!(sine_mean_opening(-0.2, 0.0), 0.0);
+    }
 
     /// Monte-Carlo averages over a deterministic Gaussian sample (Box–Muller on a Weyl sequence).
     fn samples(n: usize) -> Vec<f64> {

@@ -334,6 +334,26 @@ pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> 
     a.complex_eigenvalues().iter().copied().collect()
 }
 
+/// The null vector of P(s) near root `s` into `sol.b` (P(s') v = 1 solved a hair off the root,
+/// so the near-singular direction dominates); false when the solve fails.
+fn shape_into(model: &Model, fz: &Frozen, hy: &Coeffs, s: Complex64, sol: &mut Solver) -> bool {
+    let sp = s * (1.0 + 1e-9);
+    model.assemble(fz, sp, hy, None, sol);
+    sol.b.iter_mut().for_each(|v| *v = Complex64::new(1.0, 0.0));
+    sol.solve().is_ok()
+}
+
+/// The mode shape x = [η3, η5, μ_0 … μ_N, (μ_b)] of root `s` (arbitrary scale and phase), with
+/// the sidehull coefficients frozen at [`F_REF_HZ`]; `None` when it cannot be solved for.
+pub fn mode_shape(model: &Model, fz: &Frozen, s: Complex64) -> Option<Vec<Complex64>> {
+    let hy = model.hulls.coeffs(
+        2.0 * std::f64::consts::PI * F_REF_HZ,
+        model.k.encounter.u_mps,
+    );
+    let mut sol = Solver::new(model.n_unknowns());
+    shape_into(model, fz, &hy, s, &mut sol).then(|| sol.b.clone())
+}
+
 fn label(model: &Model, i: usize) -> String {
     match i {
         0 => "heave".into(),
@@ -364,11 +384,7 @@ pub fn resonances_of(model: &Model, fz: &Frozen, eig: &[Complex64], f_max_hz: f6
         .copied()
         .filter(|s| s.im > 1e-9 && s.im / two_pi <= f_max_hz)
         .map(|s| {
-            // Null vector of P(s): solve P(s') v = 1 at s' a hair off the root.
-            let sp = s * (1.0 + 1e-9);
-            model.assemble(fz, sp, &hy, None, &mut sol);
-            sol.b.iter_mut().for_each(|v| *v = Complex64::new(1.0, 0.0));
-            let ok = sol.solve().is_ok();
+            let ok = shape_into(model, fz, &hy, s, &mut sol);
             let v = &sol.b;
             let mut e: Vec<(usize, f64)> = (0..n)
                 .map(|i| {

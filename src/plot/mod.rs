@@ -3,6 +3,7 @@
 //!
 //! Fed by `spectral` (measured spectra) and `model`/`synth` (model spectra); read by `report`.
 
+pub mod bifurcation;
 pub mod catalogue;
 pub mod chapter2;
 pub mod chart;

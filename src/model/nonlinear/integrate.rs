@@ -109,6 +109,7 @@ impl<'a> Integrator<'a> {
     /// One RK4 step; an error when the new state is not finite or leaves the model's range.
     pub fn step(&mut self, drive: &mut dyn Drive) -> Result<(), ModelError> {
         self.refresh(drive);
+        let before = [self.y[HEAVE], self.y[PITCH], self.y[MU]];
         let (h, t) = (self.dt, self.t);
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
@@ -131,12 +132,13 @@ impl<'a> Integrator<'a> {
         }
         self.t = t + h;
         self.k1_valid = false;
-        self.check()
+        self.check(before)
     }
 
-    /// Stops a run whose state is not finite, whose cushion volume or absolute pressure is no
-    /// longer positive, or whose motions are beyond any craft (|η3| > 100 m, |η5| > 1 rad).
-    fn check(&self) -> Result<(), ModelError> {
+    /// Stops a run whose state is not finite, whose absolute cushion pressure is no longer
+    /// positive, or whose motions are beyond any craft (|η3| > 100 m, |η5| > 1 rad), naming the
+    /// time, the state one step earlier and the likely cause.
+    fn check(&self, before: [f64; 3]) -> Result<(), ModelError> {
         let y = &self.y;
         let k = &self.plant.k;
         let what = if y.iter().any(|v| !v.is_finite()) {
@@ -148,19 +150,32 @@ impl<'a> Integrator<'a> {
         } else {
             None
         };
-        match what {
-            None => Ok(()),
-            Some(w) => Err(ModelError::Unstable {
-                t_s: self.t,
-                detail: format!(
-                    "{w} (step {:.3e} s): heave {:.4e} m, pitch {:.4e} rad, uniform pressure {:.4e} Pa; a smaller step (--dt-s) or a milder condition may help",
-                    self.dt,
-                    y[HEAVE],
-                    y[PITCH],
-                    k.p0 * y[MU]
-                ),
-            }),
-        }
+        let Some(what) = what else {
+            return Ok(());
+        };
+        let limit = max_step(self.plant);
+        let hint = if self.dt > limit * (1.0 + 1e-9) {
+            format!(
+                "the step {:.3e} s is longer than 1/ω of the highest acoustic mode ({limit:.3e} s): leave --dt-s out or lower it",
+                self.dt
+            )
+        } else {
+            "the craft is unstable at this condition or the waves are beyond the model".into()
+        };
+        let when = if self.t < 0.0 {
+            " (in the warm-up before the record starts at 0 s)"
+        } else {
+            ""
+        };
+        Err(ModelError::Unstable {
+            t_s: self.t,
+            detail: format!(
+                "{what}{when}; one step earlier: heave {:.4e} m, pitch {:.4e} rad, uniform pressure {:.4e} Pa; {hint}",
+                before[0],
+                before[1],
+                k.p0 * before[2]
+            ),
+        })
     }
 
     /// The value of `out` at the current state [SI]; dynamic quantities about the mean state

@@ -49,7 +49,9 @@
 //! refused).
 
 pub mod forcing;
+pub mod harmonic;
 pub mod integrate;
+pub mod limit_cycle;
 pub mod plant;
 
 pub use forcing::{Calm, Drive, Sines};

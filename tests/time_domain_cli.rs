@@ -1,0 +1,137 @@
+//! The time-domain commands from the command line: `simulate --time-domain`, `synth --engine
+//! nonlinear`, `limit-cycles`, and their bad-input paths (one line, exit 2, no output file).
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn cobble() -> Command {
+    Command::cargo_bin("cobble").unwrap()
+}
+
+fn craft(name: &str) -> String {
+    format!("{}/trials/crafts/{name}.toml", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn simulate_time_domain_writes_a_log_in_si_units_that_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("td.parquet");
+    cobble()
+        .args(["simulate", "--time-domain", "--craft", &craft("ses35_bag")])
+        .args(["--duration-s", "20", "--seed", "3", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("nonlinear time-domain model, RK4 step"));
+    let trial = cobble::ingest::read_trial(&out, &Default::default()).unwrap();
+    assert!((trial.fs_hz - 100.0).abs() < 1e-9);
+    assert_eq!(trial.n_samples(), 2000);
+    let names: Vec<&str> = trial.channels.iter().map(|c| c.name.as_str()).collect();
+    assert!(names.contains(&"p_aft") && names.contains(&"p_bag") && names.contains(&"acc_bow"));
+    let md = &trial.metadata;
+    assert_eq!(md.extra.get("engine").map(String::as_str), Some("nonlinear"));
+    assert_eq!(md.extra.get("seed").map(String::as_str), Some("3"));
+    assert!(md.notes.as_deref().unwrap_or("").contains("nonlinear time-domain"));
+    // a pressure of a few kPa rms, not mmWc: the log is in Pa
+    let p = &trial.channels[names.iter().position(|n| *n == "p_aft").unwrap()];
+    let rms = (p.samples.iter().map(|v| v * v).sum::<f64>() / p.samples.len() as f64).sqrt();
+    assert!(rms > 500.0 && rms < 10_000.0, "{rms}");
+}
+
+#[test]
+fn a_step_too_long_stops_with_one_line_naming_time_and_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("td.csv");
+    let a = cobble()
+        .args(["simulate", "--time-domain", "--craft", &craft("ses35_bag")])
+        .args(["--duration-s", "10", "--dt-s", "0.005", "--out"])
+        .arg(&out)
+        .assert()
+        .code(2);
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    for part in ["time-domain integration stopped at t =", "heave", "uniform pressure", "--dt-s"] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary left");
+}
+
+#[test]
+fn synth_with_the_nonlinear_engine_meets_the_same_waves_as_the_linear_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |engine: &str| {
+        let out = dir.path().join(format!("{engine}.csv"));
+        cobble()
+            .args(["synth", "--craft", &craft("ses35_bag"), "--engine", engine])
+            .args(["--hs", "0.02", "--duration-s", "60", "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        cobble::ingest::read_trial(&out, &Default::default()).unwrap()
+    };
+    let (lin, nl) = (run("linear"), run("nonlinear"));
+    assert_eq!(nl.metadata.extra.get("engine").map(String::as_str), Some("nonlinear"));
+    for (a, b) in lin.channels.iter().zip(&nl.channels) {
+        let n = a.samples.len() as f64;
+        let (ma, mb) = (
+            a.samples.iter().sum::<f64>() / n,
+            b.samples.iter().sum::<f64>() / n,
+        );
+        let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+        for (x, y) in a.samples.iter().zip(&b.samples) {
+            sab += (x - ma) * (y - mb);
+            saa += (x - ma) * (x - ma);
+            sbb += (y - mb) * (y - mb);
+        }
+        let corr = sab / (saa * sbb).sqrt();
+        assert!(corr > 0.99, "{}: correlation {corr}", a.name);
+        assert!(((sbb / saa).sqrt() - 1.0).abs() < 0.01, "{}: std ratio", a.name);
+    }
+    cobble()
+        .args(["synth", "--craft", &craft("ses35_bag"), "--engine", "quadratic"])
+        .args(["--out"])
+        .arg(dir.path().join("x.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("expected linear or nonlinear"));
+}
+
+#[test]
+fn limit_cycles_writes_the_table_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("lc");
+    cobble()
+        .args(["limit-cycles", "--craft", &craft("ses35_panel")])
+        .args(["--speed-kn", "0", "--hs", "0", "--duration-s", "40"])
+        .args(["--sweep", "fans.0.dq_dp=-0.01:0.016:4", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("onset of instability: linear roots"));
+    let csv = std::fs::read_to_string(out.join("limit_cycles.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "value,max_re_root_per_s,root_freq_hz,outcome,amplitude_p_aft_pa,amplitude_heave_m,freq_hz,hb_amplitude_p_aft_pa,hb_freq_hz,growth_rate_per_s"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    // the first value is stable and decays, the last unstable and cycles
+    assert_eq!(rows[0][3], "decays");
+    assert!(rows[0][1].parse::<f64>().unwrap() < 0.0 && rows[0][4].is_empty());
+    assert_eq!(rows[3][3], "limit_cycle");
+    assert!(rows[3][1].parse::<f64>().unwrap() > 0.0);
+    assert!(rows[3][4].parse::<f64>().unwrap() > 100.0);
+    for f in ["limit_cycles.json", "limit_cycles.png", "limit_cycles.svg"] {
+        assert!(out.join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+    // a sea is refused: the perturbation is released in calm water
+    cobble()
+        .args(["limit-cycles", "--craft", &craft("ses35_panel"), "--hs", "0.2"])
+        .args(["--sweep", "fans.0.dq_dp=-0.01:0.016:4", "--out"])
+        .arg(dir.path().join("lc2"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("calm water"));
+}
