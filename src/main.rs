@@ -106,6 +106,11 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             fmax,
             out,
         }) => c::overlay(trial, craft, params, fmax, out),
+        Command::Figures(F::Linearisation {
+            craft,
+            duration_s,
+            out,
+        }) => c::linearisation(craft, duration_s, out),
         Command::Fit(a) => c::fit(a),
         Command::Report(a) => c::report(a),
         Command::Sweep(a) => c::sweep(a),

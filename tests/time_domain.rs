@@ -460,3 +460,41 @@ fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
         "onsets {lin} vs {td}"
     );
 }
+
+#[test]
+fn the_describing_functions_overpredict_the_uniform_pressure_in_high_seas() {
+    use cobble::synth::nonlinear::against_describing_functions;
+    for name in ["ses35_panel", "ses35_bag"] {
+        let c = craft(name);
+        let mut ratios = Vec::new();
+        for hs in [0.1, 0.5, 1.0, 1.5] {
+            let mut cond = Condition::of_craft(&c);
+            cond.sea = Spectrum::pm(hs, cond.sea.tp);
+            let r = against_describing_functions(&c, &cond, 120.0, 1).unwrap();
+            let ratio = r.std_pu_td_pa / r.std_pu_df_pa;
+            println!(
+                "{name} Hs {hs}: std p_u TD {:.1} DF {:.1} Pa (ratio {ratio:.3}); sigma stern {:.4}/{:.4}, bow {:.4}/{:.4} m",
+                r.std_pu_td_pa, r.std_pu_df_pa, r.sigma_td_m[0], r.sigma_df_m[0], r.sigma_td_m[1], r.sigma_df_m[1]
+            );
+            ratios.push(ratio);
+            // both models agree on the rms of each seal gap
+            for e in 0..2 {
+                let q = r.sigma_td_m[e] / r.sigma_df_m[e];
+                assert!((q - 1.0).abs() < 0.05, "{name} Hs {hs}: gap {e} ratio {q}");
+            }
+        }
+        if name == "ses35_bag" {
+            // the thesis's finding: equal in low seas, over-predicted by the linearised leakage
+            // in high seas
+            assert!((ratios[0] - 1.0).abs() < 0.05, "{ratios:?}");
+            assert!(
+                ratios[2] < ratios[0] - 0.05 && ratios[3] < 0.92,
+                "{ratios:?}"
+            );
+        } else {
+            // the planing panel: no trend beyond ±10 % (its stern gap stays shut in low seas and
+            // both seals cross zero alike in high ones)
+            assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.1), "{ratios:?}");
+        }
+    }
+}

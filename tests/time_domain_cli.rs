@@ -22,16 +22,25 @@ fn simulate_time_domain_writes_a_log_in_si_units_that_reads_back() {
         .arg(&out)
         .assert()
         .success()
-        .stderr(predicate::str::contains("nonlinear time-domain model, RK4 step"));
+        .stderr(predicate::str::contains(
+            "nonlinear time-domain model, RK4 step",
+        ));
     let trial = cobble::ingest::read_trial(&out, &Default::default()).unwrap();
     assert!((trial.fs_hz - 100.0).abs() < 1e-9);
     assert_eq!(trial.n_samples(), 2000);
     let names: Vec<&str> = trial.channels.iter().map(|c| c.name.as_str()).collect();
     assert!(names.contains(&"p_aft") && names.contains(&"p_bag") && names.contains(&"acc_bow"));
     let md = &trial.metadata;
-    assert_eq!(md.extra.get("engine").map(String::as_str), Some("nonlinear"));
+    assert_eq!(
+        md.extra.get("engine").map(String::as_str),
+        Some("nonlinear")
+    );
     assert_eq!(md.extra.get("seed").map(String::as_str), Some("3"));
-    assert!(md.notes.as_deref().unwrap_or("").contains("nonlinear time-domain"));
+    assert!(md
+        .notes
+        .as_deref()
+        .unwrap_or("")
+        .contains("nonlinear time-domain"));
     // a pressure of a few kPa rms, not mmWc: the log is in Pa
     let p = &trial.channels[names.iter().position(|n| *n == "p_aft").unwrap()];
     let rms = (p.samples.iter().map(|v| v * v).sum::<f64>() / p.samples.len() as f64).sqrt();
@@ -50,11 +59,20 @@ fn a_step_too_long_stops_with_one_line_naming_time_and_state() {
         .code(2);
     let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
     assert_eq!(err.lines().count(), 1, "{err}");
-    for part in ["time-domain integration stopped at t =", "heave", "uniform pressure", "--dt-s"] {
+    for part in [
+        "time-domain integration stopped at t =",
+        "heave",
+        "uniform pressure",
+        "--dt-s",
+    ] {
         assert!(err.contains(part), "{part}: {err}");
     }
     assert!(!out.exists());
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary left");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no temporary left"
+    );
 }
 
 #[test]
@@ -71,7 +89,10 @@ fn synth_with_the_nonlinear_engine_meets_the_same_waves_as_the_linear_one() {
         cobble::ingest::read_trial(&out, &Default::default()).unwrap()
     };
     let (lin, nl) = (run("linear"), run("nonlinear"));
-    assert_eq!(nl.metadata.extra.get("engine").map(String::as_str), Some("nonlinear"));
+    assert_eq!(
+        nl.metadata.extra.get("engine").map(String::as_str),
+        Some("nonlinear")
+    );
     for (a, b) in lin.channels.iter().zip(&nl.channels) {
         let n = a.samples.len() as f64;
         let (ma, mb) = (
@@ -86,10 +107,20 @@ fn synth_with_the_nonlinear_engine_meets_the_same_waves_as_the_linear_one() {
         }
         let corr = sab / (saa * sbb).sqrt();
         assert!(corr > 0.99, "{}: correlation {corr}", a.name);
-        assert!(((sbb / saa).sqrt() - 1.0).abs() < 0.01, "{}: std ratio", a.name);
+        assert!(
+            ((sbb / saa).sqrt() - 1.0).abs() < 0.01,
+            "{}: std ratio",
+            a.name
+        );
     }
     cobble()
-        .args(["synth", "--craft", &craft("ses35_bag"), "--engine", "quadratic"])
+        .args([
+            "synth",
+            "--craft",
+            &craft("ses35_bag"),
+            "--engine",
+            "quadratic",
+        ])
         .args(["--out"])
         .arg(dir.path().join("x.csv"))
         .assert()
@@ -108,7 +139,9 @@ fn limit_cycles_writes_the_table_and_the_figure() {
         .arg(&out)
         .assert()
         .success()
-        .stderr(predicate::str::contains("onset of instability: linear roots"));
+        .stderr(predicate::str::contains(
+            "onset of instability: linear roots",
+        ));
     let csv = std::fs::read_to_string(out.join("limit_cycles.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
@@ -128,7 +161,13 @@ fn limit_cycles_writes_the_table_and_the_figure() {
     }
     // a sea is refused: the perturbation is released in calm water
     cobble()
-        .args(["limit-cycles", "--craft", &craft("ses35_panel"), "--hs", "0.2"])
+        .args([
+            "limit-cycles",
+            "--craft",
+            &craft("ses35_panel"),
+            "--hs",
+            "0.2",
+        ])
         .args(["--sweep", "fans.0.dq_dp=-0.01:0.016:4", "--out"])
         .arg(dir.path().join("lc2"))
         .assert()

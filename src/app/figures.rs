@@ -241,3 +241,83 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
     }
     Ok(files)
 }
+
+/// The significant wave heights of `cobble figures linearisation` [m].
+pub const LINEARISATION_HS: [f64; 8] = [0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.25, 1.5];
+
+/// What `figures linearisation` made: per craft, the comparison at each H_s.
+#[derive(Debug, Clone)]
+pub struct LinearisationOutcome {
+    /// (craft name, rows by H_s).
+    pub crafts: Vec<(String, Vec<crate::synth::nonlinear::Linearised>)>,
+}
+
+/// The time-domain model against the describing functions over [`LINEARISATION_HS`] for each
+/// craft (its speed, T_p and spectrum; the sea alone, no flutter; `duration_s` per run): a table
+/// (`linearisation.csv`) and the ratio figure (`linearisation.png`, `.svg`).
+pub fn linearisation(
+    crafts: &[PathBuf],
+    duration_s: f64,
+    out: &Path,
+) -> Result<LinearisationOutcome, Error> {
+    use rayon::prelude::*;
+    if !(duration_s.is_finite() && (20.0..=3600.0).contains(&duration_s)) {
+        return Err(Error::Usage(format!(
+            "--duration-s {duration_s}: expected 20 to 3600 s"
+        )));
+    }
+    let mut folder = crate::output::OutputFolder::open(out, crafts)?;
+    let names = [
+        "linearisation.csv",
+        "linearisation.png",
+        "linearisation.svg",
+    ]
+    .map(String::from);
+    folder.check(&names)?;
+    let mut result = Vec::new();
+    for path in crafts {
+        let craft = Craft::load(path)?;
+        let rows: Result<Vec<_>, crate::model::ModelError> = LINEARISATION_HS
+            .par_iter()
+            .map(|&hs| {
+                let mut cond = Condition::of_craft(&craft);
+                let mut sea = craft.sea.clone();
+                sea.hs = hs;
+                cond.sea = crate::sea::Spectrum::from_sea(&sea);
+                crate::synth::nonlinear::against_describing_functions(&craft, &cond, duration_s, 1)
+            })
+            .collect();
+        result.push((
+            craft.name.clone(),
+            rows.map_err(|e| Error::Model(e).in_craft(path))?,
+        ));
+    }
+    let mut csv = String::from(
+        "craft,hs_m,std_pu_td_pa,std_pu_df_pa,ratio_pu,sigma_stern_td_m,sigma_stern_df_m,sigma_bow_td_m,sigma_bow_df_m\n",
+    );
+    for (name, rows) in &result {
+        for r in rows {
+            let _ = writeln!(
+                csv,
+                "{name},{},{},{},{},{},{},{},{}",
+                r.hs_m,
+                r.std_pu_td_pa,
+                r.std_pu_df_pa,
+                r.std_pu_td_pa / r.std_pu_df_pa,
+                r.sigma_td_m[0],
+                r.sigma_df_m[0],
+                r.sigma_td_m[1],
+                r.sigma_df_m[1]
+            );
+        }
+    }
+    let path = folder.file("linearisation.csv")?;
+    crate::atomic::write_atomic(&path, |w| std::io::Write::write_all(w, csv.as_bytes()))?;
+    let chart = crate::plot::linearisation::chart(&result, duration_s);
+    for ext in ["png", "svg"] {
+        let p = folder.file(&format!("linearisation.{ext}"))?;
+        render(&chart, &p)?;
+    }
+    folder.save()?;
+    Ok(LinearisationOutcome { crafts: result })
+}

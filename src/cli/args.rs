@@ -73,6 +73,25 @@ pub enum FiguresCommand {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// The nonlinear time-domain model against the describing functions over Hs 0.1–1.5 m:
+    /// std of the uniform pressure and rms of the seal gaps, their ratio per craft.
+    ///
+    /// Writes linearisation.csv and linearisation.png/.svg.
+    Linearisation {
+        /// Craft files (default: the two reference crafts).
+        #[arg(
+            long,
+            value_name = "CRAFT.toml",
+            default_values = ["trials/crafts/ses35_panel.toml", "trials/crafts/ses35_bag.toml"]
+        )]
+        craft: Vec<PathBuf>,
+        /// Time-domain record per sea state.
+        #[arg(long, value_name = "S", default_value_t = 300.0, value_parser = parse_positive)]
+        duration_s: f64,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Debug, Args)]

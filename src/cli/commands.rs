@@ -101,6 +101,30 @@ pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `cobble figures linearisation`.
+pub fn linearisation(
+    craft: Vec<PathBuf>,
+    duration_s: f64,
+    out: PathBuf,
+) -> Result<ExitCode, Error> {
+    let o = app::figures::linearisation(&craft, duration_s, &out)?;
+    for (name, rows) in &o.crafts {
+        let ratios: Vec<String> = rows
+            .iter()
+            .map(|r| format!("{} m: {:.3}", r.hs_m, r.std_pu_td_pa / r.std_pu_df_pa))
+            .collect();
+        eprintln!(
+            "{name}: std of the uniform pressure, time domain / describing functions: {}",
+            ratios.join(", ")
+        );
+    }
+    eprintln!(
+        "wrote linearisation.csv and linearisation.png/.svg to {}",
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `cobble figures chapter2`: exit 3 when figures were skipped.
 pub fn chapter2(manifest: PathBuf, out: PathBuf) -> Result<ExitCode, Error> {
     let o = app::figures::chapter2(&manifest, &out)?;

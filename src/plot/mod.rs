@@ -9,6 +9,7 @@ pub mod chapter2;
 pub mod chart;
 pub mod glyphs;
 pub mod heatmap;
+pub mod linearisation;
 pub mod overlay;
 pub mod sweep;
 

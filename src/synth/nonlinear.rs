@@ -255,3 +255,94 @@ impl<'a> TimeDomainSource<'a> {
         Ok(())
     }
 }
+
+/// The time domain against the describing functions at one sea: std of the uniform pressure
+/// p0 μ_0 and rms of each seal's relative gap, from each model.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Linearised {
+    /// H_s [m].
+    pub hs_m: f64,
+    /// std of the uniform pressure, time domain [Pa].
+    pub std_pu_td_pa: f64,
+    /// std of the uniform pressure, describing functions (frequency domain) [Pa].
+    pub std_pu_df_pa: f64,
+    /// rms of the relative gap z_e − mean, time domain (stern, bow) [m].
+    pub sigma_td_m: [f64; 2],
+    /// σ_e of the converged describing functions (stern, bow) [m].
+    pub sigma_df_m: [f64; 2],
+}
+
+/// Runs the time-domain model of `craft` at `cond` under the sea alone (no flutter) for
+/// `duration_s` after the warm-up, and compares it with the describing-function model of the
+/// same sea (the frequency-domain model converged as `simulate` does).
+pub fn against_describing_functions(
+    craft: &crate::craft::Craft,
+    cond: &crate::model::Condition,
+    duration_s: f64,
+    seed: u64,
+) -> Result<Linearised, ModelError> {
+    use crate::model::nonlinear::plant::MU;
+    let mut craft = craft.clone();
+    craft.synth.flutter_area_rms = [0.0, 0.0];
+    let model = Model::new(&craft, cond);
+    let lin = model.linearise(&craft.solver, None)?;
+    // the describing functions' std of p0 μ_0 over the solver grid
+    let f = crate::model::df_grid(&craft.solver);
+    let rao = model.rao(&lin, &f)?;
+    let s: Vec<f64> = rao
+        .states
+        .iter()
+        .zip(&f)
+        .map(|(x, &fk)| {
+            (x[crate::model::system::MU0] * model.k.p0).norm_sqr()
+                * model.k.encounter.s_fe(&model.k.sea, fk)
+        })
+        .collect();
+    let std_pu_df_pa = crate::model::response::trapezoid(&f, &s).sqrt();
+    let plant = Plant::new(&craft, &model, &lin)?;
+    let inputs = crate::model::excitation::excitations(&model, &craft.synth);
+    let fs = craft.synth.internal_rate_hz;
+    let mut drive = SeaDrive::new(&model, &plant, &inputs, &[], seed, fs, super::FIR_TAPS);
+    let (dt, _) = step_for_rate(fs, max_step(&plant));
+    let mut it = Integrator::new(&plant, plant.rest(), drive.start_s(), dt, &[]);
+    while it.time() < -0.5 * dt {
+        it.step(&mut drive)?;
+    }
+    let (mut pu, mut gap) = (Welford::default(), [Welford::default(), Welford::default()]);
+    while it.time() < duration_s {
+        let flows = it.refresh(&mut drive);
+        pu.push(plant.k.p0 * it.state()[MU]);
+        for (g, z) in gap.iter_mut().zip(flows.gap) {
+            g.push(z);
+        }
+        it.step(&mut drive)?;
+    }
+    Ok(Linearised {
+        hs_m: cond.sea.hs,
+        std_pu_td_pa: pu.std(),
+        std_pu_df_pa,
+        sigma_td_m: [gap[0].std(), gap[1].std()],
+        sigma_df_m: lin.sigma,
+    })
+}
+
+/// Running mean and variance (Welford).
+#[derive(Debug, Clone, Copy, Default)]
+struct Welford {
+    n: f64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Welford {
+    fn push(&mut self, x: f64) {
+        self.n += 1.0;
+        let d = x - self.mean;
+        self.mean += d / self.n;
+        self.m2 += d * (x - self.mean);
+    }
+
+    fn std(&self) -> f64 {
+        (self.m2 / self.n.max(1.0)).sqrt()
+    }
+}

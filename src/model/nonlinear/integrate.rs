@@ -9,8 +9,9 @@
 //! (≤ 12 Hz, ω h ≤ 0.08) below 10⁻⁸ per step. The max(0, ·) of the leakage area is a kink, not a
 //! jump: the derivative is Lipschitz, so only a step that crosses it loses the fourth order
 //! (its local error is O(h³)). Measured by step halving in waves that open and shut the panel's
-//! stern gap twice per cycle: the largest error falls by 2^3.9, 2^3.5, 2^1.8, 2^3.4 per halving
-//! from 1 ms to 1/16 ms (3.1 orders on average; the scatter is where the kink falls in a step).
+//! stern gap twice per cycle: the largest error falls by 2^3.9, 2^3.9, 2^1.6, 2^1.7 per halving
+//! from 1 ms to 1/16 ms (2.8 orders on average: fourth order while the smooth error dominates,
+//! lower once the steps that cross the kink do).
 //! A cushion pressure near vacuum (√p at p → 0, violent slamming) costs more order: such a run
 //! is outside the model anyway.
 

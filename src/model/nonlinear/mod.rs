@@ -13,7 +13,8 @@
 //!
 //! **What stays linear.** The acoustic modes j ≥ 1 keep the linear acoustics of MODEL.md §4
 //! (compliance K1/2, frequency ω_j) with the nonlinear sources projected on each mode; the
-//! sidehull coefficients are frozen at 3 Hz as in `cobble modes` (MODEL.md §14); the bag
+//! sidehull coefficients are frozen at 3 Hz as in `cobble modes` (MODEL.md §14), with a
+//! band-limited low-frequency radiation damping added back ([`radiation`]); the bag
 //! geometry is quasi-static and linear in the pressures (§10.2); the sea is linear (the drive,
 //! [`forcing`]).
 //!
@@ -53,6 +54,7 @@ pub mod harmonic;
 pub mod integrate;
 pub mod limit_cycle;
 pub mod plant;
+pub mod radiation;
 
 pub use forcing::{Calm, Drive, Sines};
 pub use integrate::{max_step, step_for_rate, Integrator};

@@ -99,6 +99,8 @@ pub struct Plant {
     moment: Vec<f64>,
     /// (−1)^j.
     sign_fp: Vec<f64>,
+    /// The sidehulls' low-frequency radiation damping ([`super::radiation`]).
+    pub radiation: Option<super::radiation::LowFrequencyDamping>,
 }
 
 /// The pieces of one derivative evaluation that outputs and diagnostics read.
@@ -168,6 +170,8 @@ impl Plant {
         let (m21, m22) = (hydro.a[1][0], model.hulls.inertia + hydro.a[1][1]);
         let det = m11 * m22 - m12 * m21;
         let kappa = [AP, FP].map(|e| k.rho_a * k.k2[e] / k.p0.sqrt());
+        let radiation =
+            super::radiation::LowFrequencyDamping::design(model, lin, &hydro, [m11, m22]);
         Ok(Plant {
             n,
             p_atm: env.p_atm,
@@ -184,6 +188,7 @@ impl Plant {
             sign_fp: (0..=n)
                 .map(|j| if j % 2 == 0 { 1.0 } else { -1.0 })
                 .collect(),
+            radiation,
             k,
         })
     }
@@ -208,8 +213,17 @@ impl Plant {
         self.p_atm
     }
 
-    /// Length of the state vector: η3, η5, η̇3, η̇5, μ_0…μ_N, ψ_1…ψ_N (+ μ_b).
+    /// Length of the state vector: η3, η5, η̇3, η̇5, μ_0…μ_N, ψ_1…ψ_N (+ μ_b) (+ the four
+    /// radiation-filter states x3, ẋ3, x5, ẋ5).
     pub fn n_state(&self) -> usize {
+        MU + 2 * self.n
+            + 1
+            + usize::from(self.bag.is_some())
+            + if self.radiation.is_some() { 4 } else { 0 }
+    }
+
+    /// Index of the first radiation-filter state.
+    fn i_rad(&self) -> usize {
         MU + 2 * self.n + 1 + usize::from(self.bag.is_some())
     }
 
@@ -437,6 +451,17 @@ impl Plant {
         if let Some(b) = &self.bag {
             f3 += b.deck_area * p0 * mu_b;
             f5 -= b.deck_xg * b.deck_area * p0 * mu_b;
+        }
+        if let Some(rad) = &self.radiation {
+            let i = self.i_rad();
+            let z = super::radiation::ZETA_F;
+            for (q, (eta, f)) in [(x3, &mut f3), (x5, &mut f5)].into_iter().enumerate() {
+                let (x, v) = (y[i + 2 * q], y[i + 2 * q + 1]);
+                let acc = rad.p * eta - 2.0 * z * rad.p * v - rad.p * rad.p * x;
+                dy[i + 2 * q] = v;
+                dy[i + 2 * q + 1] = acc;
+                *f -= rad.r[q] * acc;
+            }
         }
         dy[HEAVE] = v3;
         dy[PITCH] = v5;
