@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the bundled synthetic trials and trials/trials.toml with `cobble synth`.
-# Every log is made by cobble from the model and the simulated recording chain (see
+# Every log is made by cobble from a model (the frequency-domain one, or the nonlinear time-domain
+# one for the zero-speed trials) and the simulated recording chain (see
 # trials/README.md); the same cobble version gives the same bytes.
 # Usage: trials/make_trials.sh   (from anywhere; builds cobble in release mode)
 set -euo pipefail
@@ -11,8 +12,9 @@ dir=trials
 manifest=$dir/trials.toml.tmp
 cat > "$manifest" <<'TOML'
 # The bundled trial manifest (made by trials/make_trials.sh). Paths are relative to this file.
-# Every log here is SYNTHETIC: made by cobble from the frequency-domain model and a simulation of
-# the recording chain, standing in for the thesis's 1993 recordings, which are not public.
+# Every log here is SYNTHETIC: made by cobble from its models (frequency domain; the nonlinear time
+# domain for the zero-speed trials, truth.engine) and a simulation of the recording chain,
+# standing in for the thesis's 1993 recordings, which are not public.
 
 [defaults]
 prefilter = { order = 4, cutoff_hz = 40.0 }
@@ -27,15 +29,19 @@ heading_deg = 0.0
 notes = "synthetic two-resonance signal-processing demonstration (trials/make_demo.py), not a model run"
 TOML
 
-# synth NAME CRAFT SEED SPEED HS TP P0_MMWC NOTES [--set k=v ...]
+# synth NAME CRAFT SEED SPEED HS TP P0_MMWC NOTES [k=v ...]   (engine=nonlinear: the time domain)
 synth() {
   local name=$1 craft=$2 seed=$3 speed=$4 hs=$5 tp=$6 p0=$7 notes=$8
   shift 8
-  local sets=("$@")
+  local sets=() engine=linear
+  for s in "$@"; do
+    if [ "${s%%=*}" = engine ]; then engine=${s#*=}; else sets+=("$s"); fi
+  done
   local args=()
   for s in "${sets[@]}"; do args+=(--set "$s"); done
   "$cobble" synth --craft "$dir/crafts/$craft.toml" --speed-kn "$speed" --hs "$hs" --tp "$tp" \
-    --seed "$seed" --duration-s 120 --name "$name" "${args[@]}" --out "$dir/logs/$name.parquet"
+    --seed "$seed" --duration-s 120 --name "$name" --engine "$engine" "${args[@]}" \
+    --out "$dir/logs/$name.parquet"
   local seal=bag
   [ "$craft" = ses35_panel ] && seal=panel
   {
@@ -56,6 +62,7 @@ synth() {
     echo "speed_kn = $speed"
     echo "hs = $hs"
     echo "tp = $tp"
+    echo "engine = \"$engine\""
     for s in "${sets[@]}"; do echo "\"${s%%=*}\" = ${s#*=}"; done
   } >> "$manifest"
 }
@@ -63,9 +70,9 @@ synth() {
 mkdir -p "$dir/logs"
 # Chapter 2 (Steen 1993): figures 2.3–2.13, 2.14–2.17, 2.18–2.25, 2.26–2.28.
 synth bag_45kn ses35_bag 1 45 0.35 2.7 470 "bag craft, 45 kn head seas (thesis figures 2.3-2.13)"
-synth bag_0kn_calm ses35_bag 2 0 0 2.7 500 "bag craft, zero speed, calm water, fans at maximum: seal flutter only; a linear stand-in for the self-excited oscillation of the thesis (figures 2.14-2.17)" cushion.p0=4903.325
+synth bag_0kn_calm ses35_bag 2 0 0 2.7 500 "bag craft, zero speed, calm water, fans at maximum on the rising (stall) side of their curve: a self-excited heave/uniform-pressure limit cycle (nonlinear time-domain model) and seal flutter (figures 2.14-2.17)" cushion.p0=4903.325 fans.0.dq_dp=0.005 engine=nonlinear
 synth panel_45kn ses35_panel 3 45 0.2 2.0 500 "panel craft, 45 kn head seas (thesis figures 2.18-2.25)"
-synth panel_0kn_calm ses35_panel 4 0 0 2.0 500 "panel craft, zero speed, calm water, leakage under the bow seal only; a linear stand-in for the self-excited oscillation of the thesis (figures 2.26-2.28)" synth.flutter_area_rms.0=0
+synth panel_0kn_calm ses35_panel 4 0 0 2.0 500 "panel craft, zero speed, calm water, fans at maximum on the rising (stall) side of their curve: a self-excited heave/uniform-pressure limit cycle (nonlinear time-domain model), leakage under the bow seal only (figures 2.26-2.28)" synth.flutter_area_rms.0=0 fans.0.dq_dp=0.011 engine=nonlinear
 
 # Calibration set: 10 trials per craft, speeds 30-50 kn, Hs 0.1-0.5 m, parameters varied
 # around the reference values; the truth is in each entry's [trial.truth].
