@@ -498,3 +498,63 @@ fn the_describing_functions_overpredict_the_uniform_pressure_in_high_seas() {
         }
     }
 }
+
+/// std of channel `name` of a time-domain run of `c` (its own sea, no flutter), `duration` s.
+fn td_std(c: &Craft, name: &str, duration: f64) -> f64 {
+    let (trial, _) = simulated_trial(c, c.sea.hs, duration, 1);
+    let ch = trial.channel(name).unwrap();
+    let n = ch.samples.len() as f64;
+    let m = ch.samples.iter().sum::<f64>() / n;
+    (ch.samples.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n).sqrt()
+}
+
+#[test]
+fn the_optimised_ride_control_gives_the_predicted_improvement_in_the_time_domain() {
+    use cobble::design::optimise::{optimise, Objective, Problem};
+    use cobble::design::{evaluate, Axis};
+    // the bag craft with a 20 Hz louvre at the aft pressure tap, fed back the pressure there;
+    // a bias opening of 1 m² and a 2 m² louvre, so the area neither shuts nor runs away (the
+    // frequency-domain model takes the clamp by its describing function, the time domain as it is)
+    let mut c = craft("ses35_bag");
+    c.rcs.enabled = true;
+    c.rcs.x = -12.0;
+    c.rcs.tap_x = Some(-12.0);
+    c.rcs.bandwidth_hz = Some(20.0);
+    c.rcs.bias_area = 1.0;
+    c.rcs.max_area = Some(2.0);
+    c.synth.flutter_area_rms = [0.0, 0.0];
+    let condition = |c: &Craft| Ok::<_, String>(Condition::of_craft(c));
+    let objective: Objective = "std:p_aft".parse().unwrap();
+    let axes = vec![Axis {
+        key: "rcs.gain".into(),
+        lo: 0.0,
+        hi: 1e-3,
+        n: 11,
+    }];
+    let opt = optimise(&Problem {
+        craft: &c,
+        condition: &condition,
+        axes: &axes,
+        objective: &objective,
+        constraints: &[],
+        f_max_hz: 20.0,
+    })
+    .unwrap();
+    let g = opt.best.values[0];
+    let with = cobble::craft::set_number(&c, "rcs.gain", g).unwrap();
+    let fd = |c: &Craft| {
+        evaluate(c, &Condition::of_craft(c), None, 20.0)
+            .unwrap()
+            .sensor("p_aft")
+            .unwrap()
+            .std
+    };
+    let predicted = 1.0 - fd(&with) / fd(&c);
+    let td = 1.0 - td_std(&with, "p_aft", 300.0) / td_std(&c, "p_aft", 300.0);
+    println!("gain {g:.3e}: predicted improvement {predicted:.3}, time domain {td:.3}");
+    assert!(predicted > 0.1, "{predicted}");
+    assert!(
+        (td / predicted - 1.0).abs() < 0.15,
+        "time domain {td} vs predicted {predicted}"
+    );
+}

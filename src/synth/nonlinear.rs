@@ -25,13 +25,17 @@ use crate::model::{Input, Model, ModelError, Output};
 /// The random sea (and seal flutter) as a drive, streamed block by block.
 pub struct SeaDrive {
     plans: Plans,
-    filters: Vec<ChannelFilters>,
+    /// Per drive channel: its filters and the inputs they act on (a channel that an input does
+    /// not reach, e.g. a wave channel for the flutter, has no filter for it: less memory).
+    filters: Vec<(ChannelFilters, Vec<usize>)>,
     rngs: Vec<ChaCha8Rng>,
     bufs: Vec<Vec<f64>>,
     spectra: Vec<Vec<Complex64>>,
     fwd_scratch: Vec<Complex64>,
     work: Vec<f64>,
     scratch: Vec<OutputScratch>,
+    /// The input spectra one channel's filters act on (moved in and out, no copy).
+    picked: Vec<Vec<Complex64>>,
     /// Per drive channel: the previous and the current block (2N samples).
     grid: Vec<Vec<f64>>,
     /// Global grid index of `grid[c][0]`.
@@ -63,24 +67,25 @@ impl SeaDrive {
             .map(|&fk| wave_transfer(model, plant, extra_x, fk))
             .collect();
         let filters = (0..n_drive)
-            .map(|c| ChannelFilters {
-                h: inputs
-                    .iter()
-                    .map(|(input, s)| {
-                        let mut g = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
-                        for (k, &fk) in f.iter().enumerate() {
-                            let t = match input {
-                                Input::Wave => wave[k][c],
-                                Input::Leak(e) if c == drive::FLUTTER + e => {
-                                    Complex64::new(1.0, 0.0)
-                                }
-                                Input::Leak(_) => Complex64::new(0.0, 0.0),
-                            };
-                            g[k + 1] = t * (s(fk) * fs / 2.0).sqrt();
-                        }
-                        plans.design(&g)
-                    })
-                    .collect(),
+            .map(|c| {
+                let mut h = Vec::new();
+                let mut used = Vec::new();
+                for (i, (input, s)) in inputs.iter().enumerate() {
+                    let mut g = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
+                    for (k, &fk) in f.iter().enumerate() {
+                        let t = match input {
+                            Input::Wave => wave[k][c],
+                            Input::Leak(e) if c == drive::FLUTTER + e => Complex64::new(1.0, 0.0),
+                            Input::Leak(_) => Complex64::new(0.0, 0.0),
+                        };
+                        g[k + 1] = t * (s(fk) * fs / 2.0).sqrt();
+                    }
+                    if g.iter().any(|v| v.norm() > 0.0) {
+                        h.push(plans.design(&g));
+                        used.push(i);
+                    }
+                }
+                (ChannelFilters { h }, used)
             })
             .collect();
         let master = |stream: u64| {
@@ -100,6 +105,7 @@ impl SeaDrive {
             spectra: vec![vec![Complex64::new(0.0, 0.0); n + 1]; inputs.len()],
             fwd_scratch: vec![Complex64::new(0.0, 0.0); plans.forward_scratch_len()],
             work: vec![0.0; 2 * n],
+            picked: Vec::with_capacity(inputs.len()),
             grid: vec![vec![0.0; 2 * n]; n_drive],
             base: -2 * (n as i64),
             fs,
@@ -135,17 +141,23 @@ impl SeaDrive {
             self.work.copy_from_slice(b);
             self.plans.forward(&mut self.work, s, &mut self.fwd_scratch);
         }
-        for ((g, f), w) in self
+        for ((g, (f, used)), w) in self
             .grid
             .iter_mut()
             .zip(&self.filters)
             .zip(self.scratch.iter_mut())
         {
             g.copy_within(n.., 0);
-            if self.spectra.is_empty() {
+            if used.is_empty() {
                 g[n..].iter_mut().for_each(|v| *v = 0.0);
             } else {
-                self.plans.output(f, &self.spectra, w, &mut g[n..]);
+                self.picked.clear();
+                self.picked
+                    .extend(used.iter().map(|&i| std::mem::take(&mut self.spectra[i])));
+                self.plans.output(f, &self.picked, w, &mut g[n..]);
+                for (&i, v) in used.iter().zip(self.picked.drain(..)) {
+                    self.spectra[i] = v;
+                }
             }
         }
         self.base += n as i64;

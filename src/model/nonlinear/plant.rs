@@ -101,6 +101,29 @@ pub struct Plant {
     sign_fp: Vec<f64>,
     /// The sidehulls' low-frequency radiation damping ([`super::radiation`]).
     pub radiation: Option<super::radiation::LowFrequencyDamping>,
+    /// The ride-control vent, when `[rcs]` is enabled.
+    vent: Option<VentTerm>,
+}
+
+/// The ride-control vent as the nonlinear equations see it (`super::super::rcs` for the law):
+/// area A_R = clamp(A_R0 + ΔA, 0, A_max), ΔA = g·y (or its first-order lag, a state), flow by
+/// the orifice law at the vented volume's pressure.
+#[derive(Debug, Clone)]
+struct VentTerm {
+    /// A bag vent (else a cushion vent).
+    bag: bool,
+    /// r_k at the vent and at the tap.
+    r: Vec<f64>,
+    tap_r: Vec<f64>,
+    tap_x: f64,
+    /// Orifice constant: ṁ = κ A sgn p √|p| for a cushion vent [kg/(s m² √Pa)]; for a bag vent the
+    /// volume flow in bag-density volume, Q = κ A sgn p_b √|p_b| [m/(s √Pa)].
+    kappa: f64,
+    bias: f64,
+    max: f64,
+    gain: f64,
+    signal: crate::craft::RcsSignal,
+    omega_a: Option<f64>,
 }
 
 /// The pieces of one derivative evaluation that outputs and diagnostics read.
@@ -123,12 +146,23 @@ impl Plant {
     /// seal gaps and constant areas; the fan curves and the bag volume come from `craft`).
     pub fn new(craft: &Craft, model: &Model, lin: &Linearisation) -> Result<Plant, ModelError> {
         let k = model.k.clone();
-        if k.rcs.is_some() {
-            return Err(ModelError::Unsupported(
-                "the time-domain model does not include the ride-control vent ([rcs] enabled); disable it or use the frequency-domain model".into(),
-            ));
-        }
         let n = k.n_modes;
+        let vent = k.rcs.as_ref().map(|r| VentTerm {
+            bag: r.location == crate::craft::VentLocation::Bag && k.bag.is_some(),
+            r: (0..=n).map(|j| k.r(j, r.x)).collect(),
+            tap_r: (0..=n).map(|j| k.r(j, r.tap_x)).collect(),
+            tap_x: r.tap_x,
+            kappa: if r.location == crate::craft::VentLocation::Bag && k.bag.is_some() {
+                r.density_ratio * r.k2 / r.p_vent.max(1e-9).sqrt()
+            } else {
+                k.rho_a * r.k2 / r.p_vent.max(1e-9).sqrt()
+            },
+            bias: r.bias_area,
+            max: r.max_area.unwrap_or(f64::INFINITY),
+            gain: r.gain,
+            signal: r.signal,
+            omega_a: r.omega_a,
+        });
         let env = &craft.environment;
         let fans = craft
             .fans
@@ -142,6 +176,9 @@ impl Plant {
                 })
             })
             .collect::<Result<Vec<_>, ModelError>>()?;
+        let bag_vent_q0 = vent.as_ref().filter(|v| v.bag).map_or(0.0, |v| {
+            v.kappa * v.bias.clamp(0.0, v.max) * k.bag.as_ref().map_or(0.0, |b| b.p_b0).sqrt()
+        });
         let bag = k.bag.as_ref().zip(craft.bag.as_ref()).map(|(b, file)| {
             let q_bl0 = 2.0 * file.g_bag_leak * b.p_b0;
             let dp0 = k.p0 - b.p_b0;
@@ -155,7 +192,7 @@ impl Plant {
                 dvc_dpb: b.dvc_dpb,
                 dh_dpc: b.dh_dpc,
                 dh_dpb: b.dh_dpb,
-                q_bf0: q_bl0 - q_cb0,
+                q_bf0: q_bl0 - q_cb0 + bag_vent_q0,
                 g_bf: file.g_bag_fan,
                 c_bl: q_bl0 / b.p_b0.sqrt(),
                 c_cb: 2.0 * b.g_cb * dp0.abs().sqrt(),
@@ -189,6 +226,7 @@ impl Plant {
                 .map(|j| if j % 2 == 0 { 1.0 } else { -1.0 })
                 .collect(),
             radiation,
+            vent,
             k,
         })
     }
@@ -214,12 +252,18 @@ impl Plant {
     }
 
     /// Length of the state vector: η3, η5, η̇3, η̇5, μ_0…μ_N, ψ_1…ψ_N (+ μ_b) (+ the four
-    /// radiation-filter states x3, ẋ3, x5, ẋ5).
+    /// radiation-filter states x3, ẋ3, x5, ẋ5) (+ the louvre's lagged area).
     pub fn n_state(&self) -> usize {
         MU + 2 * self.n
             + 1
             + usize::from(self.bag.is_some())
             + if self.radiation.is_some() { 4 } else { 0 }
+            + usize::from(self.vent.as_ref().is_some_and(|v| v.omega_a.is_some()))
+    }
+
+    /// Index of the louvre-lag state (the lagged commanded area ΔA [m²]).
+    fn i_lag(&self) -> usize {
+        self.i_rad() + if self.radiation.is_some() { 4 } else { 0 }
     }
 
     /// Index of the first radiation-filter state.
@@ -321,6 +365,41 @@ impl Plant {
         }
         let p_loc = [p0 * (1.0 + sum_ap), p0 * (1.0 + sum_fp)];
         let mu_b = self.i_bag().map_or(0.0, |ib| y[ib]);
+        // 0. heave and pitch (they read only the state: the motions' accelerations come first, so
+        //    an acceleration-fed vent can use them)
+        let h = &self.hydro;
+        let (x3, x5, v3, v5) = (y[HEAVE], y[PITCH], y[HEAVE_RATE], y[PITCH_RATE]);
+        let mut f3 = w[drive::F3] + k.a_c * p0 * y[MU]
+            - h.b[0][0] * v3
+            - h.b[0][1] * v5
+            - h.c[0][0] * x3
+            - h.c[0][1] * x5;
+        let mut f5 = w[drive::F5]
+            - k.x_c * k.a_c * p0 * y[MU]
+            - dot(&self.moment, &y[MU..=MU + n])
+            - h.b[1][0] * v3
+            - h.b[1][1] * v5
+            - h.c[1][0] * x3
+            - h.c[1][1] * x5;
+        if let Some(b) = &self.bag {
+            f3 += b.deck_area * p0 * mu_b;
+            f5 -= b.deck_xg * b.deck_area * p0 * mu_b;
+        }
+        if let Some(rad) = &self.radiation {
+            let i = self.i_rad();
+            let z = super::radiation::ZETA_F;
+            for (q, (eta, f)) in [(x3, &mut f3), (x5, &mut f5)].into_iter().enumerate() {
+                let (x, v) = (y[i + 2 * q], y[i + 2 * q + 1]);
+                let acc = rad.p * eta - 2.0 * z * rad.p * v - rad.p * rad.p * x;
+                dy[i + 2 * q] = v;
+                dy[i + 2 * q + 1] = acc;
+                *f -= rad.r[q] * acc;
+            }
+        }
+        dy[HEAVE] = v3;
+        dy[PITCH] = v5;
+        dy[HEAVE_RATE] = self.m_inv[0][0] * f3 + self.m_inv[0][1] * f5;
+        dy[PITCH_RATE] = self.m_inv[1][0] * f3 + self.m_inv[1][1] * f5;
         // 2. relative gaps, leakage areas and orifice flows
         let mut gap = [0.0; 2];
         let mut leak = [0.0; 2];
@@ -359,9 +438,45 @@ impl Plant {
             }
             None => (0.0, 0.0),
         };
-        // net projected outflow (mass): seals, feed at the stern, minus the fans (dy holds it)
+        // the ride-control vent: its area from the fed-back signal, its orifice flow
+        let mut bag_rhs = bag_rhs;
+        let mut vent_out = 0.0;
+        if let Some(v) = &self.vent {
+            let sig = match v.signal {
+                crate::craft::RcsSignal::Pressure => p0 * dot(&v.tap_r, &y[MU..=MU + n]),
+                crate::craft::RcsSignal::Velocity => {
+                    y[HEAVE_RATE] - (v.tap_x + k.x_c) * y[PITCH_RATE]
+                }
+                crate::craft::RcsSignal::Acceleration => {
+                    dy[HEAVE_RATE] - (v.tap_x + k.x_c) * dy[PITCH_RATE]
+                }
+            };
+            let command = v.gain * sig;
+            let delta = match v.omega_a {
+                Some(wa) => {
+                    let i = self.i_lag();
+                    dy[i] = wa * (command - y[i]);
+                    y[i]
+                }
+                None => command,
+            };
+            let area = (v.bias + delta).clamp(0.0, v.max);
+            if v.bag {
+                bag_rhs -= v.kappa
+                    * area
+                    * signed_sqrt(self.bag.as_ref().map_or(0.0, |b| b.p_b0) + p0 * mu_b);
+            } else {
+                let p_r = p0 * (1.0 + dot(&v.r, &y[MU..=MU + n]));
+                vent_out = v.kappa * area * signed_sqrt(p_r);
+            }
+        }
+        // net projected outflow (mass): seals, feed at the stern, the vent, minus the fans (dy
+        // holds it)
         for j in 0..=n {
             dy[MU + j] = leak[AP] + self.sign_fp[j] * leak[FP] + feed;
+            if let Some(v) = self.vent.as_ref().filter(|v| !v.bag) {
+                dy[MU + j] += v.r[j] * vent_out;
+            }
         }
         for f in &self.fans {
             let p = p0 * (1.0 + dot(&f.r, &y[MU..=MU + n]));
@@ -433,40 +548,6 @@ impl Plant {
         for j in 1..=n {
             dy[self.i_psi(j)] = y[MU + j];
         }
-        // 6. heave and pitch
-        let h = &self.hydro;
-        let (x3, x5, v3, v5) = (y[HEAVE], y[PITCH], y[HEAVE_RATE], y[PITCH_RATE]);
-        let mut f3 = w[drive::F3] + k.a_c * p0 * y[MU]
-            - h.b[0][0] * v3
-            - h.b[0][1] * v5
-            - h.c[0][0] * x3
-            - h.c[0][1] * x5;
-        let mut f5 = w[drive::F5]
-            - k.x_c * k.a_c * p0 * y[MU]
-            - dot(&self.moment, &y[MU..=MU + n])
-            - h.b[1][0] * v3
-            - h.b[1][1] * v5
-            - h.c[1][0] * x3
-            - h.c[1][1] * x5;
-        if let Some(b) = &self.bag {
-            f3 += b.deck_area * p0 * mu_b;
-            f5 -= b.deck_xg * b.deck_area * p0 * mu_b;
-        }
-        if let Some(rad) = &self.radiation {
-            let i = self.i_rad();
-            let z = super::radiation::ZETA_F;
-            for (q, (eta, f)) in [(x3, &mut f3), (x5, &mut f5)].into_iter().enumerate() {
-                let (x, v) = (y[i + 2 * q], y[i + 2 * q + 1]);
-                let acc = rad.p * eta - 2.0 * z * rad.p * v - rad.p * rad.p * x;
-                dy[i + 2 * q] = v;
-                dy[i + 2 * q + 1] = acc;
-                *f -= rad.r[q] * acc;
-            }
-        }
-        dy[HEAVE] = v3;
-        dy[PITCH] = v5;
-        dy[HEAVE_RATE] = self.m_inv[0][0] * f3 + self.m_inv[0][1] * f5;
-        dy[PITCH_RATE] = self.m_inv[1][0] * f3 + self.m_inv[1][1] * f5;
         flows
     }
 }
