@@ -223,12 +223,15 @@ fn simulated_trial(
     (trial, spec)
 }
 
-#[test]
-fn small_waves_give_the_frequency_domain_spectra() {
+/// Share of the 1–12 Hz Welch bins of each channel of a time-domain run at `hs` (each craft's
+/// own T_p) in which the frequency-domain spectrum lies within the χ² 95 % interval.
+/// Also the ratio time domain / frequency domain of the spectrum summed over each 1 Hz band
+/// from 1 to 12 Hz.
+fn spectra_within_chi2(hs: f64) -> Vec<(String, String, f64, Vec<f64>)> {
+    let mut out = Vec::new();
     use cobble::spectral::{chi2_interval_factors, estimate, Pairs, WelchConfig};
     for name in ["ses35_panel", "ses35_bag"] {
         let c = craft(name);
-        let hs = 0.02; // σ of the gaps ≈ 5 mm: no seal gap opens or closes
         let (trial, spec) = simulated_trial(&c, hs, 300.0, 1);
         let mut cfg = WelchConfig::new(trial.fs_hz);
         cfg.nperseg = 2048;
@@ -243,6 +246,7 @@ fn small_waves_give_the_frequency_domain_spectra() {
         for (i, ch) in spec.channels.iter().enumerate() {
             assert_eq!(trial.channels[i].name, ch.name);
             let (mut inside, mut total) = (0, 0);
+            let mut bands = [(0.0, 0.0); 11];
             for (b, &f) in est.freqs_hz.iter().enumerate() {
                 if !(1.0..=12.0).contains(&f) {
                     continue;
@@ -257,6 +261,9 @@ fn small_waves_give_the_frequency_domain_spectra() {
                     .map(|(v, w)| v.re * w)
                     .sum();
                 let m = est.values[i][b].re;
+                let band = ((f - 1.0) as usize).min(10);
+                bands[band].0 += m;
+                bands[band].1 += s;
                 total += 1;
                 if s >= lo * m && s <= hi * m {
                     inside += 1;
@@ -264,10 +271,48 @@ fn small_waves_give_the_frequency_domain_spectra() {
             }
             let share = inside as f64 / total as f64;
             println!(
-                "{name} {}: {inside}/{total} bins in the 95 % interval",
+                "{name} Hs {hs} {}: {inside}/{total} bins in the 95 % interval",
                 ch.name
             );
-            assert!(share >= 0.9, "{name} {}: {inside} of {total}", ch.name);
+            let ratios = bands.iter().map(|(t, f)| t / f).collect();
+            out.push((name.to_string(), ch.name.clone(), share, ratios));
+        }
+    }
+    out
+}
+
+#[test]
+fn small_waves_give_the_frequency_domain_spectra() {
+    // σ of the gaps ≈ 5 mm: no seal gap opens or closes
+    for (craft, channel, share, _) in spectra_within_chi2(0.02) {
+        assert!(share >= 0.9, "{craft} {channel}: {share}");
+    }
+}
+
+#[test]
+fn moderate_seas_give_the_frequency_domain_spectra_for_the_panel_not_band_by_band_for_the_bag() {
+    // Hs 0.2 m: the gaps (σ ≈ 5 cm) shut and open. The panel's spectra stay inside the χ²
+    // interval in 84–89 % of the bins and within 20 % over every 1 Hz band from 2 to 8 Hz (heave
+    // and the first acoustic mode). The bag's total std agrees (see the Hs test below), but its
+    // stern gap (3 cm mean) is in and out of the water half the time and the time domain moves
+    // energy between bands: 61–79 % of the bins inside, band ratios 0.9–1.7 (most at 5–8 Hz at
+    // the stern); below 2 Hz the panel's time domain has up to 1.5× the small energy there —
+    // difference and sum frequencies of the leakage nonlinearity, which a describing function
+    // cannot make.
+    for (craft, channel, share, bands) in spectra_within_chi2(0.2) {
+        println!("{craft} {channel}: band ratios {bands:.3?}");
+        if craft == "ses35_panel" {
+            assert!(share >= 0.8, "{craft} {channel}: {share}");
+            assert!(
+                bands[1..7].iter().all(|r| (0.8..=1.2).contains(r)),
+                "{craft} {channel}: {bands:?}"
+            );
+        } else {
+            assert!(share >= 0.55, "{craft} {channel}: {share}");
+            assert!(
+                bands.iter().all(|r| (0.8..=1.8).contains(r)),
+                "{craft} {channel}: {bands:?}"
+            );
         }
     }
 }
