@@ -26,6 +26,10 @@ pub struct CyclePoint {
     pub max_re_per_s: f64,
     /// Frequency of the root with the largest real part [Hz].
     pub root_freq_hz: f64,
+    /// The largest real part among the roots with |s| ≥ 2π·1 Hz (the cushion dynamics, as
+    /// `cobble sweep`'s stability band) [1/s]: the onset is read from it, so that a slow
+    /// rigid-body root below 1 Hz does not bend the interpolation.
+    pub max_re_band_per_s: f64,
     /// What the time domain did.
     pub run: FreeRun,
     /// Harmonic balance: amplitude as std (peak/√2) of the pressure at the reference point
@@ -38,8 +42,8 @@ pub struct CyclePoint {
 pub struct Study {
     /// Per value: the point, or the model's error.
     pub points: Vec<(f64, Result<CyclePoint, String>)>,
-    /// Where the largest real part of the linear roots crosses zero (linear interpolation
-    /// between values), if it does.
+    /// Where the largest real part of the linear roots of the cushion band (≥ 1 Hz) crosses zero
+    /// (linear interpolation between values), if it does.
     pub onset_linear: Option<f64>,
     /// Where the time domain's initial growth rate crosses zero, if it does.
     pub onset_time_domain: Option<f64>,
@@ -59,9 +63,15 @@ pub struct Watch {
     pub fmax_hz: f64,
 }
 
-/// The largest real part among the roots of `cobble modes` with |s| ≤ 2π`fmax_hz`, without the
-/// structural root at s = 0 of the row-scaled system, and that root's frequency [1/s, Hz].
-pub fn max_real_part(model: &Model, fz: &crate::model::Frozen, fmax_hz: f64) -> (f64, f64) {
+/// The largest real part among the roots of `cobble modes` with 2π`fmin_hz` ≤ |s| ≤
+/// 2π`fmax_hz`, without the structural root at s = 0 of the row-scaled system, and that root's
+/// frequency [1/s, Hz].
+pub fn max_real_part(
+    model: &Model,
+    fz: &crate::model::Frozen,
+    fmin_hz: f64,
+    fmax_hz: f64,
+) -> (f64, f64) {
     let mut eig = eigenvalues(model, fz, F_REF_HZ);
     if let Some(i) = (0..eig.len()).min_by(|&a, &b| eig[a].norm().total_cmp(&eig[b].norm())) {
         if eig[i].norm() < 1e-6 {
@@ -71,6 +81,7 @@ pub fn max_real_part(model: &Model, fz: &crate::model::Frozen, fmax_hz: f64) -> 
     eig.into_iter()
         .filter(|s| s.re.is_finite() && s.im >= 0.0)
         .filter(|s| s.norm() <= 2.0 * std::f64::consts::PI * fmax_hz)
+        .filter(|s| s.norm() >= 2.0 * std::f64::consts::PI * fmin_hz)
         .map(|s| (s.re, s.im / (2.0 * std::f64::consts::PI)))
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .unwrap_or((f64::NAN, f64::NAN))
@@ -86,7 +97,13 @@ pub fn point(
     let model = Model::new(craft, cond);
     let lin = model.linearise(&craft.solver, None)?;
     let fz = model.freeze(&lin);
-    let (max_re_per_s, root_freq_hz) = max_real_part(&model, &fz, watch.fmax_hz);
+    let (max_re_per_s, root_freq_hz) = max_real_part(&model, &fz, 0.0, watch.fmax_hz);
+    let (max_re_band_per_s, _) = max_real_part(
+        &model,
+        &fz,
+        crate::design::evaluate::F_BAND_HZ,
+        watch.fmax_hz,
+    );
     let (x_ref, duration_s) = (watch.x_ref, watch.duration_s);
     let plant = Plant::new(craft, &model, &lin)?;
     let run = free_run(&plant, x_ref, PERTURBATION_MU0, duration_s);
@@ -96,6 +113,7 @@ pub fn point(
         value,
         max_re_per_s,
         root_freq_hz,
+        max_re_band_per_s,
         run,
         hb,
     })
@@ -129,7 +147,7 @@ pub fn run(
         })
         .collect();
     let ok: Vec<&CyclePoint> = points.iter().filter_map(|p| p.1.as_ref().ok()).collect();
-    let lin: Vec<(f64, f64)> = ok.iter().map(|p| (p.value, p.max_re_per_s)).collect();
+    let lin: Vec<(f64, f64)> = ok.iter().map(|p| (p.value, p.max_re_band_per_s)).collect();
     let td: Vec<(f64, f64)> = ok.iter().map(|p| (p.value, p.run.growth_per_s)).collect();
     Study {
         onset_linear: zero_crossing(&lin),
