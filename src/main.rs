@@ -79,9 +79,10 @@ enum Command {
     ///
     /// For each value: the largest real part among the roots (as `modes`), the outcome of a small
     /// perturbation of the uniform pressure released in calm water and integrated by the
-    /// nonlinear time-domain model (decays, limit_cycle or diverges; amplitude and frequency), and
-    /// the harmonic-balance prediction of the cycle. Writes limit_cycles.csv, limit_cycles.json
-    /// (settings, onsets) and a bifurcation figure. Exit 3 when some values failed.
+    /// nonlinear time-domain model (decays, limit_cycle, irregular or diverges; amplitude and
+    /// frequency), and the harmonic-balance prediction of the cycle. Writes limit_cycles.csv,
+    /// limit_cycles.json (settings, onsets) and a bifurcation figure. Exit 3 when some values
+    /// failed.
     LimitCycles(cli::design::LimitCycleArgs),
     /// Ride-control design on a craft.
     #[command(subcommand)]
