@@ -296,28 +296,26 @@ pub fn synth(a: SynthArgs) -> Result<ExitCode, Error> {
 pub fn limit_cycles(a: super::design::LimitCycleArgs) -> Result<ExitCode, Error> {
     let out = app::limit_cycles::run(&a.into())?;
     eprint!("{}", out.summary);
-    if !out.failed.is_empty() {
-        eprintln!("cobble: {} values failed:", out.failed.len());
-        for (v, why) in &out.failed {
-            eprintln!("  {v}: {why}");
-        }
-        return Ok(ExitCode::from(3));
+    Ok(failures("values", &out.failed))
+}
+
+/// Lists the points of a study that failed on stderr: exit 3 when there are any.
+fn failures(what: &str, failed: &[(impl std::fmt::Display, String)]) -> ExitCode {
+    if failed.is_empty() {
+        return ExitCode::SUCCESS;
     }
-    Ok(ExitCode::SUCCESS)
+    eprintln!("cobble: {} {what} failed:", failed.len());
+    for (at, why) in failed {
+        eprintln!("  {at}: {why}");
+    }
+    ExitCode::from(3)
 }
 
 /// `cobble sweep`: exit 3 when grid points failed.
 pub fn sweep(a: super::design::SweepArgs) -> Result<ExitCode, Error> {
     let out = app::sweep::run(&a.into())?;
     eprint!("{}", out.summary);
-    if !out.failed.is_empty() {
-        eprintln!("cobble: {} grid points failed:", out.failed.len());
-        for (at, why) in &out.failed {
-            eprintln!("  {at}: {why}");
-        }
-        return Ok(ExitCode::from(3));
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(failures("grid points", &out.failed))
 }
 
 /// `cobble rcs optimise`: the optimum on stdout.

@@ -104,14 +104,10 @@ pub fn evaluate(
     let model = Model::new(craft, cond);
     let lin = model.linearise(&craft.solver, start)?;
     let fz = model.freeze(&lin);
-    let mut eig = eigenvalues(&model, &fz, F_REF_HZ);
+    let eig = eigenvalues(&model, &fz, F_REF_HZ);
     let roots = resonances_of(&model, &fz, &eig, f_max_hz);
     // The continuity rows are scaled by s (polynomial row form), which adds one root at s = 0.
-    if let Some(i) = (0..eig.len()).min_by(|&a, &b| eig[a].norm().total_cmp(&eig[b].norm())) {
-        if eig[i].norm() < 1e-6 {
-            eig.swap_remove(i);
-        }
-    }
+    let eig = crate::model::modes::without_structural_root(eig);
     let max_re = |min_hz: f64| {
         eig.iter()
             .filter(|s| s.norm() >= 2.0 * std::f64::consts::PI * min_hz)

@@ -8,7 +8,9 @@ use rayon::prelude::*;
 
 use super::sweep::Axis;
 use crate::craft::{set_number, Craft};
-use crate::model::modes::{eigenvalues, F_REF_HZ};
+use num_complex::Complex64;
+
+use crate::model::modes::{eigenvalues, without_structural_root, F_REF_HZ};
 use crate::model::nonlinear::harmonic::predict;
 use crate::model::nonlinear::limit_cycle::{free_run, FreeRun};
 use crate::model::nonlinear::Plant;
@@ -63,26 +65,14 @@ pub struct Watch {
     pub fmax_hz: f64,
 }
 
-/// The largest real part among the roots of `cobble modes` with 2π`fmin_hz` ≤ |s| ≤
-/// 2π`fmax_hz`, without the structural root at s = 0 of the row-scaled system, and that root's
-/// frequency [1/s, Hz].
-pub fn max_real_part(
-    model: &Model,
-    fz: &crate::model::Frozen,
-    fmin_hz: f64,
-    fmax_hz: f64,
-) -> (f64, f64) {
-    let mut eig = eigenvalues(model, fz, F_REF_HZ);
-    if let Some(i) = (0..eig.len()).min_by(|&a, &b| eig[a].norm().total_cmp(&eig[b].norm())) {
-        if eig[i].norm() < 1e-6 {
-            eig.swap_remove(i);
-        }
-    }
-    eig.into_iter()
+/// The largest real part among the roots `eig` (of `cobble modes`, structural root removed)
+/// with 2π`fmin_hz` ≤ |s| ≤ 2π`fmax_hz`, and that root's frequency [1/s, Hz].
+pub fn max_real_part(eig: &[Complex64], fmin_hz: f64, fmax_hz: f64) -> (f64, f64) {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    eig.iter()
         .filter(|s| s.re.is_finite() && s.im >= 0.0)
-        .filter(|s| s.norm() <= 2.0 * std::f64::consts::PI * fmax_hz)
-        .filter(|s| s.norm() >= 2.0 * std::f64::consts::PI * fmin_hz)
-        .map(|s| (s.re, s.im / (2.0 * std::f64::consts::PI)))
+        .filter(|s| (two_pi * fmin_hz..=two_pi * fmax_hz).contains(&s.norm()))
+        .map(|s| (s.re, s.im / two_pi))
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .unwrap_or((f64::NAN, f64::NAN))
 }
@@ -96,14 +86,10 @@ pub fn point(
 ) -> Result<CyclePoint, ModelError> {
     let model = Model::new(craft, cond);
     let lin = model.linearise(&craft.solver, None)?;
-    let fz = model.freeze(&lin);
-    let (max_re_per_s, root_freq_hz) = max_real_part(&model, &fz, 0.0, watch.fmax_hz);
-    let (max_re_band_per_s, _) = max_real_part(
-        &model,
-        &fz,
-        crate::design::evaluate::F_BAND_HZ,
-        watch.fmax_hz,
-    );
+    let eig = without_structural_root(eigenvalues(&model, &model.freeze(&lin), F_REF_HZ));
+    let (max_re_per_s, root_freq_hz) = max_real_part(&eig, 0.0, watch.fmax_hz);
+    let (max_re_band_per_s, _) =
+        max_real_part(&eig, crate::design::evaluate::F_BAND_HZ, watch.fmax_hz);
     let (x_ref, duration_s) = (watch.x_ref, watch.duration_s);
     let plant = Plant::new(craft, &model, &lin)?;
     let run = free_run(&plant, x_ref, PERTURBATION_MU0, duration_s);

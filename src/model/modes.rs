@@ -334,6 +334,17 @@ pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> 
     a.complex_eigenvalues().iter().copied().collect()
 }
 
+/// `eig` without the structural root at s = 0 that scaling the continuity rows by s adds (the
+/// smallest root, when below 10⁻⁶ 1/s).
+pub fn without_structural_root(mut eig: Vec<Complex64>) -> Vec<Complex64> {
+    if let Some(i) = (0..eig.len()).min_by(|&a, &b| eig[a].norm().total_cmp(&eig[b].norm())) {
+        if eig[i].norm() < 1e-6 {
+            eig.swap_remove(i);
+        }
+    }
+    eig
+}
+
 /// The null vector of P(s) near root `s` into `sol.b` (P(s') v = 1 solved a hair off the root,
 /// so the near-singular direction dominates); false when the solve fails.
 fn shape_into(model: &Model, fz: &Frozen, hy: &Coeffs, s: Complex64, sol: &mut Solver) -> bool {

@@ -239,11 +239,6 @@ impl<'a> TimeDomainSource<'a> {
         self.integrator.step_s()
     }
 
-    /// The current time [s].
-    pub fn time(&self) -> f64 {
-        self.integrator.time()
-    }
-
     /// Fills `out[c][i]` with output c at the next `out[0].len()` sample times.
     pub fn fill(&mut self, out: &mut [Vec<f64>]) -> Result<(), ModelError> {
         let n = out.first().map_or(0, Vec::len);

@@ -76,12 +76,6 @@ impl<'a> Integrator<'a> {
         &self.y
     }
 
-    /// Mutable state (to set a perturbation before the first step).
-    pub fn state_mut(&mut self) -> &mut [f64] {
-        self.k1_valid = false;
-        &mut self.y
-    }
-
     /// The current time [s].
     pub fn time(&self) -> f64 {
         self.t
@@ -90,11 +84,6 @@ impl<'a> Integrator<'a> {
     /// The step [s].
     pub fn step_s(&self) -> f64 {
         self.dt
-    }
-
-    /// The drive vector at the current time (after [`Integrator::refresh`] or a sample).
-    pub fn drive_now(&self) -> &[f64] {
-        &self.w
     }
 
     /// Evaluates f(t, y) at the current state (cached for the next step).
@@ -207,16 +196,5 @@ impl<'a> Integrator<'a> {
                 }
             }
         }
-    }
-
-    /// The slope f(t, y) of the current state (after [`Integrator::refresh`]).
-    pub fn slope(&self) -> &[f64] {
-        &self.k[0]
-    }
-
-    /// η̈3, η̈5 at the current state.
-    pub fn accelerations(&mut self, drive: &mut dyn Drive) -> [f64; 2] {
-        self.refresh(drive);
-        [self.k[0][HEAVE_RATE], self.k[0][PITCH_RATE]]
     }
 }

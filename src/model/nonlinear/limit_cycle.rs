@@ -97,14 +97,13 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
             break;
         }
     }
-    let rms = rms_of;
     // initial growth: the least-squares slope of log-rms over 1 s windows from 1 s to 15 s,
     // while the rms stays below 2 % of p0 (the linear regime; at least the first two windows)
     let win = FS as usize;
     let all: Vec<(f64, f64)> = (1..15)
         .filter_map(|w| {
             let seg = p.get(w * win..(w + 1) * win)?;
-            let r = rms(seg);
+            let r = rms_of(seg);
             (r > 0.0).then_some((w as f64 + 0.5, r))
         })
         .collect();
@@ -126,8 +125,8 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
         };
     }
     let (a_prev, a_last) = (
-        rms(&p[p.len() - 2 * last..p.len() - last]),
-        rms(&p[p.len() - last..]),
+        rms_of(&p[p.len() - 2 * last..p.len() - last]),
+        rms_of(&p[p.len() - last..]),
     );
     let negligible = a_last < 1e-6 * plant.k.p0;
     let tail = &p[p.len() - last..];
@@ -135,7 +134,7 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
     // a mean pressure far from p0: the mean state itself was unstable (a real root) and the
     // craft went to another equilibrium
     let left = mean.abs() > 0.05 * plant.k.p0;
-    let a_start = rms(&p[(FS as usize)..(2 * FS as usize)]);
+    let a_start = rms_of(&p[(FS as usize)..(2 * FS as usize)]);
     let outcome = if left {
         Outcome::Diverges
     } else if negligible || (a_last < 0.98 * a_prev && a_last < a_start) {
@@ -152,7 +151,7 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
     FreeRun {
         outcome,
         amplitude_pa: cycle.then_some(a_last),
-        amplitude_heave_m: cycle.then(|| rms(&h[h.len() - last..])),
+        amplitude_heave_m: cycle.then(|| rms_of(&h[h.len() - last..])),
         freq_hz: cycle.then_some(freq),
         growth_per_s,
     }

@@ -135,10 +135,6 @@ pub struct Flows {
     pub leak: [f64; 2],
     /// Fan mass inflow, all fans [kg/s].
     pub fan: f64,
-    /// Cushion volume V_c [m³].
-    pub volume: f64,
-    /// Uniform air density ρ_u [kg/m³].
-    pub density: f64,
 }
 
 impl Plant {
@@ -501,8 +497,6 @@ impl Plant {
             gap,
             leak,
             fan: fan_total,
-            volume: v_c,
-            density: rho_u,
         };
         if !solve {
             if let Some(ib) = self.i_bag() {

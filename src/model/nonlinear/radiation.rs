@@ -56,19 +56,4 @@ impl LowFrequencyDamping {
         });
         Some(LowFrequencyDamping { p, r })
     }
-
-    /// The damping it adds at ω [rad/s] to heave (q = 0) or pitch (q = 1): Re K(iω).
-    pub fn damping(&self, q: usize, w: f64) -> f64 {
-        let (p, z) = (self.p, ZETA_F);
-        let d = (p * p - w * w).powi(2) + 4.0 * z * z * p * p * w * w;
-        self.r[q] * 2.0 * z * p * p * w * w / d
-    }
-
-    /// The added mass it implies at ω [rad/s]: −Im K(iω)/ω.
-    pub fn added_mass(&self, q: usize, w: f64) -> f64 {
-        let (p, z) = (self.p, ZETA_F);
-        let d = (p * p - w * w).powi(2) + 4.0 * z * z * p * p * w * w;
-        // K(iω) = r iω p (p² − ω² − 2iζpω)/d
-        self.r[q] * p * (p * p - w * w) / d
-    }
 }
