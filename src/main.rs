@@ -105,8 +105,9 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             craft,
             params,
             fmax,
+            condition,
             out,
-        }) => c::overlay(trial, craft, params, fmax, out),
+        }) => c::overlay(trial, craft, params, fmax, condition.into(), out),
         Command::Figures(F::Linearisation {
             craft,
             duration_s,

@@ -115,6 +115,16 @@ macro_rules! choice_names {
     };
 }
 
+/// `x` with at most `decimals` decimals, trailing zeros dropped: 0.35, 45, 2.7.
+pub fn decimal(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -358,21 +358,12 @@ const CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/trials.toml#cal_b
 fn fit_recovers_the_bag_stiffness_of_a_calibration_trial() {
     let dir = tempfile::tempdir().unwrap();
     cobble()
-        .args([
-            "fit",
-            CAL,
-            "--craft",
-            BAG,
-            "--free",
-            "bag.dvc_dpc",
-            "--starts",
-            "1",
-            "--out",
-        ])
+        .args(["fit", CAL, "--craft", BAG, "--starts", "1", "--out"])
         .arg(dir.path())
         .assert()
         .success()
-        .stderr(predicate::str::contains("bag.dvc_dpc"));
+        .stderr(predicate::str::contains("bag.dvc_dpc"))
+        .stderr(predicate::str::contains("verdict: ok"));
     let fitted = cobble::craft::Craft::load(&dir.path().join("fitted.toml")).unwrap();
     let v = fitted.bag.unwrap().dvc_dpc;
     assert!(

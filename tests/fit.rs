@@ -4,7 +4,7 @@
 //! the craft and gives each trial its sea; the intervals hold the truth in ≥ 17 of 20 seeds; on a
 //! noise-dominated trial the intervals grow and the estimates stay within them.
 
-use cobble::app::fit::{run, FitOptions, Objective};
+use cobble::app::fit::{run, FitOptions, Objective, SeaMode};
 use cobble::craft::{set_number, Craft};
 use cobble::fit::{Estimate, FitResult};
 use cobble::ingest::TrialRef;
@@ -75,6 +75,8 @@ fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult {
         band: (0.5, 12.0),
         pairs: None,
         starts: s.starts,
+        conditions: Default::default(),
+        sea: SeaMode::Estimate,
         out,
     })
     .unwrap();

@@ -15,6 +15,7 @@ use crate::spectral::{estimate, Pairs, WelchConfig};
 
 use super::{craft_at_trial, Error};
 use crate::model::channels::trial_channels;
+use crate::model::trial_condition::{Overrides, TrialCondition};
 
 /// Draws every catalogue figure of `manifest` into `out` (PNG and SVG) and writes
 /// `out/README.md` with the thesis's statements and what the computed spectra show.
@@ -148,6 +149,11 @@ pub struct OverlayOptions {
     pub craft: PathBuf,
     /// The fitted craft (`fitted.toml`), if any.
     pub params: Option<PathBuf>,
+    /// Speed and sea state ahead of the trial's metadata (which come ahead of the craft file).
+    pub conditions: Overrides,
+    /// The condition the fit used (an estimated sea), for the model after the fit; none: as
+    /// the model before it.
+    pub fit_condition: Option<TrialCondition>,
     /// Highest frequency shown [Hz].
     pub x_max: f64,
     /// Output folder.
@@ -204,8 +210,18 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
     let names: Vec<String> = channels.iter().flat_map(|c| file_names(&c.name)).collect();
     folder.check(&names)?;
     let mut curves: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); channels.len()];
-    for (label, craft) in &crafts {
-        let model = Model::new(craft, &Condition::of_craft(&craft_at_trial(craft, &trial)?));
+    let mut drawn_at = Vec::new();
+    for (k, (label, craft)) in crafts.iter().enumerate() {
+        let (at, cond) = match (k, &opts.fit_condition) {
+            (1, Some(c)) => (
+                c.apply(craft)
+                    .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))?,
+                *c,
+            ),
+            _ => craft_at_trial(craft, &trial, &opts.conditions, true)?,
+        };
+        drawn_at.push(format!("{label} at {cond}"));
+        let model = Model::new(craft, &Condition::of_craft(&at));
         let lin = model
             .linearise(&craft.solver, None)
             .map_err(|e| Error::Model(e).in_craft(&opts.craft))?;
@@ -228,6 +244,7 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
             opts.x_max,
             &curves[c],
             trial.metadata.is_synthetic(),
+            &drawn_at,
         );
         let [png, svg] = file_names(&ch.name).map(|f| folder.file(&f));
         let (png, svg) = (png?, svg?);

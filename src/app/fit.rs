@@ -5,10 +5,11 @@ use std::path::PathBuf;
 
 use crate::craft::{get_number, set_number, Craft};
 use crate::fit::{
-    expand_joint, fit, free_params, FitError, FitResult, FitTrial, FreeParam, Measured, PsdData,
-    RtfData,
+    expand_joint, fit, fit_with_sea, free_params, FitError, FitResult, FitTrial, FreeParam,
+    Measured, PsdData, RtfData, SeaEstimate,
 };
 use crate::ingest::TrialRef;
+use crate::model::trial_condition::{Overrides, Source, Sourced, TrialCondition};
 use crate::spectral::{estimate, Pairs, WelchConfig};
 
 use super::craft_at_trial;
@@ -50,14 +51,39 @@ pub struct FitOptions {
     pub pairs: Option<Vec<(String, String)>>,
     /// Number of starts (the craft's values first, then spread over the bounds).
     pub starts: usize,
+    /// Speed and sea state ahead of the trials' metadata (which come ahead of the craft file).
+    pub conditions: Overrides,
+    /// `rtf`: estimate each trial's sea from its auto-spectra ([`crate::fit::sea`]) or hold it
+    /// as given.
+    pub sea: SeaMode,
     /// Output folder (fitted.toml, fit.json, overlay figures).
     pub out: PathBuf,
 }
+
+/// How an `rtf` fit treats the sea state, which it is not free of (the describing functions
+/// depend on it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeaMode {
+    /// A nuisance estimated from the auto-spectra, its uncertainty carried into the intervals
+    /// (held where the condition is a stated calm, H_s = 0).
+    Estimate,
+    /// As given (option, trial metadata, craft file), taken as exact.
+    Given,
+}
+
+const SEA_MODES: &[(&str, SeaMode)] = &[("estimate", SeaMode::Estimate), ("given", SeaMode::Given)];
+
+crate::choice_names!(SeaMode, SEA_MODES);
 
 /// The JSON written beside `fitted.toml`.
 #[derive(Debug, serde::Serialize)]
 struct FitReport<'a> {
     trials: Vec<String>,
+    /// Each trial's speed and sea with where each value came from.
+    conditions: Vec<TrialCondition>,
+    /// The sea as estimated from each trial's auto-spectra (rtf with `--sea estimate`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    sea_estimates: Vec<SeaEstimate>,
     craft: String,
     objective: String,
     band_hz: (f64, f64),
@@ -67,13 +93,18 @@ struct FitReport<'a> {
     result: &'a FitResult,
 }
 
-fn prepare(
-    opts: &FitOptions,
-    craft: &Craft,
-    tref: &TrialRef,
-) -> Result<(FitTrial, Vec<(String, String)>), Error> {
+/// One trial made ready: the objective's data, the auto-spectra for the sea estimate (rtf
+/// with the sea estimated, not a stated calm), the pairs and the condition.
+struct Prepared {
+    fit: FitTrial,
+    sea: Option<FitTrial>,
+    pairs: Vec<(String, String)>,
+    condition: TrialCondition,
+}
+
+fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared, Error> {
     let trial = tref.load(None)?;
-    let base = craft_at_trial(craft, &trial)?;
+    let (base, condition) = craft_at_trial(craft, &trial, &opts.conditions, true)?;
     let channels = trial_channels(&base, &trial)?;
     let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
     let idx = |n: &str| {
@@ -126,16 +157,39 @@ fn prepare(
         .name
         .clone()
         .unwrap_or_else(|| trial.source.display().to_string());
-    Ok((
-        FitTrial {
+    let calm = condition.hs_m.value == 0.0 && condition.hs_m.source != Source::CraftDefault;
+    let sea_free = opts.free.iter().any(|f| f.starts_with("sea."));
+    let sea = if opts.objective == Objective::Rtf
+        && opts.sea == SeaMode::Estimate
+        && !calm
+        && !sea_free
+    {
+        let autos = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::AutoOnly)?;
+        let all: Vec<usize> = (0..channels.len()).collect();
+        Some(FitTrial {
+            name: name.clone(),
+            data: Measured::Psd(PsdData::new(&autos, &all, opts.band)?),
+            channels: channels.clone(),
+            base: base.clone(),
+            fs_hz: trial.fs_hz,
+            sea_map: None,
+        })
+    } else {
+        None
+    };
+    Ok(Prepared {
+        fit: FitTrial {
             name,
             data,
             channels,
             base,
             fs_hz: trial.fs_hz,
+            sea_map: None,
         },
+        sea,
         pairs,
-    ))
+        condition,
+    })
 }
 
 /// Start vectors: the trial-condition craft values first, then points spread over the bounds.
@@ -176,6 +230,8 @@ pub struct FitOutcome {
     pub json: PathBuf,
     /// The overlay figures (one trial only), per channel.
     pub overlays: Vec<OverlayFigure>,
+    /// Each trial's condition as the fit used it, with sources (an estimated sea included).
+    pub conditions: Vec<(String, TrialCondition)>,
 }
 
 impl FitOutcome {
@@ -238,15 +294,39 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         return Err(Error::Usage("--free names no parameter".into()));
     }
     let mut trials = Vec::new();
+    let mut sea_data = Vec::new();
+    let mut conditions = Vec::new();
     let mut pairs = Vec::new();
     for t in &opts.trials {
-        let (ft, p) = prepare(opts, &craft, t)?;
-        trials.push(ft);
-        pairs = p;
+        let p = prepare(opts, &craft, t)?;
+        trials.push(p.fit);
+        sea_data.push(p.sea);
+        conditions.push(p.condition);
+        pairs = p.pairs;
     }
     let free = expand_joint(&free0, trials.len());
-    let result = fit(&trials, &free, &starts(&free, &trials, opts.starts), 3)?;
-    // fitted.toml: the craft file with the shared parameters (and, for one trial, its sea)
+    let starts = starts(&free, &trials, opts.starts);
+    let (result, seas) = if sea_data.iter().any(Option::is_some) {
+        fit_with_sea(&trials, &sea_data, &free, &starts, 3)?
+    } else {
+        (fit(&trials, &free, &starts, 3)?, vec![None; trials.len()])
+    };
+    for (c, s) in conditions.iter_mut().zip(&seas) {
+        if let Some(s) = s {
+            c.hs_m = Sourced {
+                value: s.hs_m,
+                source: Source::Estimated,
+                std_error: Some(s.hs_std_error_m),
+            };
+            c.tp_s = Sourced {
+                value: s.tp_s,
+                source: Source::Estimated,
+                std_error: Some(s.tp_std_error_s),
+            };
+        }
+    }
+    // fitted.toml: the craft file with the shared parameters (and, for one trial, its sea as
+    // fitted or estimated)
     let mut fitted = craft.clone();
     for (f, e) in free.iter().zip(&result.parameters) {
         if f.trial.is_none() {
@@ -254,10 +334,19 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
                 .map_err(|_| FitError::UnknownParameter(f.path.clone()))?;
         }
     }
+    if let [Some(s)] = seas.as_slice() {
+        for (k, v) in [("sea.hs", s.hs_m), ("sea.tp", s.tp_s)] {
+            fitted = set_number(&fitted, k, v).map_err(|e| {
+                Error::Usage(format!(
+                    "the estimated sea {k} = {v} does not fit the craft: {e}"
+                ))
+            })?;
+        }
+    }
     let toml_path = folder.file("fitted.toml")?;
     let json_path = folder.file("fit.json")?;
     let header = format!(
-        "# Fitted by cobble {} to {} ({} objective, {}–{} Hz); free: {}\n",
+        "# Fitted by cobble {} to {} ({} objective, {}–{} Hz); free: {}\n# verdict: {}\n{}",
         env!("CARGO_PKG_VERSION"),
         trials
             .iter()
@@ -267,13 +356,21 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         opts.objective,
         opts.band.0,
         opts.band.1,
-        free_names.join(", ")
+        free_names.join(", "),
+        result.verdict,
+        trials
+            .iter()
+            .zip(&conditions)
+            .map(|(t, c)| format!("# condition of {}: {c}\n", t.name))
+            .collect::<String>()
     );
     crate::atomic::write_atomic(&toml_path, |w| {
         std::io::Write::write_all(w, (header + &fitted.to_toml()).as_bytes())
     })?;
     let report = FitReport {
         trials: trials.iter().map(|t| t.name.clone()).collect(),
+        conditions: conditions.clone(),
+        sea_estimates: seas.iter().flatten().cloned().collect(),
         craft: opts.craft.display().to_string(),
         objective: opts.objective.to_string(),
         band_hz: opts.band,
@@ -290,6 +387,8 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             trial: opts.trials[0].clone(),
             craft: opts.craft.clone(),
             params: Some(toml_path.clone()),
+            conditions: opts.conditions,
+            fit_condition: Some(conditions[0]),
             x_max: opts.band.1,
             out: opts.out.clone(),
         })?
@@ -301,5 +400,10 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         fitted: toml_path,
         json: json_path,
         overlays,
+        conditions: trials
+            .iter()
+            .map(|t| t.name.clone())
+            .zip(conditions)
+            .collect(),
     })
 }

@@ -1,8 +1,9 @@
 //! The commands behind the `cobble` binary, as library functions with plain option structs.
 //! `src/main.rs` only parses arguments into these structs and maps [`Error::exit_code`].
 //!
-//! Exit codes: 0 success, 2 bad input or usage, 1 internal error (3, for batches that went on
-//! past failures, is decided by the batch commands).
+//! Exit codes: 0 success, 2 bad input or usage, 1 internal error; 3 for batches that went on
+//! past failures (decided by the batch commands); [`EXIT_FIT_UNRELIABLE`] (4) for a fit that
+//! wrote its files but whose verdict is not `ok`.
 
 pub mod figures;
 pub mod fit;
@@ -16,18 +17,38 @@ pub mod sweep;
 pub mod synth;
 
 use crate::atomic::WriteError;
+use crate::model::trial_condition::{Overrides, Source, TrialCondition};
+
+/// The exit code of `cobble fit` when the fit ran and wrote its files but its verdict is not
+/// `ok` ([`crate::fit::verdict`]): a gross misfit, a parameter at a bound, an interval outside
+/// physics, a parameter not identifiable, or correlated parameters.
+pub const EXIT_FIT_UNRELIABLE: u8 = 4;
 use crate::ingest::IngestError;
 use crate::prefilter::CorrectionRefused;
 use crate::spectral::SpectralError;
 
-/// The craft at a trial's condition ([`crate::model::channels::craft_at_trial`]), the error
-/// naming the trial's file.
+/// The craft at a trial's condition (the overrides, then the trial's metadata, then the craft
+/// file: [`TrialCondition::of`]) and that condition with its sources. With `need_speed`, a speed
+/// that would come from the craft file's default is an error naming the trial: the model
+/// depends on it too much to guess.
 pub fn craft_at_trial(
     craft: &crate::craft::Craft,
     trial: &crate::trial::Trial,
-) -> Result<crate::craft::Craft, Error> {
-    crate::model::channels::craft_at_trial(craft, &trial.metadata)
-        .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))
+    overrides: &Overrides,
+    need_speed: bool,
+) -> Result<(crate::craft::Craft, TrialCondition), Error> {
+    let cond = TrialCondition::of(craft, &trial.metadata, overrides);
+    if need_speed && cond.speed_kn.source == Source::CraftDefault {
+        return Err(Error::Usage(format!(
+            "{}: no speed: the trial's metadata has no speed_kn and no --speed-kn was given (the craft file's {} kn would be a guess)",
+            trial.source.display(),
+            cond.speed_kn.value
+        )));
+    }
+    let c = cond
+        .apply(craft)
+        .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))?;
+    Ok((c, cond))
 }
 
 /// Every error a command can end with. The message is one line.

@@ -50,6 +50,8 @@ pub struct ReportOutcome {
     pub trials: usize,
     /// Failed trials with the reason.
     pub failed: Vec<(String, String)>,
+    /// Calibrated trials whose fit verdict is not `ok`, with the verdict.
+    pub unreliable: Vec<(String, String)>,
     /// The report folder.
     pub out: PathBuf,
 }
@@ -123,6 +125,13 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
             .trials
             .iter()
             .filter_map(|t| t.error.clone().map(|e| (t.name.clone(), e)))
+            .collect(),
+        unreliable: report
+            .trials
+            .iter()
+            .filter_map(|t| t.fit.as_ref().map(|f| (t, f)))
+            .filter(|(_, f)| !f.verdict.is_ok())
+            .map(|(t, f)| (t.name.clone(), f.verdict.to_string()))
             .collect(),
         out: opts.out.clone(),
     })
@@ -274,6 +283,8 @@ fn fill(
         band: FIT_BAND_HZ,
         pairs: None,
         starts: 2,
+        conditions: Default::default(),
+        sea: super::fit::SeaMode::Estimate,
         out: dir.to_path_buf(),
     };
     let done = super::fit::run(&fit_opts).map_err(|e| match e {
@@ -288,6 +299,8 @@ fn fill(
         correlation: r.correlation.clone(),
         chi2_per_dof: r.chi2_per_dof,
         starts: (r.starts, r.starts_at_best),
+        verdict: r.verdict.clone(),
+        condition: done.conditions.first().map(|c| c.1),
     });
     // only the SVGs go on the page; the PNGs stay beside them for reading offline
     for o in &done.overlays {
@@ -299,8 +312,11 @@ fn fill(
         rec.overlays.push(Figure {
             file: file.to_string(),
             caption: format!(
-                "{}: measured (95 % interval) and the model before and after the fit",
-                o.channel
+                "{}: measured (95 % interval) and the model before and after the fit (after: {})",
+                o.channel,
+                done.conditions
+                    .first()
+                    .map_or_else(String::new, |c| c.1.to_string())
             ),
         });
     }
@@ -385,7 +401,7 @@ impl Progress {
                 r.name,
                 r.error
                     .as_deref()
-                    .map_or("ok".to_string(), |e| format!("FAILED: {e}")),
+                    .map_or_else(|| r.status(), |e| format!("FAILED: {e}")),
                 r.elapsed_s
             ),
         }

@@ -69,6 +69,8 @@ pub enum FiguresCommand {
         /// Highest frequency shown.
         #[arg(long, value_name = "HZ", default_value_t = 12.0, value_parser = parse_positive)]
         fmax: f64,
+        #[command(flatten)]
+        condition: TrialConditionFlags,
         /// Output folder.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -92,6 +94,31 @@ pub enum FiguresCommand {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// The condition of a measured trial: each flag ahead of the trial's metadata, which comes
+/// ahead of the craft file; where each value came from is printed and recorded.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct TrialConditionFlags {
+    /// Speed (default: the trial's metadata; required when the trial has none).
+    #[arg(long, value_name = "KN", value_parser = parse_non_negative)]
+    pub speed_kn: Option<f64>,
+    /// Significant wave height (default: the trial's metadata, else the craft file's [sea]).
+    #[arg(long, value_name = "M", value_parser = parse_non_negative)]
+    pub hs: Option<f64>,
+    /// Peak period (default: the trial's metadata tp_s, else the craft file's [sea]).
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub tp: Option<f64>,
+}
+
+impl From<TrialConditionFlags> for cobble::model::trial_condition::Overrides {
+    fn from(f: TrialConditionFlags) -> Self {
+        Self {
+            speed_kn: f.speed_kn,
+            hs_m: f.hs,
+            tp_s: f.tp,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -269,6 +296,13 @@ pub struct FitArgs {
     /// Number of starts.
     #[arg(long, default_value_t = 3)]
     pub starts: usize,
+    #[command(flatten)]
+    pub condition: TrialConditionFlags,
+    /// rtf: the sea state, which the describing functions depend on. estimate: a psd sub-fit of
+    /// sea.hs and sea.tp to the trial's auto-spectra, its uncertainty carried into the
+    /// intervals (a stated calm, Hs 0, is held); given: the condition as given, taken as exact.
+    #[arg(long, default_value = "estimate", value_parser = parse_sea_mode)]
+    pub sea: cobble::app::fit::SeaMode,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -417,6 +451,10 @@ pub fn parse_scaling(s: &str) -> Result<Scaling, String> {
 }
 
 pub fn parse_average(s: &str) -> Result<Average, String> {
+    s.parse()
+}
+
+pub fn parse_sea_mode(s: &str) -> Result<cobble::app::fit::SeaMode, String> {
     s.parse()
 }
 

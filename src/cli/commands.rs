@@ -163,12 +163,15 @@ pub fn overlay(
     craft: PathBuf,
     params: Option<PathBuf>,
     fmax: f64,
+    conditions: cobble::model::trial_condition::Overrides,
     out: PathBuf,
 ) -> Result<ExitCode, Error> {
     let files = app::figures::overlay(&app::figures::OverlayOptions {
         trial: TrialRef::parse(&trial),
         craft,
         params,
+        conditions,
+        fit_condition: None,
         x_max: fmax,
         out: out.clone(),
     })?;
@@ -197,9 +200,14 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         band: a.band,
         pairs: a.pairs,
         starts: a.starts,
+        conditions: a.condition.into(),
+        sea: a.sea,
         out: a.out.clone(),
     })?;
     let r = &done.result;
+    for (name, c) in &done.conditions {
+        eprintln!("condition of {}: {c}", cobble::text::escape_controls(name));
+    }
     for p in &r.parameters {
         eprintln!(
             "{:<28} {:>13.6e} ± {:.2e} (95 %: {:.6e} … {:.6e}){}{}",
@@ -231,7 +239,16 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         done.files().len(),
         a.out.display()
     );
-    Ok(ExitCode::SUCCESS)
+    if r.verdict.is_ok() {
+        eprintln!("verdict: ok");
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("verdict: fit unreliable:");
+        for reason in r.verdict.reasons() {
+            eprintln!("  - {reason}");
+        }
+        Ok(ExitCode::from(app::EXIT_FIT_UNRELIABLE))
+    }
 }
 
 /// `cobble report`: exit 3 when trials failed.
@@ -251,6 +268,13 @@ pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
         o.trials,
         o.out.join("index.html").display()
     );
+    for (name, verdict) in &o.unreliable {
+        eprintln!(
+            "cobble: trial {}: {}",
+            cobble::text::escape_controls(name),
+            cobble::text::escape_controls(verdict)
+        );
+    }
     if !o.failed.is_empty() {
         for (name, why) in &o.failed {
             eprintln!(

@@ -19,9 +19,13 @@
 
 pub mod data;
 pub mod problem;
+pub mod sea;
+pub mod verdict;
 
 pub use data::{BinGrid, Measured, PsdData, RtfData};
 pub use problem::{FitTrial, Problem};
+pub use sea::{fit_with_sea, SeaEstimate};
+pub use verdict::{Concern, Verdict};
 
 use levenberg_marquardt::LevenbergMarquardt;
 use nalgebra::DMatrix;
@@ -137,6 +141,8 @@ pub struct FitResult {
     pub starts: usize,
     /// Starts that reached the best.
     pub starts_at_best: usize,
+    /// `ok`, or why the fit cannot be trusted ([`verdict`]).
+    pub verdict: Verdict,
 }
 
 /// The name of a parameter in results: its key path, with `@trial` for per-trial ones.
@@ -398,6 +404,9 @@ fn summarise(
         .iter()
         .filter(|&&x| x <= best.chi2 * 1.001 + 1e-9)
         .count();
+    let chi2_per_dof = best.chi2 / dof as f64;
+    let bases: Vec<&Craft> = trials.iter().map(|t| &t.base).collect();
+    let verdict = verdict::judge(&parameters, free, &bases, chi2_per_dof);
     Ok(FitResult {
         parameters,
         correlation,
@@ -407,12 +416,13 @@ fn summarise(
             .iter()
             .copied()
             .collect(),
-        chi2_per_dof: best.chi2 / dof as f64,
+        chi2_per_dof,
         n_residuals: n,
         evaluations: best.evaluations,
         termination: best.termination,
         starts: chis.len(),
         starts_at_best: at_best,
+        verdict,
     })
 }
 

@@ -29,6 +29,9 @@ pub struct FitTrial {
     pub base: Craft,
     /// Sample rate of the log [Hz] (for the noise floor).
     pub fs_hz: f64,
+    /// The sea as a function of the free parameters, when it is estimated alongside
+    /// ([`super::sea`]); none: the sea of `base`.
+    pub sea_map: Option<super::sea::SeaMap>,
 }
 
 /// Kernel-averaged model spectra Σ_inputs ⟨conj(H_x) H_y S_input⟩ of `pairs` on the bins of
@@ -265,6 +268,11 @@ pub fn craft_of(
         if f.trial.is_none_or(|k| k == t) {
             c = set_number(&c, &f.path, v)?;
         }
+    }
+    if let Some(map) = &trial.sea_map {
+        let [hs, tp] = map.at(p);
+        c = set_number(&c, "sea.hs", hs)?;
+        c = set_number(&c, "sea.tp", tp)?;
     }
     Ok(c)
 }

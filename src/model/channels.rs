@@ -126,23 +126,3 @@ pub fn trial_channels(
         .collect();
     map_channels(craft, &specs)
 }
-
-/// The craft at a trial's condition: its speed and estimated H_s (and `tp_s`) where the trial's
-/// metadata give them, else the craft's, so that `Condition::of_craft` of the result is the
-/// trial's condition. `Err` says which value the craft refuses.
-pub fn craft_at_trial(craft: &Craft, md: &crate::trial::Metadata) -> Result<Craft, String> {
-    let mut c = craft.clone();
-    let tp = md.extra.get("tp_s").and_then(|v| v.parse::<f64>().ok());
-    for (key, v) in [
-        ("operation.speed_kn", md.speed_kn),
-        ("sea.hs", md.hs_m),
-        ("sea.tp", tp),
-    ] {
-        if let Some(v) = v {
-            c = crate::craft::set_number(&c, key, v).map_err(|e| {
-                format!("the trial's condition {key} = {v} does not fit the craft: {e}")
-            })?;
-        }
-    }
-    Ok(c)
-}

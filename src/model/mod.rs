@@ -24,6 +24,7 @@ mod solve;
 pub mod spectra;
 pub mod structured;
 pub mod system;
+pub mod trial_condition;
 
 pub use consts::{Condition, Consts, AP, FP};
 pub use iterate::df_grid;

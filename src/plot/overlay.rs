@@ -43,6 +43,7 @@ pub fn chart(
     x_max: f64,
     models: &[(String, Vec<f64>)],
     synthetic: bool,
+    conditions: &[String],
 ) -> Chart {
     let n = measured.freqs_hz.iter().filter(|&&f| f <= x_max).count();
     let f = measured.freqs_hz[..n].to_vec();
@@ -104,6 +105,7 @@ pub fn chart(
             if synthetic {
                 card.push(super::chapter2::SYNTHETIC_NOTE.into());
             }
+            card.extend(conditions.iter().cloned());
             card.push(
                 "ripples on the model curve: the interference of wave pumping and seal leakage along the cushion, period ~(c_g+U)/L (docs/model.md)"
                     .into(),

@@ -18,7 +18,7 @@ th.g{text-align:center;background:#e2e8f0}
 #summary th:first-child{background:#eef2f7}
 table.sortable th[data-col]{cursor:pointer}table.sortable th[data-col]:hover{background:#dde6f0}
 th[data-dir=asc]::after{content:' \\25B2'}th[data-dir=desc]::after{content:' \\25BC'}
-tr.failed td{background:#fdecea}td.failed{color:#b00020;font-weight:bold}
+tr.failed td{background:#fdecea}td.failed{color:#b00020;font-weight:bold}td.unreliable{color:#8a4b00;font-weight:bold}.verdict.unreliable{border-left:4px solid #c77700;background:#fff4e5;padding:.2em .8em}.verdict.ok{color:#1b5e20}
 .card{font-size:.82em;color:#555;background:#f7f7f7;padding:.6em 1em;border-left:3px solid #99a}
 figure{display:block;margin:.8em 0;max-width:1000px}
 figure img{width:100%;border:1px solid #ddd}figcaption{font-size:.85em}
@@ -214,6 +214,8 @@ the antiphase part of the fore/aft pressure co-spectrum; the phase is that of S(
                         );
                     } else if c.name == "status" && t.error.is_some() {
                         let _ = write!(s, "<td class=\"t failed\">{}</td>", esc(text));
+                    } else if c.name == "status" && text != "ok" {
+                        let _ = write!(s, "<td class=\"t unreliable\">{}</td>", esc(text));
                     } else {
                         let _ = write!(s, "<td class=\"t\">{}</td>", esc(text));
                     }
@@ -506,13 +508,16 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
     if let Some(fit) = &t.fit {
         let _ = write!(
             s,
-            "<h2>Calibration</h2><p>Objective {} over {}–{} Hz; χ²/dof {:.2}; {} of {} starts reached the best.</p>",
+            "<h2>Calibration</h2><p>Objective {} over {}–{} Hz; χ²/dof {:.2}; {} of {} starts reached the best.{}</p>{}",
             esc(&fit.objective),
             fit.band_hz.0,
             fit.band_hz.1,
             fit.chi2_per_dof,
             fit.starts.1,
-            fit.starts.0
+            fit.starts.0,
+            fit.condition
+                .map_or_else(String::new, |c| format!(" Condition: {}.", esc(&c.to_string()))),
+            verdict_html(&fit.verdict)
         );
         let rows: Vec<Vec<String>> = fit
             .parameters
@@ -580,6 +585,19 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
     s.push_str(&provenance_card(p, &extra));
     s.push_str("</body></html>\n");
     s
+}
+
+/// The verdict of a calibration: a line for `ok`, else the reasons as a list.
+fn verdict_html(v: &crate::fit::Verdict) -> String {
+    if v.is_ok() {
+        return "<p class=\"verdict ok\">Verdict: ok.</p>".into();
+    }
+    let items: String = v
+        .reasons()
+        .iter()
+        .map(|r| format!("<li>{}</li>", esc(r)))
+        .collect();
+    format!("<div class=\"verdict unreliable\"><p>Verdict: <b>fit unreliable</b>; the values below are not a calibration:</p><ul>{items}</ul></div>")
 }
 
 #[cfg(test)]

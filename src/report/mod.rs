@@ -79,6 +79,10 @@ pub struct FitSummary {
     pub chi2_per_dof: f64,
     /// Starts tried and how many reached the best.
     pub starts: (usize, usize),
+    /// `ok`, or why the fit cannot be trusted.
+    pub verdict: crate::fit::Verdict,
+    /// The speed and sea the fit used, with where each came from.
+    pub condition: Option<crate::model::trial_condition::TrialCondition>,
 }
 
 /// Everything a report holds about one trial. A failed trial keeps its name and the reason.
@@ -119,12 +123,12 @@ pub struct TrialRecord {
 }
 
 impl TrialRecord {
-    /// `ok` or `failed`.
-    pub fn status(&self) -> &'static str {
-        if self.error.is_some() {
-            "failed"
-        } else {
-            "ok"
+    /// `failed`, `fit unreliable: reasons` (a calibration whose verdict is not `ok`), or `ok`.
+    pub fn status(&self) -> String {
+        match (&self.error, &self.fit) {
+            (Some(_), _) => "failed".into(),
+            (None, Some(f)) if !f.verdict.is_ok() => f.verdict.to_string(),
+            _ => "ok".into(),
         }
     }
 }

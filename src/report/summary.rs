@@ -43,7 +43,7 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
             "status",
             records
                 .iter()
-                .map(|r| Some(r.status().to_string()))
+                .map(|r| Some(r.status()))
                 .collect(),
         ),
         text(
