@@ -168,6 +168,18 @@ pub struct Channel {
 }
 
 impl Channel {
+    /// The channel's description (name, quantity, unit, position, prefilter) with no samples.
+    pub fn clone_without_samples(&self) -> Channel {
+        Channel {
+            name: self.name.clone(),
+            quantity: self.quantity,
+            source_unit: self.source_unit,
+            samples: Vec::new(),
+            x_m: self.x_m,
+            prefilter: self.prefilter,
+        }
+    }
+
     /// The SI unit symbol of the samples.
     pub fn unit(&self) -> &'static str {
         self.quantity.si_symbol()

@@ -284,30 +284,43 @@ fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
         starts: 1,
     };
     let mut inside = [0usize; 4];
+    let mut honest_inside = [0usize; 4];
+    let mut widest = [0.0f64; 4];
     let mut z2 = [0.0f64; 4];
     let mut z1 = [0.0f64; 4];
     for seed in 0..20 {
         let log = synth(dir.path(), &truth_craft, 1000 + seed, 120.0);
         let r = fit(dir.path(), &[log], &truth_craft, &setup);
+        assert!(r.jackknife_dof >= 3, "a 120 s trial has a jackknife");
         for (i, &(k, want)) in truth.iter().enumerate() {
             let e = est(&r, k);
             if e.ci95.0 <= want && want <= e.ci95.1 {
                 inside[i] += 1;
             }
+            if e.honest_ci95.0 <= want && want <= e.honest_ci95.1 {
+                honest_inside[i] += 1;
+            }
+            widest[i] = widest[i].max(e.honest_std_error / e.std_error);
             z2[i] += ((e.value - want) / e.std_error).powi(2);
             z1[i] += (e.value - want) / e.std_error;
         }
     }
     for (i, &(k, _)) in truth.iter().enumerate() {
         eprintln!(
-            "{k}: truth inside the 95 % interval {}/20, mean z {:.2}, mean z² {:.2}",
+            "{k}: truth inside the 95 % interval {}/20 (misfit-aware {}/20, at most {:.2} × as wide), mean z {:.2}, mean z² {:.2}",
             inside[i],
+            honest_inside[i],
+            widest[i],
             z1[i] / 20.0,
             z2[i] / 20.0
         );
     }
     for (i, &(k, _)) in truth.iter().enumerate() {
         assert!(inside[i] >= 17, "{k}: {}/20", inside[i]);
+        // the misfit-aware interval: never narrower, as good, and on these well-specified
+        // trials no more than 3 × the statistical one (issue 13)
+        assert!(honest_inside[i] >= inside[i], "{k}");
+        assert!(widest[i] <= 3.0, "{k}: {:.2} × as wide", widest[i]);
     }
 }
 

@@ -200,3 +200,44 @@ fn a_wrong_sea_biases_an_rtf_fit_that_holds_it_and_not_one_that_estimates_it() {
     let tp = est["conditions"][0]["tp_s"]["value"].as_f64().unwrap();
     assert!((tp - truth(trial, "tp")).abs() < 0.1, "Tp {tp}");
 }
+
+#[test]
+fn the_misfit_aware_intervals_hold_the_truth_over_the_bundled_calibration_set() {
+    // every cal_* trial of both crafts, default free parameters, as `report --fit` runs them:
+    // the trials hold nuisance parameters the fit does not free (the bow seal's constant area
+    // varies from 0 to 0.3 m² against the craft file's 0) and carry their own sea
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    cobble()
+        .args(["report", &path("trials/trials.toml"), "--fit", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let (mut n, mut statistical, mut honest) = (0, 0, 0);
+    for t in report["trials"].as_array().unwrap() {
+        let name = t["name"].as_str().unwrap();
+        if !name.starts_with("cal_") {
+            continue;
+        }
+        assert_eq!(t["fit"]["verdict"]["ok"], true, "{name}");
+        for p in t["fit"]["parameters"].as_array().unwrap() {
+            let key = p["path"].as_str().unwrap();
+            if key == "bag.dvb_dpc" {
+                continue; // held at the craft file's value in the manifest: no truth entry
+            }
+            let want = truth(name, key);
+            let inside = |ci: &serde_json::Value| {
+                ci[0].as_f64().unwrap() <= want && want <= ci[1].as_f64().unwrap()
+            };
+            n += 1;
+            statistical += usize::from(inside(&p["ci95"]));
+            honest += usize::from(inside(&p["honest_ci95"]));
+        }
+    }
+    eprintln!("truth inside: statistical {statistical}/{n}, misfit-aware {honest}/{n}");
+    assert_eq!(n, 60);
+    assert!(honest as f64 >= 0.9 * n as f64, "{honest}/{n}");
+    assert!(honest >= statistical);
+}

@@ -4,13 +4,14 @@
 use std::path::PathBuf;
 
 use crate::craft::{get_number, set_number, Craft};
+use crate::fit::jackknife;
 use crate::fit::{
     expand_joint, fit, fit_with_sea, free_params, FitError, FitResult, FitTrial, FreeParam,
     Measured, PsdData, RtfData, SeaEstimate,
 };
 use crate::ingest::TrialRef;
 use crate::model::trial_condition::{Overrides, Source, Sourced, TrialCondition};
-use crate::spectral::{estimate, Pairs, WelchConfig};
+use crate::spectral::{estimate, estimate_blocks, CrossSpectra, Pairs, WelchConfig};
 
 use super::craft_at_trial;
 use super::figures::{overlay, OverlayFigure, OverlayOptions};
@@ -135,22 +136,35 @@ fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared
         .iter()
         .map(|(x, y)| Ok((idx(x)?, idx(y)?)))
         .collect::<Result<_, FitError>>()?;
-    let spectra = estimate(
-        &trial,
-        &WelchConfig::new(trial.fs_hz),
-        &Pairs::Some(pair_idx.clone()),
-    )?;
-    let data = match opts.objective {
-        Objective::Rtf => Measured::Rtf(RtfData::new(&spectra, &pair_idx, opts.band)?),
-        Objective::Psd => {
-            let mut ch: Vec<usize> = Vec::new();
-            for &(_, y) in &pair_idx {
-                if !ch.contains(&y) {
-                    ch.push(y);
+    let config = WelchConfig::new(trial.fs_hz);
+    let which = Pairs::Some(pair_idx.clone());
+    let spectra = estimate(&trial, &config, &which)?;
+    let measured = |s: &CrossSpectra| -> Result<Measured, FitError> {
+        Ok(match opts.objective {
+            Objective::Rtf => Measured::Rtf(RtfData::new(s, &pair_idx, opts.band)?),
+            Objective::Psd => {
+                let mut ch: Vec<usize> = Vec::new();
+                for &(_, y) in &pair_idx {
+                    if !ch.contains(&y) {
+                        ch.push(y);
+                    }
                 }
+                Measured::Psd(PsdData::new(s, &ch, opts.band)?)
             }
-            Measured::Psd(PsdData::new(&spectra, &ch, opts.band)?)
-        }
+        })
+    };
+    let data = measured(&spectra)?;
+    // the delete-one data of the block jackknife (none when a block's data cannot be formed)
+    let blocks = jackknife::n_blocks(spectra.n_segments);
+    let jack: Vec<Measured> = if blocks > 0 {
+        let parts = estimate_blocks(&trial, &config, &which, blocks)?;
+        jackknife::delete_one(&parts)
+            .iter()
+            .map(measured)
+            .collect::<Result<_, _>>()
+            .unwrap_or_default()
+    } else {
+        Vec::new()
     };
     let name = trial
         .metadata
@@ -173,6 +187,7 @@ fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared
             base: base.clone(),
             fs_hz: trial.fs_hz,
             sea_map: None,
+            jackknife: Vec::new(),
         })
     } else {
         None
@@ -185,6 +200,7 @@ fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared
             base,
             fs_hz: trial.fs_hz,
             sea_map: None,
+            jackknife: jack,
         },
         sea,
         pairs,

@@ -223,6 +223,10 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
                 ""
             }
         );
+        eprintln!(
+            "{:<28} {:>13} ± {:.2e} (95 %: {:.6e} … {:.6e}) misfit-aware",
+            "", "", p.honest_std_error, p.honest_ci95.0, p.honest_ci95.1
+        );
         if !p.correlated_with.is_empty() {
             eprintln!(
                 "{:<28} correlated (|rho| > 0.95) with {}",
@@ -232,8 +236,10 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         }
     }
     eprintln!(
-        "chi2/dof {:.2}; {} of {} starts reached the best; wrote {} files to {}",
+        "chi2/dof {:.2}; misfit-aware: jackknife dof {}, bandwidth {} bins; {} of {} starts reached the best; wrote {} files to {}",
         r.chi2_per_dof,
+        r.jackknife_dof,
+        r.honest_bandwidth_bins,
         r.starts_at_best,
         r.starts,
         done.files().len(),

@@ -18,6 +18,7 @@
 //! error and the window kernel), each variance floored at the classical (JᵀJ)⁻¹·χ²/dof.
 
 pub mod data;
+pub mod jackknife;
 pub mod problem;
 pub mod sea;
 pub mod verdict;
@@ -110,6 +111,10 @@ pub struct Estimate {
     pub std_error: f64,
     /// 95 % interval.
     pub ci95: (f64, f64),
+    /// The misfit-aware standard error ([`honest_covariance`]; never below `std_error`).
+    pub honest_std_error: f64,
+    /// The misfit-aware 95 % interval: the one reports show.
+    pub honest_ci95: (f64, f64),
     /// Whether the value sits within 0.1 % of a bound.
     pub at_bound: bool,
     /// Whether the data cannot determine it: a standard error above 50 % of the value (a
@@ -143,6 +148,11 @@ pub struct FitResult {
     pub starts_at_best: usize,
     /// `ok`, or why the fit cannot be trusted ([`verdict`]).
     pub verdict: Verdict,
+    /// The Bartlett bandwidth of the misfit-aware covariance [bins] ([`honest_covariance`]).
+    pub honest_bandwidth_bins: usize,
+    /// The degrees of freedom of the block jackknife ([`jackknife`]; blocks − 1, added over
+    /// trials), 0 when the records were too short for one.
+    pub jackknife_dof: usize,
 }
 
 /// The name of a parameter in results: its key path, with `@trial` for per-trial ones.
@@ -285,6 +295,89 @@ pub fn sandwich_covariance(
     bins: &[(usize, usize)],
     bins_per_trial: &[usize],
 ) -> Option<DMatrix<f64>> {
+    let scores = bin_scores(scaled, r, bins, bins_per_trial);
+    hac_covariance(scaled, r, &scores, LAG)
+}
+
+/// The misfit-aware covariance and its bandwidth [bins]: the same sandwich with the Bartlett
+/// bandwidth chosen from the data (Andrews' AR(1) plug-in rule on the bin scores), never below
+/// [`LAG`]. When the model is exactly the data's, the scores are correlated only over the
+/// window kernel's few bins and the bandwidth stays near [`LAG`]; when it is not (a held
+/// nuisance parameter that is wrong, a mechanism the model lacks), the residuals follow a
+/// smooth discrepancy across frequency, neighbouring scores share it, and the long bandwidth
+/// counts that discrepancy as the correlated error it is (a model-discrepancy variance in the
+/// sense of Kennedy and O'Hagan, estimated from the residuals). It widens, never shifts, the
+/// interval: a discrepancy that biases every bin alike cannot be seen from one trial.
+pub fn honest_covariance(
+    scaled: &DMatrix<f64>,
+    r: &nalgebra::DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Option<(DMatrix<f64>, usize)> {
+    let scores = bin_scores(scaled, r, bins, bins_per_trial);
+    let lag = andrews_bandwidth(&scores).max(LAG);
+    hac_covariance(scaled, r, &scores, lag).map(|c| (c, lag))
+}
+
+/// The residual scores g = Σ J_iᵀ r_i per trial and bin.
+fn bin_scores(
+    scaled: &DMatrix<f64>,
+    r: &nalgebra::DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Vec<Vec<nalgebra::DVector<f64>>> {
+    let k = scaled.ncols();
+    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = bins_per_trial
+        .iter()
+        .map(|&nb| vec![nalgebra::DVector::<f64>::zeros(k); nb])
+        .collect();
+    for (i, &(t, bin)) in bins.iter().enumerate() {
+        scores[t][bin] += scaled.row(i).transpose() * r[i];
+    }
+    scores
+}
+
+/// Andrews' (1991) plug-in bandwidth of the Bartlett kernel, 1.1447 (α n)^(1/3), from AR(1)
+/// fits of each score component along the bins (ρ kept within ±0.97; at most half the bins).
+fn andrews_bandwidth(scores: &[Vec<nalgebra::DVector<f64>>]) -> usize {
+    let Some(k) = scores.iter().flatten().next().map(|g| g.len()) else {
+        return 0;
+    };
+    let n = scores.iter().map(Vec::len).max().unwrap_or(0);
+    let (mut num, mut den) = (0.0, 0.0);
+    for c in 0..k {
+        let (mut s01, mut s00, mut m) = (0.0, 0.0, 0usize);
+        for by_bin in scores {
+            for w in by_bin.windows(2) {
+                s01 += w[0][c] * w[1][c];
+                s00 += w[0][c] * w[0][c];
+                m += 1;
+            }
+        }
+        if s00 <= 0.0 || m == 0 {
+            continue;
+        }
+        let rho = (s01 / s00).clamp(-0.97, 0.97);
+        let var = (1.0 - rho * rho) * s00 / m as f64;
+        let v2 = var * var;
+        num += 4.0 * rho * rho * v2 / ((1.0 - rho).powi(6) * (1.0 + rho).powi(2));
+        den += v2 / (1.0 - rho).powi(4);
+    }
+    if den <= 0.0 {
+        return 0;
+    }
+    let l = 1.1447 * (num / den * n as f64).cbrt();
+    (l.ceil() as usize).min(n / 2)
+}
+
+/// A⁻¹ M A⁻¹ with the Bartlett meat of bandwidth `lag` over `scores`, floored at the
+/// χ²-scaled (JᵀJ)⁻¹ ([`sandwich_covariance`]).
+fn hac_covariance(
+    scaled: &DMatrix<f64>,
+    r: &nalgebra::DVector<f64>,
+    scores: &[Vec<nalgebra::DVector<f64>>],
+    lag: usize,
+) -> Option<DMatrix<f64>> {
     let (n, k) = (scaled.nrows(), scaled.ncols());
     let dof = n.saturating_sub(k).max(1);
     let red = r.norm_squared() / dof as f64;
@@ -293,20 +386,13 @@ pub fn sandwich_covariance(
     for c in 0..k {
         a[(c, c)] += ridge;
     }
-    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = bins_per_trial
-        .iter()
-        .map(|&nb| vec![nalgebra::DVector::<f64>::zeros(k); nb])
-        .collect();
-    for (i, &(t, bin)) in bins.iter().enumerate() {
-        scores[t][bin] += scaled.row(i).transpose() * r[i];
-    }
     let mut meat = DMatrix::<f64>::zeros(k, k);
-    for by_bin in &scores {
+    for by_bin in scores {
         for (b, gb) in by_bin.iter().enumerate() {
             meat += gb * gb.transpose();
-            for l in 1..=LAG {
+            for l in 1..=lag {
                 if let Some(gl) = by_bin.get(b + l) {
-                    let w = 1.0 - l as f64 / (LAG + 1) as f64;
+                    let w = 1.0 - l as f64 / (lag + 1) as f64;
                     let cross = gb * gl.transpose();
                     meat += (&cross + cross.transpose()) * w;
                 }
@@ -327,13 +413,14 @@ pub fn sandwich_covariance(
 }
 
 /// The estimates with standard errors, 95 % intervals and flags (at a bound, not identifiable:
-/// SE > 50 % or none; correlated beyond |ρ| 0.95 with…) from the covariance `cov` of `p`, and the
-/// correlation matrix (NaN without a covariance).
+/// SE > 50 % or none; correlated beyond |ρ| 0.95 with…) from the covariance `cov` of `p` (and
+/// the misfit-aware `honest` one), and the correlation matrix (NaN without a covariance).
 pub fn estimates(
     free: &[FreeParam],
     names: &[String],
     p: &[f64],
     cov: Option<&DMatrix<f64>>,
+    honest: Option<&DMatrix<f64>>,
 ) -> (Vec<Estimate>, Vec<Vec<f64>>) {
     let k = free.len();
     let mut correlation = vec![vec![f64::NAN; k]; k];
@@ -348,12 +435,15 @@ pub fn estimates(
         .map(|c| {
             let var = cov.map_or(f64::INFINITY, |m| m[(c, c)]);
             let se = var.max(0.0).sqrt();
+            let hse = honest.map_or(se, |m| m[(c, c)].max(0.0).sqrt()).max(se);
             let f = &free[c];
             Estimate {
                 path: names[c].clone(),
                 value: p[c],
                 std_error: se,
                 ci95: (p[c] - 1.96 * se, p[c] + 1.96 * se),
+                honest_std_error: hse,
+                honest_ci95: (p[c] - 1.96 * hse, p[c] + 1.96 * hse),
                 at_bound: (p[c] - f.lo).abs() < 1e-3 * (f.hi - f.lo)
                     || (f.hi - p[c]).abs() < 1e-3 * (f.hi - f.lo),
                 not_identifiable: !se.is_finite() || se > 0.5 * p[c].abs(),
@@ -396,10 +486,35 @@ fn summarise(
     let scale: Vec<f64> = p.iter().map(|v| v.abs().max(1e-300)).collect();
     let scaled = DMatrix::from_fn(n, k, |i, c| jp[(i, c)] * scale[c]);
     let per_trial: Vec<usize> = trials.iter().map(|t| t.data.grid().bins.len()).collect();
-    let cov = sandwich_covariance(&scaled, &r, &bins, &per_trial)
-        .map(|c| DMatrix::from_fn(k, k, |i, j| c[(i, j)] * scale[i] * scale[j]));
+    let unscale = |c: DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| c[(i, j)] * scale[i] * scale[j]);
+    let cov = sandwich_covariance(&scaled, &r, &bins, &per_trial).map(unscale);
+    let honest = honest_covariance(&scaled, &r, &bins, &per_trial);
+    let bandwidth = honest.as_ref().map_or(LAG, |h| h.1);
+    let jack = jackknife::covariance(problem, free, p, &jp, &r)?;
+    let honest = honest.map(|h| {
+        let hac = unscale(h.0);
+        // per parameter the wider of the two, the jackknife's inflated by t(dof)/1.96 so that
+        // ±1.96 of it is the t interval; correlations the sandwich's
+        let sd: Vec<f64> = (0..k)
+            .map(|c| {
+                let j = jack.as_ref().map_or(0.0, |(m, dof)| {
+                    m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96
+                });
+                hac[(c, c)].max(0.0).sqrt().max(j)
+            })
+            .collect();
+        DMatrix::from_fn(k, k, |i, j| {
+            let rho = hac[(i, j)] / (hac[(i, i)] * hac[(j, j)]).sqrt();
+            let rho = if i == j || !rho.is_finite() {
+                f64::from(u8::from(i == j))
+            } else {
+                rho
+            };
+            rho * sd[i] * sd[j]
+        })
+    });
     let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
-    let (parameters, correlation) = estimates(free, &names, p, cov.as_ref());
+    let (parameters, correlation) = estimates(free, &names, p, cov.as_ref(), honest.as_ref());
     let at_best = chis
         .iter()
         .filter(|&&x| x <= best.chi2 * 1.001 + 1e-9)
@@ -423,6 +538,8 @@ fn summarise(
         starts: chis.len(),
         starts_at_best: at_best,
         verdict,
+        honest_bandwidth_bins: bandwidth,
+        jackknife_dof: jack.map_or(0, |j| j.1),
     })
 }
 
@@ -594,14 +711,14 @@ mod tests {
             }
         };
         let cov = DMatrix::from_fn(3, 3, |i, j| rho(i, j) * sd[i] * sd[j]);
-        let (e, corr) = estimates(&fr, &names, &p, Some(&cov));
+        let (e, corr) = estimates(&fr, &names, &p, Some(&cov), None);
         assert!((e[0].std_error - 0.1).abs() < 1e-12);
         assert!((e[0].ci95.1 - (2.0 + 1.96 * 0.1)).abs() < 1e-12);
         assert_eq!(e[0].correlated_with, vec!["b".to_string()]);
         assert!(e[1].not_identifiable && !e[0].not_identifiable);
         assert!(e[2].at_bound && !e[0].at_bound);
         assert!((corr[0][1] - 0.99).abs() < 1e-12);
-        let (none, corr) = estimates(&fr, &names, &p, None);
+        let (none, corr) = estimates(&fr, &names, &p, None, None);
         assert!(none
             .iter()
             .all(|e| e.not_identifiable && e.std_error.is_infinite()));

@@ -32,6 +32,9 @@ pub struct FitTrial {
     /// The sea as a function of the free parameters, when it is estimated alongside
     /// ([`super::sea`]); none: the sea of `base`.
     pub sea_map: Option<super::sea::SeaMap>,
+    /// The objective's data re-formed without each of the record's time blocks in turn, for
+    /// the misfit-aware interval ([`super::jackknife`]); empty: no jackknife.
+    pub jackknife: Vec<Measured>,
 }
 
 /// Kernel-averaged model spectra Σ_inputs ⟨conj(H_x) H_y S_input⟩ of `pairs` on the bins of

@@ -352,44 +352,51 @@ fn propagate(
         a.view_mut((r0, 0), (2, k)).copy_from(&row.columns(0, k));
         a.view_mut((r0, r0), (2, 2)).copy_from(&row.columns(k, 2));
     }
-    // B from each fit's own covariance, scaled
-    let cov_p = DMatrix::from_fn(k, k, |i, c| {
-        let (x, y) = (&result.parameters[i], &result.parameters[c]);
-        let rho = if i == c {
-            1.0
-        } else {
-            result.correlation[i][c]
-        };
-        rho * x.std_error * y.std_error / (scale[i] * scale[c])
-    });
-    let app = a.view((0, 0), (k, k)).into_owned();
-    let mut b = DMatrix::<f64>::zeros(k + m, k + m);
-    b.view_mut((0, 0), (k, k)).copy_from(&(&app * cov_p * &app));
-    for (slot, &t) in estimated.iter().enumerate() {
-        let r0 = k + 2 * slot;
-        let c = DMatrix::from_fn(2, 2, |i, j| {
-            sea_cov[t][(i, j)] / (scale[r0 + i] * scale[r0 + j])
-        });
-        let ass = a.view((r0, r0), (2, 2)).into_owned();
-        b.view_mut((r0, r0), (2, 2)).copy_from(&(&ass * c * &ass));
+    let ridge = 1e-12 * a.diagonal().abs().sum().max(1e-300) / (k + m) as f64;
+    let mut ar = a.clone();
+    for c in 0..k + m {
+        ar[(c, c)] += ridge;
     }
-    if b.iter().chain(a.iter()).any(|v| !v.is_finite()) {
+    if a.iter().any(|v| !v.is_finite()) {
         return Ok(());
     }
-    let ridge = 1e-12 * a.diagonal().abs().sum().max(1e-300) / (k + m) as f64;
-    for c in 0..k + m {
-        a[(c, c)] += ridge;
-    }
-    let Some(inv) = a.try_inverse() else {
+    let Some(inv) = ar.try_inverse() else {
         return Ok(());
     };
-    let full = &inv * b * inv.transpose();
-    let cov = DMatrix::from_fn(k, k, |i, c| full[(i, c)] * scale[i] * scale[c]);
-    if cov.iter().any(|v| !v.is_finite()) {
+    // B from each fit's own covariance (the statistical or the misfit-aware one of p), scaled
+    let joint = |se: &dyn Fn(&super::Estimate) -> f64| -> Option<DMatrix<f64>> {
+        let cov_p = DMatrix::from_fn(k, k, |i, c| {
+            let (x, y) = (&result.parameters[i], &result.parameters[c]);
+            let rho = if i == c {
+                1.0
+            } else {
+                result.correlation[i][c]
+            };
+            rho * se(x) * se(y) / (scale[i] * scale[c])
+        });
+        let app = a.view((0, 0), (k, k)).into_owned();
+        let mut b = DMatrix::<f64>::zeros(k + m, k + m);
+        b.view_mut((0, 0), (k, k)).copy_from(&(&app * cov_p * &app));
+        for (slot, &t) in estimated.iter().enumerate() {
+            let r0 = k + 2 * slot;
+            let c = DMatrix::from_fn(2, 2, |i, j| {
+                sea_cov[t][(i, j)] / (scale[r0 + i] * scale[r0 + j])
+            });
+            let ass = a.view((r0, r0), (2, 2)).into_owned();
+            b.view_mut((r0, r0), (2, 2)).copy_from(&(&ass * c * &ass));
+        }
+        let full = &inv * b * inv.transpose();
+        let cov = DMatrix::from_fn(k, k, |i, c| full[(i, c)] * scale[i] * scale[c]);
+        cov.iter().all(|v| v.is_finite()).then_some(cov)
+    };
+    let (Some(cov), Some(honest)) = (
+        joint(&|e: &super::Estimate| e.std_error),
+        joint(&|e: &super::Estimate| e.honest_std_error),
+    ) else {
         return Ok(());
-    }
+    };
     let names: Vec<String> = result.parameters.iter().map(|e| e.path.clone()).collect();
-    let (parameters, correlation) = estimates(free, &names, &p[..k], Some(&cov));
+    let (parameters, correlation) = estimates(free, &names, &p[..k], Some(&cov), Some(&honest));
     let bases: Vec<&crate::craft::Craft> = trials.iter().map(|t| &t.base).collect();
     result.verdict = verdict::judge(&parameters, free, &bases, result.chi2_per_dof);
     result.parameters = parameters;

@@ -3,7 +3,7 @@
 //! - a gross misfit: χ²/dof above [`GROSS_MISFIT_CHI2`] (the model does not describe the data;
 //!   its intervals, scaled by χ², no longer mean what they say);
 //! - a parameter at one of its bounds (the optimum is the bound's, not the data's);
-//! - a 95 % interval that reaches outside physics: a value there would be refused by the craft
+//! - a (misfit-aware) 95 % interval that reaches outside physics: a value there would be refused by the craft
 //!   checks (negative inertia, area or compliance…) or puts a seal's mean gap below −draft;
 //! - a parameter the data cannot determine (standard error above 50 % of the value);
 //! - two parameters correlated beyond |ρ| = 0.95 (the data fix a combination, not each).
@@ -185,7 +185,7 @@ pub fn judge(
     }
     for (e, f) in estimates.iter().zip(free) {
         let base = bases[f.trial.unwrap_or(0).min(bases.len().saturating_sub(1))];
-        let outside = [e.ci95.0, e.ci95.1]
+        let outside = [e.honest_ci95.0, e.honest_ci95.1]
             .into_iter()
             .filter(|v| v.is_finite())
             .find_map(|end| outside_physics(base, &f.path, end).map(|why| (end, why)));
@@ -234,6 +234,8 @@ mod tests {
             value,
             std_error: (ci.1 - ci.0) / 3.92,
             ci95: ci,
+            honest_std_error: (ci.1 - ci.0) / 3.92,
+            honest_ci95: ci,
             at_bound: false,
             not_identifiable: false,
             correlated_with: vec![],

@@ -533,16 +533,25 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
                 vec![
                     format!("<code>{}</code>", esc(&e.path)),
                     num(e.value),
-                    num(e.std_error),
+                    num(e.honest_std_error),
+                    format!("[{}, {}]", num(e.honest_ci95.0), num(e.honest_ci95.1)),
                     format!("[{}, {}]", num(e.ci95.0), num(e.ci95.1)),
                     format!("<span class=\"flag\">{}</span>", flags.join(", ")),
                 ]
             })
             .collect();
         s.push_str(&table(
-            &["parameter", "value", "std error", "95 % interval", "flags"],
+            &[
+                "parameter",
+                "value",
+                "std error (misfit-aware)",
+                "95 % interval (misfit-aware)",
+                "95 % interval (statistical)",
+                "flags",
+            ],
             &rows,
         ));
+        s.push_str("<p class=\"note\">The misfit-aware interval widens the statistical one by the residuals' correlation across frequency (a model discrepancy, cobble's fit module); it is the one the summary table shows.</p>");
     } else if let Some(n) = &t.fit_note {
         let _ = write!(s, "<h2>Calibration</h2><p class=\"note\">{}</p>", esc(n));
     }

@@ -158,7 +158,7 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
                     r.fit
                         .as_ref()
                         .and_then(|f| f.parameters.iter().find(|e| &e.path == p))
-                        .map(|e| [e.value, e.ci95.0, e.ci95.1][k])
+                        .map(|e| [e.value, e.honest_ci95.0, e.honest_ci95.1][k])
                 })
                 .collect()
         };
@@ -167,7 +167,7 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
             number(&format!("fit:{p}"), short, get(0))
                 .in_group("fit: value, 95 % interval")
                 .titled(&format!(
-                    "{p}: fitted value; below it the 95 % interval relative to the value"
+                    "{p}: fitted value; below it the misfit-aware 95 % interval relative to the value"
                 )),
         );
         cols.push(number(&format!("fit:{p}:lo95"), "", get(1)));

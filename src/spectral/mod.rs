@@ -109,3 +109,35 @@ pub fn estimate(
     }
     w.finish()
 }
+
+/// The spectra of `n_blocks` contiguous, equal time blocks of `trial`, each its own Welch
+/// estimate (segments do not cross a block boundary): the parts of a block jackknife, which
+/// [`CrossSpectra::pooled`] recombines. Blocks shorter than one segment are an error.
+pub fn estimate_blocks(
+    trial: &Trial,
+    config: &WelchConfig,
+    pairs: &Pairs,
+    n_blocks: usize,
+) -> Result<Vec<CrossSpectra>, SpectralError> {
+    let n = trial.n_samples();
+    let len = n / n_blocks.max(1);
+    (0..n_blocks)
+        .map(|b| {
+            let part = Trial {
+                channels: trial
+                    .channels
+                    .iter()
+                    .map(|c| crate::trial::Channel {
+                        samples: c.samples[b * len..(b + 1) * len].to_vec(),
+                        ..c.clone_without_samples()
+                    })
+                    .collect(),
+                source: trial.source.clone(),
+                fs_hz: trial.fs_hz,
+                t0_s: trial.t0_s + (b * len) as f64 / trial.fs_hz,
+                metadata: trial.metadata.clone(),
+            };
+            estimate(&part, config, pairs)
+        })
+        .collect()
+}

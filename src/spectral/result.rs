@@ -35,6 +35,44 @@ pub struct CrossSpectra {
 }
 
 impl CrossSpectra {
+    /// The estimate over the segments of all `parts` together (estimates of one set of pairs
+    /// and settings, e.g. time blocks of one log): values averaged with their segment counts
+    /// as weights, segments and degrees of freedom added. `None` for no parts or parts that do
+    /// not match.
+    pub fn pooled(parts: &[&CrossSpectra]) -> Option<CrossSpectra> {
+        let first = *parts.first()?;
+        if parts.iter().any(|p| {
+            p.pairs != first.pairs
+                || p.freqs_hz.len() != first.freqs_hz.len()
+                || p.config != first.config
+        }) {
+            return None;
+        }
+        let total: usize = parts.iter().map(|p| p.n_segments).sum();
+        if total == 0 {
+            return None;
+        }
+        let values = (0..first.values.len())
+            .map(|pi| {
+                (0..first.freqs_hz.len())
+                    .map(|k| {
+                        parts
+                            .iter()
+                            .map(|p| p.values[pi][k] * p.n_segments as f64)
+                            .sum::<Complex64>()
+                            / total as f64
+                    })
+                    .collect()
+            })
+            .collect();
+        Some(CrossSpectra {
+            values,
+            n_segments: total,
+            edof: parts.iter().map(|p| p.edof).sum(),
+            ..first.clone()
+        })
+    }
+
     /// Index of channel `name`.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.channels.iter().position(|c| c.name == name)
