@@ -534,11 +534,15 @@ fn fit_without_free_takes_the_seal_type_defaults() {
     let dir = tempfile::tempdir().unwrap();
     let help = cobble().args(["fit", "--help"]).assert().success();
     let text = String::from_utf8_lossy(&help.get_output().stdout).to_string();
+    // the defaults are listed (and marked) per seal type; fit_trust.rs checks the whole list
     assert!(
-        text.contains("bag.dvc_dpc, bag.dvb_dpc, seals.stern.mean_gap"),
+        text.contains("bag craft:") && text.contains("panel craft:"),
         "{text}"
     );
-    assert!(text.contains("fans.0.dq_dp"), "{text}");
+    assert!(
+        text.contains("fans.0.dq_dp") && text.contains("(default)"),
+        "{text}"
+    );
     let out = dir.path().join("fit");
     cobble()
         .args([

@@ -77,6 +77,7 @@ fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult {
         starts: s.starts,
         conditions: Default::default(),
         sea: SeaMode::Estimate,
+        validate: Vec::new(),
         out,
     })
     .unwrap();

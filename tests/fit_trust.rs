@@ -151,18 +151,22 @@ fn a_trial_with_no_speed_is_refused_until_one_is_given_and_defaults_are_named() 
 fn a_wrong_sea_biases_an_rtf_fit_that_holds_it_and_not_one_that_estimates_it() {
     let trial = "cal_panel_03";
     let keys = ["mass.pitch_inertia", "seals.stern.mean_gap", "fans.0.dq_dp"];
+    let keep = tempfile::tempdir().unwrap();
+    let est_dir = |j: &serde_json::Value| keep.path().join(j["sea_mode"].as_str().unwrap_or("x"));
     let run = |sea: &str| {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = keep.path().join(sea);
         let a = cobble()
             .args(["fit", &path(&format!("trials/trials.toml#{trial}"))])
             .args(["--craft", &path("trials/crafts/ses35_panel.toml")])
             // twice the trial's H_s, 1.7 × its T_p
             .args(["--hs", "0.6", "--tp", "4.0", "--sea", sea, "--starts", "1"])
             .arg("--out")
-            .arg(dir.path())
+            .arg(&dir)
             .assert();
         let code = a.get_output().status.code();
-        (code, fit_json(dir.path()))
+        let mut j = fit_json(&dir);
+        j["sea_mode"] = sea.into();
+        (code, j)
     };
     let inside = |j: &serde_json::Value, key: &str| {
         let p = j["parameters"]
@@ -186,6 +190,13 @@ fn a_wrong_sea_biases_an_rtf_fit_that_holds_it_and_not_one_that_estimates_it() {
         "the wrong sea should bias some parameter beyond its interval: {held}"
     );
     let (code, est) = run("estimate");
+    // the transfer functions it fitted are drawn, the model after the fit at the estimated sea
+    let svg = std::fs::read_to_string(est_dir(&est).join("rtf_p_aft_acc_bow.svg")).unwrap();
+    assert!(svg.contains("model after fit at speed 36 kn (trial metadata), Hs 0.30"));
+    assert!(svg.contains("(estimated from the auto-spectra)"));
+    assert!(
+        svg.contains("model before fit at speed 36 kn (trial metadata), Hs 0.6 m (command line)")
+    );
     assert_eq!(code, Some(0), "{}", est["verdict"]);
     for k in keys {
         assert!(inside(&est, k), "{k}: truth outside the interval: {est}");
@@ -240,4 +251,269 @@ fn the_misfit_aware_intervals_hold_the_truth_over_the_bundled_calibration_set() 
     assert_eq!(n, 60);
     assert!(honest as f64 >= 0.9 * n as f64, "{honest}/{n}");
     assert!(honest >= statistical);
+}
+
+#[test]
+fn transfer_function_overlays_and_log_axes_from_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let trial = path("trials/trials.toml#cal_bag_03");
+    let bag = path("trials/crafts/ses35_bag.toml");
+    cobble()
+        .args([
+            "figures", "overlay", &trial, "--craft", &bag, "--kind", "rtf", "--log",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    for ch in ["p_fwd", "p_mid", "p_bag", "acc_bow", "acc_cg", "acc_stern"] {
+        let svg = std::fs::read_to_string(out.join(format!("rtf_p_aft_{ch}.svg"))).unwrap();
+        assert!(svg.contains(&format!("T {ch}/p_aft")), "{ch}");
+        // decades on the magnitude axis, the phase axis in multiples of 90°
+        let decades = ["1e-5", "1e-4", "1e-3", "1e-2", "1e-1", "1e0", "1e1"];
+        let ticks = decades.iter().filter(|d| svg.contains(*d)).count();
+        assert!(ticks >= 2, "{ch}: {ticks} decade ticks");
+        assert!(svg.contains("phase [deg]"));
+    }
+    assert!(!out.join("overlay_p_aft.svg").exists());
+    // a log with channels the model does not know: one line, exit 2, nothing written
+    let a = cobble()
+        .args(["figures", "overlay", &path("tests/data/welch_input.csv")])
+        .args([
+            "--craft",
+            &bag,
+            "--speed-kn",
+            "40",
+            "--kind",
+            "rtf",
+            "--out",
+        ])
+        .arg(dir.path().join("n"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(
+        err.contains("channel 'x0'") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!dir.path().join("n").exists());
+}
+
+#[test]
+fn held_out_trials_of_the_same_craft_are_predicted_and_a_different_craft_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = path("trials/crafts/ses35_bag.toml");
+    // a held-out trial of the craft the flagship trial was made with, at another speed and sea
+    let same = dir.path().join("same_craft_40kn.parquet");
+    cobble()
+        .args(["synth", "--craft", &bag, "--speed-kn", "40", "--hs", "0.25"])
+        .args(["--tp", "2.6", "--seed", "77", "--name", "same_craft_40kn"])
+        .arg("--out")
+        .arg(&same)
+        .assert()
+        .success();
+    let out = dir.path().join("fit");
+    let a = cobble()
+        .args(["fit", &path("trials/trials.toml#bag_45kn"), "--craft", &bag])
+        .arg("--validate")
+        .arg(format!(
+            "{},{}",
+            same.display(),
+            path("trials/trials.toml#cal_bag_04")
+        ))
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("held-out same_craft_40kn: chi2/dof"), "{err}");
+    let j = fit_json(&out);
+    let v = j["validation"].as_array().unwrap();
+    assert_eq!(v.len(), 2);
+    let chi2 = |k: usize| v[k]["chi2_per_dof"].as_f64().unwrap();
+    // same craft: within the data's own noise, every channel; the sea estimated for it
+    assert!(chi2(0) < 2.0 && v[0]["ok"] == true, "{}", chi2(0));
+    let channels = v[0]["channels"].as_array().unwrap();
+    assert_eq!(channels.len(), 6);
+    for c in channels {
+        assert!(c["chi2_per_dof"].as_f64().unwrap() < 3.0, "{c}");
+        assert_eq!(c["reference"], "p_aft");
+    }
+    let hs = v[0]["sea"]["hs_m"].as_f64().unwrap();
+    assert!((hs - 0.25).abs() < 0.03, "held-out Hs {hs}");
+    // cal_bag_04 was made with another compliance, stern gap and bow area: gross misfit
+    assert!(chi2(1) > 3.0 && v[1]["ok"] == false, "{}", chi2(1));
+    assert!(chi2(1) > 3.0 * chi2(0));
+    assert!(err.contains("held-out cal_bag_04") && err.contains("do not carry over"));
+    for stem in ["validate_same_craft_40kn", "validate_cal_bag_04"] {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains("normalised residuals") && svg.contains("acc_bow/p_aft"));
+        assert!(out.join(format!("{stem}.png")).is_file());
+    }
+    // a held-out trial that is also fitted is refused before anything is written
+    let twice = dir.path().join("twice");
+    let a = cobble()
+        .args(["fit", &path("trials/trials.toml#bag_45kn"), "--craft", &bag])
+        .args(["--validate", &path("trials/trials.toml#bag_45kn")])
+        .arg("--out")
+        .arg(&twice)
+        .assert()
+        .code(2);
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(
+        err.contains("held-out") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!twice.exists());
+}
+
+#[test]
+fn the_report_predicts_each_trial_from_the_other_trials_of_its_craft() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = path("trials/crafts/ses35_bag.toml");
+    // a copy of the craft file: its trials form their own group
+    let other = dir.path().join("ses35_bag_copy.toml");
+    std::fs::copy(&bag, &other).unwrap();
+    let synth = |name: &str, speed: &str, seed: &str, set: Option<&str>| {
+        let mut c = cobble();
+        c.args(["synth", "--craft", &bag, "--speed-kn", speed, "--hs", "0.3"])
+            .args(["--tp", "2.6", "--seed", seed, "--name", name]);
+        if let Some(s) = set {
+            c.args(["--set", s]);
+        }
+        c.arg("--out")
+            .arg(dir.path().join(format!("{name}.parquet")))
+            .assert()
+            .success();
+    };
+    synth("same_40kn", "40", "81", None);
+    synth("copy_42kn", "42", "82", None);
+    // made with a cushion compliance 1.7 times the craft file's
+    synth("soft_38kn", "38", "83", Some("bag.dvc_dpc=1.2e-3"));
+    let entry = |name: &str, path: &str, craft: &str, speed: u32| {
+        format!(
+            "[[trial]]\nname = \"{name}\"\npath = \"{path}\"\ncraft = \"ses35_bag\"\ncraft_file = \"{craft}\"\nseal_type = \"bag\"\nspeed_kn = {speed}\n\n"
+        )
+    };
+    let manifest = dir.path().join("m.toml");
+    std::fs::write(
+        &manifest,
+        "[defaults]\nprefilter = { order = 4, cutoff_hz = 40.0 }\n\n".to_string()
+            + &entry("bag_45kn", &path("trials/logs/bag_45kn.parquet"), &bag, 45)
+            + &entry("same_40kn", "same_40kn.parquet", &bag, 40)
+            + &entry("copy_42kn", "copy_42kn.parquet", "ses35_bag_copy.toml", 42)
+            + &entry("soft_38kn", "soft_38kn.parquet", "ses35_bag_copy.toml", 38),
+    )
+    .unwrap();
+    let out = dir.path().join("r");
+    cobble()
+        .arg("report")
+        .arg(&manifest)
+        .arg("--fit")
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let t = |name: &str| {
+        r["trials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["name"] == name)
+            .unwrap()["fit"]
+            .clone()
+    };
+    let loo = |name: &str| t(name)["leave_one_out"]["chi2_per_dof"].as_f64().unwrap();
+    // the flagship and a trial of the same craft predict each other within their noise
+    for (a, b) in [("bag_45kn", "same_40kn"), ("same_40kn", "bag_45kn")] {
+        assert_eq!(t(a)["leave_one_out"]["pooled_from"][0], b);
+        assert!(loo(a) < 2.0, "{a} from {b}: {}", loo(a));
+    }
+    // the soft trial's own fit is fine, but the copy-craft trial does not predict it
+    assert!(t("soft_38kn")["chi2_per_dof"].as_f64().unwrap() < 2.0);
+    assert!(loo("soft_38kn") > 3.0, "{}", loo("soft_38kn"));
+    assert!(loo("copy_42kn") > 3.0, "{}", loo("copy_42kn"));
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary
+        .lines()
+        .next()
+        .unwrap()
+        .contains("fit:loo_chi2_per_dof"));
+    let page = std::fs::read_to_string(out.join("soft_38kn/index.html")).unwrap();
+    assert!(page.contains("Leave-one-out") && page.contains("do not carry over"));
+}
+
+#[test]
+fn fit_help_lists_the_free_parameters_each_seal_type_informs_defaults_first() {
+    let help = cobble().args(["fit", "--help"]).assert().success();
+    let help = String::from_utf8(help.get_output().stdout.clone()).unwrap();
+    for (seal, file) in [("bag", "ses35_bag"), ("panel", "ses35_panel")] {
+        let p = path(&format!("trials/crafts/{file}.toml"));
+        let craft = cobble::craft::Craft::load(std::path::Path::new(&p)).unwrap();
+        assert_eq!(craft.seal_type, seal);
+        let choices = cobble::fit::free_choices(seal);
+        let defaults = cobble::fit::default_free(&craft);
+        // the defaults lead the list, marked as such; every other entry is not a default
+        for (k, (key, what)) in choices.iter().enumerate() {
+            assert_eq!(k < defaults.len(), what.ends_with("(default)"), "{key}");
+            if k < defaults.len() {
+                assert_eq!(*key, defaults[k]);
+            }
+            // a real-valued key of the reference craft, listed in the help
+            assert!(
+                cobble::craft::get_number(&craft, key).is_some(),
+                "{seal}: {key}"
+            );
+            assert!(!cobble::craft::is_integer(&craft, key), "{seal}: {key}");
+            assert!(help.contains(key), "{key} not in the help");
+        }
+    }
+    assert!(help.contains("panel craft:") && help.contains("bag craft:"));
+}
+
+#[test]
+fn a_craft_file_that_overstates_the_noise_floor_is_corrected_by_the_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(path("trials/crafts/ses35_bag.toml")).unwrap();
+    // ten times the accelerometer noise the trials were recorded with (0.01 m/s²)
+    let noisy = text.replace("noise_acceleration = 0.01 ", "noise_acceleration = 0.1  ");
+    assert_ne!(noisy, text);
+    let craft = dir.path().join("noisy.toml");
+    std::fs::write(&craft, noisy).unwrap();
+    let out = dir.path().join("fit");
+    cobble()
+        .args(["fit", &path("trials/trials.toml#bag_45kn"), "--starts", "1"])
+        .arg("--craft")
+        .arg(&craft)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let j = fit_json(&out);
+    let floors = j["noise_floors"][0]["channels"].as_array().unwrap();
+    let f = |ch: &str| floors.iter().find(|c| c["channel"] == ch).unwrap().clone();
+    // the floor the trials were made with: 2 (0.01² + (64/4096)²/12) / 100 Hz
+    let floor = |noise: f64| 2.0 * (noise * noise + (64.0f64 / 4096.0).powi(2) / 12.0) / 100.0;
+    let true_floor = floor(0.01);
+    let cg = f("acc_cg");
+    let stated = cg["craft_psd"].as_f64().unwrap();
+    assert!((stated / floor(0.1) - 1.0).abs() < 1e-9, "{stated}");
+    assert_eq!(cg["source"], "data bound");
+    let used = cg["used_psd"].as_f64().unwrap();
+    assert!(
+        used >= 0.9 * true_floor && used < 3.0 * true_floor,
+        "{used} vs {true_floor}"
+    );
+    // every used floor is at most the data's bound and the craft's value
+    for c in floors {
+        let used = c["used_psd"].as_f64().unwrap();
+        assert!(used <= c["craft_psd"].as_f64().unwrap());
+        if let Some(b) = c["data_bound_psd"].as_f64() {
+            assert!(used <= b);
+        }
+    }
+    assert!(j["chi2_per_dof"].as_f64().unwrap() < 1.5);
 }

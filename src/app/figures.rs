@@ -156,9 +156,28 @@ pub struct OverlayOptions {
     pub fit_condition: Option<TrialCondition>,
     /// Highest frequency shown [Hz].
     pub x_max: f64,
+    /// Auto-spectra or transfer functions.
+    pub kind: OverlayKind,
+    /// A logarithmic spectral axis.
+    pub log: bool,
     /// Output folder.
     pub out: PathBuf,
 }
+
+/// What an overlay compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OverlayKind {
+    /// Auto-spectra with their χ² band (`overlay_CH.*`).
+    Psd,
+    /// Relative transfer functions T_{y|x} against `p_aft` with their Bendat–Piersol band, as
+    /// the rtf objective fits them (`rtf_REF_CH.*`).
+    Rtf,
+}
+
+const OVERLAY_KINDS: &[(&str, OverlayKind)] =
+    &[("psd", OverlayKind::Psd), ("rtf", OverlayKind::Rtf)];
+
+crate::choice_names!(OverlayKind, OVERLAY_KINDS);
 
 /// One channel's overlay figure, drawn twice.
 #[derive(Debug, Clone, PartialEq)]
@@ -189,6 +208,33 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
         .name
         .clone()
         .unwrap_or_else(|| "trial".into());
+    let mut crafts = vec![("model".to_string(), Craft::load(&opts.craft)?)];
+    if let Some(p) = &opts.params {
+        crafts[0].0 = "model before fit".into();
+        crafts.push(("model after fit".into(), Craft::load(p)?));
+    }
+    // each model at its condition: the options', the trial's, the craft's; after a fit, the
+    // fit's (an estimated sea)
+    let mut at = Vec::new();
+    for (k, (label, craft)) in crafts.iter().enumerate() {
+        let (c, cond) = match (k, &opts.fit_condition) {
+            (1, Some(c)) => (
+                c.apply(craft)
+                    .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))?,
+                *c,
+            ),
+            _ => craft_at_trial(craft, &trial, &opts.conditions, true)?,
+        };
+        at.push((
+            label.clone(),
+            craft.clone(),
+            c,
+            format!("{label} at {cond}"),
+        ));
+    }
+    if opts.kind == OverlayKind::Rtf {
+        return rtf_overlay(opts, &trial, &name, &at, &mut folder);
+    }
     let measured = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::AutoOnly)?;
     let df = measured.config.df_hz();
     let n = measured
@@ -200,28 +246,18 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
         .iter()
         .map(|&f| f.max(df / 4.0))
         .collect();
-    let mut crafts = vec![("model".to_string(), Craft::load(&opts.craft)?)];
-    if let Some(p) = &opts.params {
-        crafts[0].0 = "model before fit".into();
-        crafts.push(("model after fit".into(), Craft::load(p)?));
-    }
     let channels = trial_channels(&crafts[0].1, &trial)?;
     let file_names = |ch: &str| ["png", "svg"].map(|ext| format!("overlay_{ch}.{ext}"));
     let names: Vec<String> = channels.iter().flat_map(|c| file_names(&c.name)).collect();
     folder.check(&names)?;
     let mut curves: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); channels.len()];
-    let mut drawn_at = Vec::new();
-    for (k, (label, craft)) in crafts.iter().enumerate() {
-        let (at, cond) = match (k, &opts.fit_condition) {
-            (1, Some(c)) => (
-                c.apply(craft)
-                    .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))?,
-                *c,
-            ),
-            _ => craft_at_trial(craft, &trial, &opts.conditions, true)?,
-        };
-        drawn_at.push(format!("{label} at {cond}"));
-        let model = Model::new(craft, &Condition::of_craft(&at));
+    let mut notes: Vec<String> = Vec::new();
+    if trial.metadata.is_synthetic() {
+        notes.push(crate::plot::chapter2::SYNTHETIC_NOTE.into());
+    }
+    notes.extend(at.iter().map(|a| a.3.clone()));
+    for (label, craft, at, _) in &at {
+        let model = Model::new(craft, &Condition::of_craft(at));
         let lin = model
             .linearise(&craft.solver, None)
             .map_err(|e| Error::Model(e).in_craft(&opts.craft))?;
@@ -238,13 +274,7 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
             .channel_index(&ch.name)
             .expect("channels come from the trial");
         let chart = overlay::chart(
-            &name,
-            &measured,
-            i,
-            opts.x_max,
-            &curves[c],
-            trial.metadata.is_synthetic(),
-            &drawn_at,
+            &name, &measured, i, opts.x_max, &curves[c], &notes, opts.log,
         );
         let [png, svg] = file_names(&ch.name).map(|f| folder.file(&f));
         let (png, svg) = (png?, svg?);
@@ -252,6 +282,110 @@ pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
         render(&chart, &svg)?;
         files.push(OverlayFigure {
             channel: ch.name.clone(),
+            png,
+            svg,
+        });
+    }
+    Ok(files)
+}
+
+/// The transfer-function overlays: every channel's T against `p_aft`, measured (with the
+/// bins the rtf objective leaves out shown as such) and the models in `at`
+/// (label, craft, craft at its condition, caption line).
+fn rtf_overlay(
+    opts: &OverlayOptions,
+    trial: &crate::trial::Trial,
+    name: &str,
+    at: &[(String, Craft, Craft, String)],
+    folder: &mut crate::output::OutputFolder,
+) -> Result<Vec<OverlayFigure>, Error> {
+    use crate::fit::{BinGrid, Measured, RtfData};
+    let channels = trial_channels(&at[0].1, trial)?;
+    let reference = "p_aft";
+    let Some(x) = channels.iter().position(|c| c.name == reference) else {
+        return Err(Error::Usage(format!(
+            "{}: --kind rtf needs the reference channel {reference}",
+            trial.source.display()
+        )));
+    };
+    let ys: Vec<usize> = (0..channels.len()).filter(|&y| y != x).collect();
+    let pairs: Vec<(usize, usize)> = ys.iter().map(|&y| (x, y)).collect();
+    let file_names = |ch: &str| ["png", "svg"].map(|ext| format!("rtf_{reference}_{ch}.{ext}"));
+    let names: Vec<String> = ys
+        .iter()
+        .flat_map(|&y| file_names(&channels[y].name))
+        .collect();
+    folder.check(&names)?;
+    let spectra = estimate(
+        trial,
+        &WelchConfig::new(trial.fs_hz),
+        &Pairs::Some(pairs.clone()),
+    )?;
+    let band = (0.5_f64.min(opts.x_max / 2.0), opts.x_max);
+    let data = RtfData::new(&spectra, &pairs, band)?;
+    let (_, idx) = BinGrid::new(&spectra, band);
+    let wanted = Measured::Rtf(data.clone()).pairs();
+    // the floor as the fit uses it: the craft file's, bounded by the data
+    let noise_psd: Vec<f64> = crate::fit::noise::floors(&spectra, &channels, &at[0].1, band)
+        .iter()
+        .map(|n| n.used_psd)
+        .collect();
+    let mut models: Vec<Vec<(String, Vec<num_complex::Complex64>)>> = vec![Vec::new(); ys.len()];
+    for (label, craft, at_cond, _) in at {
+        let model = Model::new(craft, &Condition::of_craft(at_cond));
+        let lin = model
+            .linearise(&craft.solver, None)
+            .map_err(|e| Error::Model(e).in_craft(&opts.craft))?;
+        let fz = model.freeze(&lin);
+        let sp = crate::fit::problem::model_spectra(
+            &model, &fz, at_cond, &channels, &data.grid, &wanted, &noise_psd,
+        )?;
+        for (pi, row) in models.iter_mut().enumerate() {
+            let (sxy, sxx) = (&sp[2 * pi], &sp[2 * pi + 1]);
+            row.push((
+                label.clone(),
+                sxy.iter().zip(sxx).map(|(a, b)| a / b.re).collect(),
+            ));
+        }
+    }
+    let notes: Vec<String> = at.iter().map(|a| a.3.clone()).collect();
+    let mut files = Vec::new();
+    for (pi, &y) in ys.iter().enumerate() {
+        let h = spectra.h1(x, y).unwrap_or_default();
+        let dropped: Vec<f64> = idx
+            .iter()
+            .zip(&data.sigma[pi])
+            .map(|(&k, s)| {
+                if s.is_finite() {
+                    f64::NAN
+                } else {
+                    h.get(k).map_or(f64::NAN, |v| v.norm())
+                }
+            })
+            .collect();
+        let ch = &channels[y].name;
+        let unit = format!(
+            "{}/{}",
+            channels[y].output.quantity().si_symbol(),
+            channels[x].output.quantity().si_symbol()
+        );
+        let m = crate::plot::rtf_overlay::MeasuredRtf {
+            reference,
+            channel: ch,
+            unit,
+            bins: &data.grid.bins,
+            t: &data.t[pi],
+            sigma: &data.sigma[pi],
+            dropped,
+        };
+        let chart =
+            crate::plot::rtf_overlay::chart(name, &spectra, &m, &models[pi], &notes, opts.log);
+        let [png, svg] = file_names(ch).map(|f| folder.file(&f));
+        let (png, svg) = (png?, svg?);
+        render(&chart, &png)?;
+        render(&chart, &svg)?;
+        files.push(OverlayFigure {
+            channel: ch.clone(),
             png,
             svg,
         });

@@ -5,16 +5,17 @@ use std::path::PathBuf;
 
 use crate::craft::{get_number, set_number, Craft};
 use crate::fit::jackknife;
+use crate::fit::noise::NoiseFloor;
 use crate::fit::{
     expand_joint, fit, fit_with_sea, free_params, FitError, FitResult, FitTrial, FreeParam,
-    Measured, PsdData, RtfData, SeaEstimate,
+    Measured, Prediction, PsdData, RtfData, SeaEstimate,
 };
 use crate::ingest::TrialRef;
 use crate::model::trial_condition::{Overrides, Source, Sourced, TrialCondition};
 use crate::spectral::{estimate, estimate_blocks, CrossSpectra, Pairs, WelchConfig};
 
 use super::craft_at_trial;
-use super::figures::{overlay, OverlayFigure, OverlayOptions};
+use super::figures::{overlay, OverlayFigure, OverlayKind, OverlayOptions};
 use super::Error;
 use crate::model::channels::trial_channels;
 
@@ -57,6 +58,9 @@ pub struct FitOptions {
     /// `rtf`: estimate each trial's sea from its auto-spectra ([`crate::fit::sea`]) or hold it
     /// as given.
     pub sea: SeaMode,
+    /// Held-out trials predicted with the fitted parameters ([`crate::fit::validate`]), at
+    /// their own metadata's condition (the speed and sea options are the fitted trials').
+    pub validate: Vec<TrialRef>,
     /// Output folder (fitted.toml, fit.json, overlay figures).
     pub out: PathBuf,
 }
@@ -92,6 +96,18 @@ struct FitReport<'a> {
     pairs: Vec<(String, String)>,
     #[serde(flatten)]
     result: &'a FitResult,
+    /// Each trial's noise floor per channel: the craft file's, the data's bound, the one used.
+    noise_floors: Vec<TrialFloors>,
+    /// The held-out trials' predictions (`--validate`).
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    validation: &'a [Prediction],
+}
+
+/// The noise floors of one trial in `fit.json`.
+#[derive(Debug, serde::Serialize)]
+struct TrialFloors {
+    trial: String,
+    channels: Vec<NoiseFloor>,
 }
 
 /// One trial made ready: the objective's data, the auto-spectra for the sea estimate (rtf
@@ -101,11 +117,20 @@ struct Prepared {
     sea: Option<FitTrial>,
     pairs: Vec<(String, String)>,
     condition: TrialCondition,
+    noise: Vec<NoiseFloor>,
 }
 
-fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared, Error> {
+/// Reads `tref` and forms its data at `craft` under `conditions`; `jackknife`: also the
+/// delete-one block data of the misfit-aware interval.
+fn prepare(
+    opts: &FitOptions,
+    craft: &Craft,
+    tref: &TrialRef,
+    conditions: &Overrides,
+    jackknife: bool,
+) -> Result<Prepared, Error> {
     let trial = tref.load(None)?;
-    let (base, condition) = craft_at_trial(craft, &trial, &opts.conditions, true)?;
+    let (base, condition) = craft_at_trial(craft, &trial, conditions, true)?;
     let channels = trial_channels(&base, &trial)?;
     let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
     let idx = |n: &str| {
@@ -154,8 +179,14 @@ fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared
         })
     };
     let data = measured(&spectra)?;
+    let noise = crate::fit::noise::floors(&spectra, &channels, &base, opts.band);
+    let noise_psd: Vec<f64> = noise.iter().map(|n| n.used_psd).collect();
     // the delete-one data of the block jackknife (none when a block's data cannot be formed)
-    let blocks = jackknife::n_blocks(spectra.n_segments);
+    let blocks = if jackknife {
+        jackknife::n_blocks(spectra.n_segments)
+    } else {
+        0
+    };
     let jack: Vec<Measured> = if blocks > 0 {
         let parts = estimate_blocks(&trial, &config, &which, blocks)?;
         jackknife::delete_one(&parts)
@@ -186,6 +217,7 @@ fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared
             channels: channels.clone(),
             base: base.clone(),
             fs_hz: trial.fs_hz,
+            noise_psd: noise_psd.clone(),
             sea_map: None,
             jackknife: Vec::new(),
         })
@@ -199,12 +231,14 @@ fn prepare(opts: &FitOptions, craft: &Craft, tref: &TrialRef) -> Result<Prepared
             channels,
             base,
             fs_hz: trial.fs_hz,
+            noise_psd,
             sea_map: None,
             jackknife: jack,
         },
         sea,
         pairs,
         condition,
+        noise,
     })
 }
 
@@ -244,17 +278,27 @@ pub struct FitOutcome {
     pub fitted: PathBuf,
     /// `fit.json`.
     pub json: PathBuf,
-    /// The overlay figures (one trial only), per channel.
+    /// The auto-spectrum overlay figures (one trial only), per channel.
     pub overlays: Vec<OverlayFigure>,
+    /// The transfer-function overlay figures (one trial, rtf objective), per channel.
+    pub rtf_overlays: Vec<OverlayFigure>,
     /// Each trial's condition as the fit used it, with sources (an estimated sea included).
     pub conditions: Vec<(String, TrialCondition)>,
+    /// The held-out trials' predictions and their residual figures (`--validate`).
+    pub validation: Vec<(Prediction, OverlayFigure)>,
 }
 
 impl FitOutcome {
     /// Every file written.
     pub fn files(&self) -> Vec<&PathBuf> {
         let mut f = vec![&self.fitted, &self.json];
-        for o in &self.overlays {
+        let held_out = self.validation.iter().map(|(_, f)| f);
+        for o in self
+            .overlays
+            .iter()
+            .chain(&self.rtf_overlays)
+            .chain(held_out)
+        {
             f.push(&o.png);
             f.push(&o.svg);
         }
@@ -276,8 +320,9 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             "--band {lo}:{hi}: expected 0 <= LO < HI, both finite (Hz)"
         )));
     }
-    for (i, t) in opts.trials.iter().enumerate() {
-        let same = opts.trials[..i].iter().find(|u| {
+    let all: Vec<&TrialRef> = opts.trials.iter().chain(&opts.validate).collect();
+    for (i, t) in all.iter().enumerate() {
+        let same = all[..i].iter().find(|u| {
             *u == t || {
                 let (a, b) = (u.input_paths(), t.input_paths());
                 a.last()
@@ -286,14 +331,19 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             }
         });
         if let Some(u) = same {
-            return Err(Error::Usage(format!(
-                "trial {} is given twice (also as {}): a joint fit would count its data twice",
-                t, u
-            )));
+            return Err(Error::Usage(if i >= opts.trials.len() {
+                format!(
+                    "trial {t} is given twice (also as {u}): a held-out trial must be one the fit does not see, and listed once"
+                )
+            } else {
+                format!(
+                    "trial {t} is given twice (also as {u}): a joint fit would count its data twice"
+                )
+            }));
         }
     }
     let mut inputs = vec![opts.craft.clone()];
-    inputs.extend(opts.trials.iter().flat_map(TrialRef::input_paths));
+    inputs.extend(all.iter().flat_map(|t| t.input_paths()));
     let mut folder = crate::output::OutputFolder::open(&opts.out, &inputs)?;
     folder.check(&["fitted.toml".into(), "fit.json".into()])?;
     let craft = Craft::load(&opts.craft)?;
@@ -313,8 +363,13 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     let mut sea_data = Vec::new();
     let mut conditions = Vec::new();
     let mut pairs = Vec::new();
+    let mut floors = Vec::new();
     for t in &opts.trials {
-        let p = prepare(opts, &craft, t)?;
+        let p = prepare(opts, &craft, t, &opts.conditions, true)?;
+        floors.push(TrialFloors {
+            trial: p.fit.name.clone(),
+            channels: p.noise,
+        });
         trials.push(p.fit);
         sea_data.push(p.sea);
         conditions.push(p.condition);
@@ -350,6 +405,11 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
                 .map_err(|_| FitError::UnknownParameter(f.path.clone()))?;
         }
     }
+    let validation = opts
+        .validate
+        .iter()
+        .map(|v| held_out(opts, &fitted, v))
+        .collect::<Result<Vec<_>, _>>()?;
     if let [Some(s)] = seas.as_slice() {
         for (k, v) in [("sea.hs", s.hs_m), ("sea.tp", s.tp_s)] {
             fitted = set_number(&fitted, k, v).map_err(|e| {
@@ -393,12 +453,16 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         channels: trials[0].channels.iter().map(|c| c.name.clone()).collect(),
         pairs,
         result: &result,
+        noise_floors: floors,
+        validation: &validation,
     };
     let json = serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?;
     crate::atomic::write_atomic(&json_path, |w| {
         std::io::Write::write_all(w, json.as_bytes())
     })?;
-    let overlays = if opts.trials.len() == 1 {
+    // one trial: the auto-spectra before and after (the model after at the fit's sea), and
+    // for an rtf fit the transfer functions it fitted
+    let draw = |kind| {
         overlay(&OverlayOptions {
             trial: opts.trials[0].clone(),
             craft: opts.craft.clone(),
@@ -406,20 +470,73 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             conditions: opts.conditions,
             fit_condition: Some(conditions[0]),
             x_max: opts.band.1,
+            kind,
+            log: false,
             out: opts.out.clone(),
-        })?
+        })
+    };
+    let single = opts.trials.len() == 1;
+    let overlays = if single {
+        draw(OverlayKind::Psd)?
     } else {
         Vec::new()
     };
+    let rtf_overlays = if single && opts.objective == Objective::Rtf {
+        draw(OverlayKind::Rtf)?
+    } else {
+        Vec::new()
+    };
+    let validation = validation
+        .into_iter()
+        .map(|p| {
+            let figure = validation_figure(&p, opts)?;
+            Ok((p, figure))
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
     Ok(FitOutcome {
+        validation,
         result,
         fitted: toml_path,
         json: json_path,
         overlays,
+        rtf_overlays,
         conditions: trials
             .iter()
             .map(|t| t.name.clone())
             .zip(conditions)
             .collect(),
+    })
+}
+
+/// The prediction of held-out trial `tref` by `fitted` (the craft file with the fitted shared
+/// parameters), at the trial's own condition; its sea estimated from its auto-spectra when the
+/// fit estimated or freed the sea of its own trials.
+pub fn held_out(opts: &FitOptions, fitted: &Craft, tref: &TrialRef) -> Result<Prediction, Error> {
+    let p = prepare(opts, fitted, tref, &Overrides::default(), false)?;
+    let sea_free = opts.free.iter().any(|f| f.starts_with("sea."));
+    let sea = match (&p.sea, opts.objective) {
+        (Some(s), _) => Some(s),
+        (None, Objective::Psd) if sea_free => Some(&p.fit),
+        _ => None,
+    };
+    crate::fit::validate::predict(&p.fit, sea).map_err(|e| {
+        Error::Usage(format!(
+            "held-out trial {tref}: cannot be predicted with the fitted parameters: {e}"
+        ))
+    })
+}
+
+/// The held-out trial's normalised residuals against frequency, `validate_<trial>.png/svg`.
+fn validation_figure(p: &Prediction, opts: &FitOptions) -> Result<OverlayFigure, Error> {
+    let chart = crate::plot::validation::chart(p, opts.objective.to_string().as_str(), opts.band);
+    let stem = format!("validate_{}", crate::report::page_name(&p.trial));
+    let png = opts.out.join(format!("{stem}.png"));
+    let svg = opts.out.join(format!("{stem}.svg"));
+    crate::plot::chart::render(&chart, &png)?;
+    crate::plot::chart::render(&chart, &svg)?;
+    Ok(OverlayFigure {
+        channel: p.trial.clone(),
+        png,
+        svg,
     })
 }

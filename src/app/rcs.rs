@@ -285,6 +285,8 @@ fn spectra_chart(
         alias_from: None,
         card,
         legend_low: false,
+        markers: vec![],
+        log_y: false,
     })
 }
 
@@ -348,5 +350,7 @@ fn objective_chart(
         alias_from: None,
         card,
         legend_low: true,
+        markers: vec![],
+        log_y: false,
     }
 }

@@ -16,8 +16,8 @@ use crate::plot::catalogue::Kind;
 use crate::plot::chapter2::{kind_chart, TrialSpectra};
 use crate::report::analysis::{analyse, RESONANCE_BAND_HZ};
 use crate::report::{
-    html, page_name, summary, Figure, FitSummary, InputFile, Provenance, Report, Settings,
-    TrialRecord,
+    html, page_name, summary, Figure, FitSummary, InputFile, LeaveOneOut, Provenance, Report,
+    Settings, TrialRecord,
 };
 use crate::spectral::{estimate, Pairs, WelchConfig};
 
@@ -108,6 +108,10 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
             .collect()
     });
     progress.finish();
+    let mut trials = trials;
+    if opts.fit {
+        pool.install(|| leave_one_out(&manifest, &mut trials, opts));
+    }
     let report = Report {
         provenance: Provenance::new(manifest_file, settings),
         trials,
@@ -244,10 +248,7 @@ fn fill(
     rec.analysis = Some(analyse(&trial, &spectra)?);
     let ts = TrialSpectra { trial, spectra };
     rec.figures = figures(&ts, &entry.name, dir)?;
-    let craft = opts
-        .craft
-        .clone()
-        .or_else(|| entry.craft_file.as_ref().map(|c| manifest.dir().join(c)));
+    let craft = craft_path(manifest, entry, opts);
     if let Some(c) = &craft {
         rec.craft_file = InputFile::of(c).ok();
     }
@@ -261,32 +262,7 @@ fn fill(
         );
         return Ok(());
     };
-    let free = match &opts.free {
-        Some(f) => f.clone(),
-        None => {
-            let c = Craft::load(&craft)?;
-            crate::fit::default_free(&c)
-                .iter()
-                .map(|s| s.to_string())
-                .collect()
-        }
-    };
-    let fit_opts = FitOptions {
-        trials: vec![TrialRef::Entry {
-            manifest: manifest.path.clone(),
-            name: entry.name.clone(),
-        }],
-        craft,
-        free,
-        bounds: Vec::new(),
-        objective: super::fit::Objective::Rtf,
-        band: FIT_BAND_HZ,
-        pairs: None,
-        starts: 2,
-        conditions: Default::default(),
-        sea: super::fit::SeaMode::Estimate,
-        out: dir.to_path_buf(),
-    };
+    let fit_opts = fit_options(manifest, entry, craft, opts, dir)?;
     let done = super::fit::run(&fit_opts).map_err(|e| match e {
         Error::Fit(f) => Error::Usage(format!("calibration: {f}")),
         other => other,
@@ -301,26 +277,170 @@ fn fill(
         starts: (r.starts, r.starts_at_best),
         verdict: r.verdict.clone(),
         condition: done.conditions.first().map(|c| c.1),
+        leave_one_out: None,
     });
     // only the SVGs go on the page; the PNGs stay beside them for reading offline
-    for o in &done.overlays {
-        let file = o
+    let on_page = |o: &super::figures::OverlayFigure, caption: String| Figure {
+        file: o
             .svg
             .file_name()
             .and_then(|n| n.to_str())
-            .unwrap_or_default();
-        rec.overlays.push(Figure {
-            file: file.to_string(),
-            caption: format!(
-                "{}: measured (95 % interval) and the model before and after the fit (after: {})",
-                o.channel,
-                done.conditions
-                    .first()
-                    .map_or_else(String::new, |c| c.1.to_string())
-            ),
-        });
+            .unwrap_or_default()
+            .to_string(),
+        caption,
+    };
+    for o in &done.rtf_overlays {
+        rec.overlays.push(on_page(o, format!(
+            "T {}/p_aft, the transfer function the rtf fit fits: measured (Bendat–Piersol 95 % band, bins left out for low coherence as crosses) and the model before and after the fit",
+            o.channel
+        )));
+    }
+    let after = done
+        .conditions
+        .first()
+        .map_or_else(String::new, |c| c.1.to_string());
+    for o in &done.overlays {
+        rec.overlays.push(on_page(
+            o,
+            format!(
+            "{}: measured (95 % interval) and the model before and after the fit (after: {after})",
+            o.channel
+        ),
+        ));
     }
     Ok(())
+}
+
+/// The craft file of `entry`: the report's `--craft`, else the entry's own.
+fn craft_path(manifest: &Manifest, entry: &ManifestEntry, opts: &ReportOptions) -> Option<PathBuf> {
+    opts.craft
+        .clone()
+        .or_else(|| entry.craft_file.as_ref().map(|c| manifest.dir().join(c)))
+}
+
+/// The calibration of `entry` as the report runs it (rtf, the report's band, the sea
+/// estimated, the seal type's default free parameters unless `--free`).
+fn fit_options(
+    manifest: &Manifest,
+    entry: &ManifestEntry,
+    craft: PathBuf,
+    opts: &ReportOptions,
+    dir: &Path,
+) -> Result<FitOptions, Error> {
+    let free = match &opts.free {
+        Some(f) => f.clone(),
+        None => {
+            let c = Craft::load(&craft)?;
+            crate::fit::default_free(&c)
+                .iter()
+                .map(|s| s.to_string())
+                .collect()
+        }
+    };
+    Ok(FitOptions {
+        trials: vec![TrialRef::Entry {
+            manifest: manifest.path.clone(),
+            name: entry.name.clone(),
+        }],
+        craft,
+        free,
+        bounds: Vec::new(),
+        objective: super::fit::Objective::Rtf,
+        band: FIT_BAND_HZ,
+        pairs: None,
+        starts: 2,
+        conditions: Default::default(),
+        sea: super::fit::SeaMode::Estimate,
+        validate: Vec::new(),
+        out: dir.to_path_buf(),
+    })
+}
+
+/// The trials pooled for a leave-one-out prediction and the pooled values (key path, value).
+type Pooled = (Vec<String>, Vec<(String, f64)>);
+
+/// The leave-one-out column: each calibrated trial predicted by the inverse-variance pooled
+/// estimates of the other trials of the same craft file whose verdicts are `ok`.
+fn leave_one_out(manifest: &Manifest, trials: &mut [TrialRecord], opts: &ReportOptions) {
+    let crafts: Vec<Option<PathBuf>> = manifest
+        .trials
+        .iter()
+        .map(|e| craft_path(manifest, e, opts))
+        .collect();
+    let pooled: Vec<Option<Pooled>> = (0..trials.len())
+        .map(|i| {
+            let fit = trials[i].fit.as_ref()?;
+            let others: Vec<usize> = (0..trials.len())
+                .filter(|&j| j != i && crafts[j].is_some() && crafts[j] == crafts[i])
+                .filter(|&j| trials[j].fit.as_ref().is_some_and(|f| f.verdict.is_ok()))
+                .collect();
+            if others.is_empty() {
+                return None;
+            }
+            let values = fit
+                .parameters
+                .iter()
+                .map(|p| {
+                    let (mut sw, mut swv) = (0.0, 0.0);
+                    for &j in &others {
+                        let e = trials[j]
+                            .fit
+                            .as_ref()?
+                            .parameters
+                            .iter()
+                            .find(|e| e.path == p.path)?;
+                        let w = e.honest_std_error.powi(-2);
+                        if !w.is_finite() {
+                            return None;
+                        }
+                        sw += w;
+                        swv += w * e.value;
+                    }
+                    Some((p.path.clone(), swv / sw))
+                })
+                .collect::<Option<Vec<_>>>()?;
+            Some((
+                others.iter().map(|&j| trials[j].name.clone()).collect(),
+                values,
+            ))
+        })
+        .collect();
+    trials
+        .par_iter_mut()
+        .zip(manifest.trials.par_iter().zip(crafts.par_iter()))
+        .zip(pooled.into_par_iter())
+        .for_each(|((rec, (entry, craft)), pooled)| {
+            let (Some((from, values)), Some(craft), Some(fit)) = (pooled, craft, rec.fit.as_mut())
+            else {
+                return;
+            };
+            let predicted = (|| -> Result<crate::fit::Prediction, Error> {
+                let mut c = Craft::load(craft)?;
+                for (k, v) in &values {
+                    c = crate::craft::set_number(&c, k, *v).map_err(|e| {
+                        Error::Usage(format!("the pooled {k} = {v} does not fit the craft: {e}"))
+                    })?;
+                }
+                let o = fit_options(manifest, entry, craft.clone(), opts, Path::new("."))?;
+                super::fit::held_out(&o, &c, &o.trials[0])
+            })();
+            fit.leave_one_out = Some(match predicted {
+                Ok(p) => LeaveOneOut {
+                    chi2_per_dof: Some(p.chi2_per_dof),
+                    ok: p.ok,
+                    pooled_from: from,
+                    values,
+                    error: None,
+                },
+                Err(e) => LeaveOneOut {
+                    chi2_per_dof: None,
+                    ok: false,
+                    pooled_from: from,
+                    values,
+                    error: Some(e.to_string()),
+                },
+            });
+        });
 }
 
 /// The Chapter 2-style figures of one trial (SVG): every channel's auto-spectrum, and the

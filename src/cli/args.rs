@@ -71,6 +71,14 @@ pub enum FiguresCommand {
         fmax: f64,
         #[command(flatten)]
         condition: TrialConditionFlags,
+        /// psd: auto-spectra with their χ² band (overlay_CH.*); rtf: transfer functions
+        /// T_{y|x} against p_aft, magnitude with the Bendat–Piersol band and phase, the bins an
+        /// rtf fit leaves out for low coherence as crosses (rtf_p_aft_CH.*).
+        #[arg(long, default_value = "psd", value_parser = parse_overlay_kind)]
+        kind: cobble::app::figures::OverlayKind,
+        /// A logarithmic spectral (magnitude) axis.
+        #[arg(long)]
+        log: bool,
         /// Output folder.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -272,13 +280,8 @@ pub struct FitArgs {
     /// Craft file (starting values and fixed parameters).
     #[arg(long, value_name = "CRAFT.toml")]
     pub craft: PathBuf,
-    /// Free parameters by key path, comma-separated (e.g. bag.dvc_dpc,mass.pitch_inertia).
-    ///
-    /// Without --free, the defaults by seal type (what `report --fit` frees): a bag craft
-    /// bag.dvc_dpc, bag.dvb_dpc, seals.stern.mean_gap, mass.pitch_inertia; a panel craft
-    /// mass.pitch_inertia, seals.stern.mean_gap, fans.0.dq_dp. Any numeric craft key works;
-    /// sea.hs and sea.tp (objective psd) fit the sea state, one per trial with --joint.
-    #[arg(long, value_name = "KEY,…", value_delimiter = ',')]
+    /// Free parameters by key path, comma-separated (default: the seal type's, as `report --fit`).
+    #[arg(long, value_name = "KEY,…", value_delimiter = ',', long_help = free_help())]
     pub free: Vec<String>,
     /// Bounds NAME=LO:HI (default: half and twice the craft value).
     #[arg(long = "bound", value_name = "NAME=LO:HI", value_parser = parse_bound)]
@@ -303,9 +306,32 @@ pub struct FitArgs {
     /// intervals (a stated calm, Hs 0, is held); given: the condition as given, taken as exact.
     #[arg(long, default_value = "estimate", value_parser = parse_sea_mode)]
     pub sea: cobble::app::fit::SeaMode,
+    /// Held-out trials (log files or MANIFEST.toml#NAME, comma-separated): each is predicted
+    /// with the fitted parameters at its own metadata's speed and sea (the sea estimated from
+    /// its auto-spectra when the fit estimates it), and its χ²/dof per channel goes to the
+    /// terminal, fit.json and validate_TRIAL.png/svg. Nothing is fitted to them.
+    #[arg(long, value_name = "TRIAL,…", value_delimiter = ',')]
+    pub validate: Vec<String>,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+}
+
+/// The long help of `fit --free`: the sensible free parameters of each seal type
+/// ([`cobble::fit::free_choices`]), the defaults marked.
+fn free_help() -> String {
+    let mut s = String::from(
+        "Free parameters by key path, comma-separated (e.g. bag.dvc_dpc,mass.pitch_inertia). \
+Without --free, the defaults of the craft's seal type, which `report --fit` frees too. Any numeric \
+craft key works; these are the ones the data inform:\n",
+    );
+    for seal in ["bag", "panel"] {
+        s.push_str(&format!("\n{seal} craft:\n"));
+        for (key, what) in cobble::fit::free_choices(seal) {
+            s.push_str(&format!("  {key:<34} {what}\n"));
+        }
+    }
+    s
 }
 
 /// A finite number > 0 (a rate, a frequency, a duration).
@@ -451,6 +477,10 @@ pub fn parse_scaling(s: &str) -> Result<Scaling, String> {
 }
 
 pub fn parse_average(s: &str) -> Result<Average, String> {
+    s.parse()
+}
+
+pub fn parse_overlay_kind(s: &str) -> Result<cobble::app::figures::OverlayKind, String> {
     s.parse()
 }
 

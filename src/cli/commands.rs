@@ -157,21 +157,38 @@ pub fn chapter2(manifest: PathBuf, out: PathBuf) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// What `cobble figures overlay` was given.
+pub struct OverlayArgs {
+    pub trial: String,
+    pub craft: PathBuf,
+    pub params: Option<PathBuf>,
+    pub fmax: f64,
+    pub conditions: cobble::model::trial_condition::Overrides,
+    pub kind: app::figures::OverlayKind,
+    pub log: bool,
+    pub out: PathBuf,
+}
+
 /// `cobble figures overlay`.
-pub fn overlay(
-    trial: String,
-    craft: PathBuf,
-    params: Option<PathBuf>,
-    fmax: f64,
-    conditions: cobble::model::trial_condition::Overrides,
-    out: PathBuf,
-) -> Result<ExitCode, Error> {
+pub fn overlay(a: OverlayArgs) -> Result<ExitCode, Error> {
+    let OverlayArgs {
+        trial,
+        craft,
+        params,
+        fmax,
+        conditions,
+        kind,
+        log,
+        out,
+    } = a;
     let files = app::figures::overlay(&app::figures::OverlayOptions {
         trial: TrialRef::parse(&trial),
         craft,
         params,
         conditions,
         fit_condition: None,
+        kind,
+        log,
         x_max: fmax,
         out: out.clone(),
     })?;
@@ -202,6 +219,7 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         starts: a.starts,
         conditions: a.condition.into(),
         sea: a.sea,
+        validate: a.validate.iter().map(|t| TrialRef::parse(t)).collect(),
         out: a.out.clone(),
     })?;
     let r = &done.result;
@@ -245,6 +263,31 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         done.files().len(),
         a.out.display()
     );
+    for (p, figure) in &done.validation {
+        eprintln!(
+            "held-out {}: chi2/dof {:.2} over {} residuals{} ({})",
+            cobble::text::escape_controls(&p.trial),
+            p.chi2_per_dof,
+            p.n_residuals,
+            if p.ok {
+                ""
+            } else {
+                ": gross misfit, the fitted parameters do not carry over"
+            },
+            figure.png.display()
+        );
+        for c in &p.channels {
+            eprintln!(
+                "  {:<20} chi2/dof {:.2} ({} residuals)",
+                match &c.reference {
+                    Some(x) => format!("{}/{x}", c.channel),
+                    None => c.channel.clone(),
+                },
+                c.chi2_per_dof,
+                c.n_residuals
+            );
+        }
+    }
     if r.verdict.is_ok() {
         eprintln!("verdict: ok");
         Ok(ExitCode::SUCCESS)

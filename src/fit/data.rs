@@ -25,7 +25,7 @@ pub struct BinGrid {
 
 impl BinGrid {
     /// The grid of the bins of `s` in `band`, and their indices into `s`.
-    fn new(s: &CrossSpectra, band: (f64, f64)) -> (BinGrid, Vec<usize>) {
+    pub fn new(s: &CrossSpectra, band: (f64, f64)) -> (BinGrid, Vec<usize>) {
         let (half_width, per_bin) = (2, 6);
         let df = s.config.df_hz();
         let offsets = crate::spectral::bin_offsets(df, half_width, per_bin);

@@ -19,13 +19,16 @@
 
 pub mod data;
 pub mod jackknife;
+pub mod noise;
 pub mod problem;
 pub mod sea;
+pub mod validate;
 pub mod verdict;
 
 pub use data::{BinGrid, Measured, PsdData, RtfData};
 pub use problem::{FitTrial, Problem};
 pub use sea::{fit_with_sea, SeaEstimate};
+pub use validate::Prediction;
 pub use verdict::{Concern, Verdict};
 
 use levenberg_marquardt::LevenbergMarquardt;
@@ -557,6 +560,80 @@ pub fn default_free(craft: &Craft) -> &'static [&'static str] {
         ]
     } else {
         &["mass.pitch_inertia", "seals.stern.mean_gap", "fans.0.dq_dp"]
+    }
+}
+
+/// The parameters a fit can sensibly free for a craft of seal type `seal_type` (`bag` or
+/// `panel`), with what the data see of each; the defaults ([`default_free`]) first. Any other
+/// numeric craft key may still be freed.
+pub fn free_choices(seal_type: &str) -> &'static [(&'static str, &'static str)] {
+    if seal_type == "bag" {
+        &[
+            (
+                "bag.dvc_dpc",
+                "bag-face compliance: sets the first acoustic mode (default)",
+            ),
+            (
+                "bag.dvb_dpc",
+                "bag volume per cushion pressure, beta_inf: p_bag/p_aft (default)",
+            ),
+            (
+                "seals.stern.mean_gap",
+                "under-bag leakage at the trial's sea (default)",
+            ),
+            (
+                "mass.pitch_inertia",
+                "pitch at the acceleration stations (default)",
+            ),
+            (
+                "seals.bow.constant_area",
+                "bow leakage the relative motion does not modulate",
+            ),
+            ("bag.dh_dpc", "under-bag gap opened by cushion pressure"),
+            (
+                "bag.g_bag_fan",
+                "bag fan slope: the bag/aft corner frequency",
+            ),
+            (
+                "fans.0.dq_dp",
+                "cushion fan slope: heave/uniform-pressure damping",
+            ),
+            (
+                "seals.stern.discharge_coefficient",
+                "correlated with the stern gap; hold one",
+            ),
+            ("sea.hs", "with --objective psd (per trial with --joint)"),
+            ("sea.tp", "with --objective psd (per trial with --joint)"),
+        ]
+    } else {
+        &[
+            (
+                "mass.pitch_inertia",
+                "pitch at the acceleration stations (default)",
+            ),
+            (
+                "seals.stern.mean_gap",
+                "panel submergence: stern leakage at the trial's sea (default)",
+            ),
+            (
+                "fans.0.dq_dp",
+                "fan slope: heave/uniform-pressure damping (default)",
+            ),
+            (
+                "seals.bow.constant_area",
+                "bow leakage the relative motion does not modulate",
+            ),
+            (
+                "seals.stern.discharge_coefficient",
+                "correlated with the stern gap; hold one",
+            ),
+            (
+                "fans.0.q0",
+                "mean fan flow: correlated with the bow discharge coefficient",
+            ),
+            ("sea.hs", "with --objective psd (per trial with --joint)"),
+            ("sea.tp", "with --objective psd (per trial with --joint)"),
+        ]
     }
 }
 

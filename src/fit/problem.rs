@@ -27,8 +27,11 @@ pub struct FitTrial {
     pub channels: Vec<ModelChannel>,
     /// The craft at this trial's condition (`operation.speed_kn`, `sea.*`).
     pub base: Craft,
-    /// Sample rate of the log [Hz] (for the noise floor).
+    /// Sample rate of the log [Hz].
     pub fs_hz: f64,
+    /// The recorder's noise floor per channel [unit²/Hz], added to the model's auto-spectra
+    /// ([`super::noise`]).
+    pub noise_psd: Vec<f64>,
     /// The sea as a function of the free parameters, when it is estimated alongside
     /// ([`super::sea`]); none: the sea of `base`.
     pub sea_map: Option<super::sea::SeaMap>,
@@ -38,9 +41,8 @@ pub struct FitTrial {
 }
 
 /// Kernel-averaged model spectra Σ_inputs ⟨conj(H_x) H_y S_input⟩ of `pairs` on the bins of
-/// `grid`, with the prefilters applied and, on auto-spectra, the recorder's noise floor of the
-/// craft's `[synth]` table (sensor noise and quantisation; set them to the measured floor for
-/// real trials).
+/// `grid`, with the prefilters applied and, on auto-spectra, the recorder's noise floor
+/// `noise_psd` of each channel [unit²/Hz] ([`super::noise::floors`]).
 pub fn model_spectra(
     model: &Model,
     fz: &Frozen,
@@ -48,7 +50,7 @@ pub fn model_spectra(
     channels: &[ModelChannel],
     grid: &BinGrid,
     pairs: &[(usize, usize)],
-    fs_hz: f64,
+    noise_psd: &[f64],
 ) -> Result<Vec<Vec<Complex64>>, ModelError> {
     let fine = grid.fine();
     let nb = grid.bins.len();
@@ -93,9 +95,7 @@ pub fn model_spectra(
     }
     for (pi, &(x, y)) in pairs.iter().enumerate() {
         if x == y {
-            let floor = craft
-                .synth
-                .noise_floor_psd(channels[x].output.quantity(), fs_hz);
+            let floor = noise_psd[x];
             out[pi].iter_mut().for_each(|v| v.re += floor);
         }
     }
@@ -123,7 +123,7 @@ pub fn trial_residuals(
         &trial.channels,
         trial.data.grid(),
         &pairs,
-        trial.fs_hz,
+        &trial.noise_psd,
     )?;
     match &trial.data {
         Measured::Rtf(d) => {

@@ -107,7 +107,7 @@ pub fn estimate(psd: &FitTrial) -> Result<(SeaEstimate, DMatrix<f64>), FitError>
 }
 
 /// The craft of `trial` with the sea `s` written in.
-fn with_sea(trial: &FitTrial, s: &SeaEstimate) -> Result<FitTrial, FitError> {
+pub(super) fn with_sea(trial: &FitTrial, s: &SeaEstimate) -> Result<FitTrial, FitError> {
     let set = |c, k, v| {
         set_number(c, k, v).map_err(|e| FitError::Data(format!("{}: {k} = {v}: {e}", trial.name)))
     };

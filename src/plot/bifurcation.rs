@@ -75,5 +75,7 @@ pub fn chart(axis: &Axis, study: &Study, card: Vec<String>) -> Chart {
         alias_from: None,
         card,
         legend_low: false,
+        markers: vec![],
+        log_y: false,
     }
 }

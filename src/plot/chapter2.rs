@@ -261,6 +261,8 @@ pub fn kind_chart(
         y_range: (0.0, 1.0),
         y2_range: (0.0, 1.0),
         legend_low: false,
+        markers: vec![],
+        log_y: false,
         y2_step: Some(90.0),
         lines: vec![],
         bands: vec![],

@@ -74,6 +74,24 @@ pub struct Chart {
     /// Put the legend in the lower right corner (a coherence axis ends at 1, where the data
     /// are), not the upper right.
     pub legend_low: bool,
+    /// Points drawn as crosses (values left out of an estimate, shown as such).
+    pub markers: Vec<Markers>,
+    /// A logarithmic primary axis: every primary value is drawn as its log10 and the ticks are
+    /// decades (`y_range` then spans positive values).
+    pub log_y: bool,
+}
+
+/// Points drawn as small crosses on the primary axis.
+#[derive(Debug, Clone)]
+pub struct Markers {
+    /// Legend text.
+    pub label: String,
+    /// x values.
+    pub x: Vec<f64>,
+    /// y values.
+    pub y: Vec<f64>,
+    /// Colour.
+    pub color: RGBColor,
 }
 
 /// Colours used across the figures.
@@ -125,7 +143,16 @@ where
     let card_h = 18 * c.card.len() as u32 + 10;
     let (plot, card) = root.split_vertically(h.saturating_sub(card_h));
     let (x0, x1) = c.x_range;
-    let (y0, y1) = c.y_range;
+    // a log axis draws log10 of every primary value on a linear axis of whole decades
+    let ty = |y: f64| if c.log_y { y.max(1e-300).log10() } else { y };
+    let (y0, y1) = if c.log_y {
+        (
+            ty(c.y_range.0).floor(),
+            ty(c.y_range.1).ceil().max(ty(c.y_range.0).floor() + 1.0),
+        )
+    } else {
+        c.y_range
+    };
     // A stepped secondary axis is drawn in units of its step, so that plotters' integer ticks
     // fall on multiples of it; its labels and series are scaled back.
     let step = c.y2_step.unwrap_or(1.0);
@@ -152,8 +179,18 @@ where
         .axis_desc_style(("sans-serif", 16))
         .label_style(("sans-serif", 14))
         .x_labels(12)
-        .y_labels(8)
-        .y_label_formatter(&|v| fmt_tick(*v))
+        .y_labels(if c.log_y {
+            (y1 - y0).round() as usize + 1
+        } else {
+            8
+        })
+        .y_label_formatter(&|v| {
+            if c.log_y {
+                format!("1e{:.0}", v)
+            } else {
+                fmt_tick(*v)
+            }
+        })
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(|x| e(&x))?;
@@ -193,12 +230,12 @@ where
         let poly: Vec<(f64, f64)> =
             b.x.iter()
                 .zip(&b.hi)
-                .map(|(x, y)| (*x, y.clamp(y0, y1)))
+                .map(|(x, y)| (*x, ty(*y).clamp(y0, y1)))
                 .chain(
                     b.x.iter()
                         .zip(&b.lo)
                         .rev()
-                        .map(|(x, y)| (*x, y.clamp(y0, y1))),
+                        .map(|(x, y)| (*x, ty(*y).clamp(y0, y1))),
                 )
                 .collect();
         let color = b.color;
@@ -215,16 +252,17 @@ where
         }
     }
     for (y, label) in &c.hlines {
-        chart
+        let s = chart
             .draw_series(LineSeries::new(
-                vec![(x0, *y), (x1, *y)],
+                vec![(x0, ty(*y)), (x1, ty(*y))],
                 colors::GREY.stroke_width(1),
             ))
-            .map_err(|x| e(&x))?
-            .label(label)
-            .legend(|(x, y)| {
+            .map_err(|x| e(&x))?;
+        if !label.is_empty() {
+            s.label(label).legend(|(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colors::GREY.stroke_width(1))
             });
+        }
     }
     for l in &c.lines {
         let pts: Vec<(f64, f64)> =
@@ -256,7 +294,10 @@ where
                 s.label(&l.label).legend(legend);
             }
         } else {
-            let pts: Vec<(f64, f64)> = pts.into_iter().map(|(x, y)| (x, y.clamp(y0, y1))).collect();
+            let pts: Vec<(f64, f64)> = pts
+                .into_iter()
+                .map(|(x, y)| (x, ty(y).clamp(y0, y1)))
+                .collect();
             let s = if l.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(pts, 6, 4, style))
@@ -271,8 +312,28 @@ where
             }
         }
     }
+    for m in &c.markers {
+        let color = m.color;
+        let pts: Vec<(f64, f64)> =
+            m.x.iter()
+                .zip(&m.y)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(x, y)| (*x, ty(*y).clamp(y0, y1)))
+                .collect();
+        let s = chart
+            .draw_series(
+                pts.into_iter()
+                    .map(|p| Cross::new(p, 4, color.stroke_width(2))),
+            )
+            .map_err(|x| e(&x))?;
+        if !m.label.is_empty() {
+            s.label(&m.label)
+                .legend(move |(x, y)| Cross::new((x + 10, y), 4, color.stroke_width(2)));
+        }
+    }
     let labelled = c.lines.iter().filter(|l| !l.label.is_empty()).count()
-        + c.hlines.len()
+        + c.markers.iter().filter(|m| !m.label.is_empty()).count()
+        + c.hlines.iter().filter(|h| !h.1.is_empty()).count()
         + c.bands.iter().filter(|b| !b.label.is_empty()).count();
     if labelled > 0 {
         chart

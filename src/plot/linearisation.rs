@@ -68,5 +68,7 @@ pub fn chart(crafts: &[(String, Vec<Linearised>)], duration_s: f64) -> Chart {
             "craft file's speed, Tp and spectrum; Hs varied; the same mean seal gaps in both models".into(),
         ],
         legend_low: true,
+        markers: vec![],
+        log_y: false,
     }
 }

@@ -11,7 +11,9 @@ pub mod glyphs;
 pub mod heatmap;
 pub mod linearisation;
 pub mod overlay;
+pub mod rtf_overlay;
 pub mod sweep;
+pub mod validation;
 
 pub use chart::{render, Chart, DrawError};
 

@@ -35,15 +35,16 @@ pub fn model_psd_on_bins(
         .collect())
 }
 
-/// The overlay chart of channel `i` of `measured` with model curves (label, values on the bins).
+/// The overlay chart of channel `i` of `measured` with model curves (label, values on the bins);
+/// `notes`: card lines under the estimator card (the synthetic-data note, the conditions).
 pub fn chart(
     trial_name: &str,
     measured: &CrossSpectra,
     i: usize,
     x_max: f64,
     models: &[(String, Vec<f64>)],
-    synthetic: bool,
-    conditions: &[String],
+    notes: &[String],
+    log: bool,
 ) -> Chart {
     let n = measured.freqs_hz.iter().filter(|&&f| f <= x_max).count();
     let f = measured.freqs_hz[..n].to_vec();
@@ -86,9 +87,21 @@ pub fn chart(
         y_desc: format!("S {name} [{unit}]"),
         y2_desc: None,
         x_range: (0.0, x_max),
-        y_range: (0.0, nice_max(top * 1.05)),
+        y_range: if log {
+            let bottom = y
+                .iter()
+                .copied()
+                .filter(|v| *v > 0.0)
+                .fold(f64::INFINITY, f64::min)
+                .max(top * 1e-6);
+            (bottom * lo, top)
+        } else {
+            (0.0, nice_max(top * 1.05))
+        },
         y2_range: (0.0, 1.0),
         legend_low: false,
+        markers: vec![],
+        log_y: log,
         y2_step: None,
         bands: vec![Band {
             x: f,
@@ -102,10 +115,7 @@ pub fn chart(
         alias_from: Some(0.8 * measured.config.fs_hz / 2.0),
         card: {
             let mut card = estimator_card(trial_name, measured);
-            if synthetic {
-                card.push(super::chapter2::SYNTHETIC_NOTE.into());
-            }
-            card.extend(conditions.iter().cloned());
+            card.extend(notes.iter().cloned());
             card.push(
                 "ripples on the model curve: the interference of wave pumping and seal leakage along the cushion, period ~(c_g+U)/L (docs/model.md)"
                     .into(),

@@ -175,6 +175,8 @@ pub fn line_chart(
         alias_from: None,
         card,
         legend_low: false,
+        markers: vec![],
+        log_y: false,
     }
 }
 

@@ -519,6 +519,29 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
                 .map_or_else(String::new, |c| format!(" Condition: {}.", esc(&c.to_string()))),
             verdict_html(&fit.verdict)
         );
+        if let Some(l) = &fit.leave_one_out {
+            let values = l
+                .values
+                .iter()
+                .map(|(k, v)| format!("<code>{}</code> {}", esc(k), num(*v)))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let _ = write!(
+                s,
+                "<p>Leave-one-out: {} with the parameters pooled from {} ({values}; inverse-variance weighted by their misfit-aware standard errors, the sea estimated from this trial).</p>",
+                match (l.chi2_per_dof, &l.error) {
+                    (Some(c), _) if l.ok => format!("χ²/dof {c:.2}"),
+                    (Some(c), _) => format!(
+                        "<span class=\"flag\">χ²/dof {c:.2}: the other trials' parameters do not carry over to this one</span>"
+                    ),
+                    (None, e) => format!(
+                        "<span class=\"flag\">not predicted: {}</span>",
+                        esc(e.as_deref().unwrap_or(""))
+                    ),
+                },
+                esc(&l.pooled_from.join(", "))
+            );
+        }
         let rows: Vec<Vec<String>> = fit
             .parameters
             .iter()

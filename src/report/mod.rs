@@ -83,6 +83,28 @@ pub struct FitSummary {
     pub verdict: crate::fit::Verdict,
     /// The speed and sea the fit used, with where each came from.
     pub condition: Option<crate::model::trial_condition::TrialCondition>,
+    /// This trial predicted from the other trials of its craft in the manifest (none: no
+    /// other calibrated trial of the craft with an `ok` verdict).
+    pub leave_one_out: Option<LeaveOneOut>,
+}
+
+/// A leave-one-out prediction: the trial's data against the model of the craft with the
+/// parameters pooled from the other trials' fits (inverse-variance weighted by their
+/// misfit-aware standard errors), nothing fitted to this trial but its sea.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LeaveOneOut {
+    /// χ²/dof of this trial's residuals at the pooled parameters (none: the prediction
+    /// failed, see `error`).
+    pub chi2_per_dof: Option<f64>,
+    /// Whether it holds (χ²/dof at most the gross-misfit threshold).
+    pub ok: bool,
+    /// The trials pooled.
+    pub pooled_from: Vec<String>,
+    /// The pooled values (key path, value).
+    pub values: Vec<(String, f64)>,
+    /// Why the prediction failed, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 /// Everything a report holds about one trial. A failed trial keeps its name and the reason.

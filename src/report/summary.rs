@@ -173,6 +173,33 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
         cols.push(number(&format!("fit:{p}:lo95"), "", get(1)));
         cols.push(number(&format!("fit:{p}:hi95"), "", get(2)));
     }
+    if records.iter().any(|r| r.fit.is_some()) {
+        let chi2 = |loo: bool| -> Vec<Option<f64>> {
+            records
+                .iter()
+                .map(|r| {
+                    let f = r.fit.as_ref()?;
+                    if loo {
+                        f.leave_one_out.as_ref()?.chi2_per_dof
+                    } else {
+                        Some(f.chi2_per_dof)
+                    }
+                })
+                .collect()
+        };
+        cols.push(
+            number("fit:chi2_per_dof", "fit", chi2(false))
+                .in_group("χ²/dof")
+                .decimals(2)
+                .titled("χ²/dof of the trial's own fit"),
+        );
+        cols.push(
+            number("fit:loo_chi2_per_dof", "leave-one-out", chi2(true))
+                .in_group("χ²/dof")
+                .decimals(2)
+                .titled("χ²/dof of the trial predicted by the pooled fits of the other trials of its craft (nothing fitted to it but its sea); above 3: the parameters do not carry over"),
+        );
+    }
     cols.push(text(
         "error",
         "error",

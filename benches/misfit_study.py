@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""The deliberate-misfit study of the misfit-aware intervals (issue 13, point 4).
+
+Synthesises SEEDS trials of the bag reference craft per case, each with one deliberate misfit
+between the data and the model the fit uses, fits the default free parameters (rtf, the sea
+estimated) with the craft file as given, and reports per case: how often the statistical and the
+misfit-aware 95 % intervals hold the truth (the craft file's values), the median width ratio
+misfit-aware / statistical, the median chi2/dof and how many fits ended with an `ok` verdict.
+
+    python3 benches/misfit_study.py [--cobble target/release/cobble] [--seeds 20] [--cases a,b]
+
+A short-crested sea is not among the cases: neither the model nor `synth` has directional
+spreading yet (`sea.spreading_s` must be 0), so no such trial can be made.
+
+Standard library only; the trials and fits go to a temporary folder. About 20 s per fit on two
+cores (five cases of twenty seeds: about 35 minutes).
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CRAFT = os.path.join(ROOT, "trials", "crafts", "ses35_bag.toml")
+FREE = ["bag.dvc_dpc", "bag.dvb_dpc", "seals.stern.mean_gap", "mass.pitch_inertia"]
+
+# case -> (what it is, extra synth arguments, craft edits for the fitted model)
+CASES = {
+    "well": ("well specified (the reference)", [], {}),
+    "nuisance": (
+        "held nuisance wrong: the data's bow constant area 0.15 m², the model's 0",
+        ["--set", "seals.bow.constant_area=0.15"],
+        {},
+    ),
+    "n_modes": (
+        "the data with 24 acoustic modes, the model with 6",
+        [],
+        {"n_modes = 24": "n_modes = 6"},
+    ),
+    "noise": (
+        "sensor noise 5x the craft file's [synth] values in the data",
+        ["--set", "synth.noise_pressure_pa=10", "--set", "synth.noise_acceleration=0.05"],
+        {},
+    ),
+    "nonlinear": (
+        "the nonlinear time-domain engine (exact leakage, adiabatic air, fan curve)",
+        ["--engine", "nonlinear"],
+        {},
+    ),
+}
+
+
+def truth(craft_text):
+    values = {}
+    section = ""
+    for line in craft_text.splitlines():
+        s = line.split("#")[0].strip()
+        if s.startswith("["):
+            section = s.strip("[]")
+        elif "=" in s:
+            k, v = (x.strip() for x in s.split("=", 1))
+            try:
+                values[f"{section}.{k}"] = float(v)
+            except ValueError:
+                pass
+    return {p: values[p] for p in FREE}
+
+
+def run(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode not in (0, 4):
+        sys.exit(f"{' '.join(cmd)}: exit {r.returncode}\n{r.stderr}")
+    return r
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cobble", default=os.path.join(ROOT, "target", "release", "cobble"))
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--json", help="write the per-fit rows here")
+    a = ap.parse_args()
+    text = open(CRAFT).read()
+    want = truth(text)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for case in a.cases.split(","):
+            what, synth_args, edits = CASES[case]
+            model = text
+            for old, new in edits.items():
+                assert old in model, old
+                model = model.replace(old, new)
+            craft = os.path.join(tmp, f"{case}.toml")
+            open(craft, "w").write(model)
+            for seed in range(1, a.seeds + 1):
+                log = os.path.join(tmp, f"{case}_{seed}.parquet")
+                run([a.cobble, "synth", "--craft", CRAFT, "--speed-kn", "40", "--hs", "0.3",
+                     "--tp", "2.6", "--seed", str(1000 + seed), "--name", f"{case}_{seed}",
+                     *synth_args, "--out", log])
+                out = os.path.join(tmp, f"{case}_{seed}_fit")
+                run([a.cobble, "fit", log, "--craft", craft, "--out", out])
+                j = json.load(open(os.path.join(out, "fit.json")))
+                for e in j["parameters"]:
+                    t = want[e["path"]]
+                    rows.append({
+                        "case": case, "seed": seed, "path": e["path"], "truth": t,
+                        "value": e["value"],
+                        "stat_hit": e["ci95"][0] <= t <= e["ci95"][1],
+                        "honest_hit": e["honest_ci95"][0] <= t <= e["honest_ci95"][1],
+                        "ratio": e["honest_std_error"] / e["std_error"],
+                        "chi2": j["chi2_per_dof"], "ok": j["verdict"]["ok"],
+                    })
+                print(f"{case} seed {seed}: chi2/dof {j['chi2_per_dof']:.2f} "
+                      f"{j['verdict']['summary']}", file=sys.stderr, flush=True)
+    if a.json:
+        json.dump(rows, open(a.json, "w"), indent=1)
+    print("| case | statistical | misfit-aware | width ratio (median, max) | chi2/dof (median) | ok fits |")
+    print("|---|---|---|---|---|---|")
+    for case in a.cases.split(","):
+        r = [x for x in rows if x["case"] == case]
+        n = len(r)
+        fits = {x["seed"]: x for x in r}.values()
+        print(f"| {case}: {CASES[case][0]} | {sum(x['stat_hit'] for x in r)}/{n} "
+              f"| {sum(x['honest_hit'] for x in r)}/{n} "
+              f"| {statistics.median(x['ratio'] for x in r):.2f}, {max(x['ratio'] for x in r):.2f} "
+              f"| {statistics.median(x['chi2'] for x in fits):.2f} "
+              f"| {sum(x['ok'] for x in fits)}/{len(fits)} |")
+
+
+if __name__ == "__main__":
+    main()
