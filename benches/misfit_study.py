@@ -83,7 +83,11 @@ def main():
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--json", help="write the per-fit rows here")
+    ap.add_argument("--table", help="only print the table of the rows in this --json file")
     a = ap.parse_args()
+    if a.table:
+        table(json.load(open(a.table)), a.cases.split(","))
+        return
     text = open(CRAFT).read()
     want = truth(text)
     rows = []
@@ -116,13 +120,19 @@ def main():
                     })
                 print(f"{case} seed {seed}: chi2/dof {j['chi2_per_dof']:.2f} "
                       f"{j['verdict']['summary']}", file=sys.stderr, flush=True)
-    if a.json:
-        json.dump(rows, open(a.json, "w"), indent=1)
+                if a.json:  # after every fit, so an interrupted study keeps what it did
+                    json.dump(rows, open(a.json, "w"), indent=1)
+    table(rows, a.cases.split(","))
+
+
+def table(rows, cases):
     print("| case | statistical | misfit-aware | width ratio (median, max) | chi2/dof (median) | ok fits |")
     print("|---|---|---|---|---|---|")
-    for case in a.cases.split(","):
+    for case in cases:
         r = [x for x in rows if x["case"] == case]
         n = len(r)
+        if n == 0:
+            continue
         fits = {x["seed"]: x for x in r}.values()
         print(f"| {case}: {CASES[case][0]} | {sum(x['stat_hit'] for x in r)}/{n} "
               f"| {sum(x['honest_hit'] for x in r)}/{n} "

@@ -410,7 +410,9 @@ pub struct SpectraArgs {
     /// FFT length ≥ nperseg, zero-padded (default: nperseg).
     #[arg(long, value_name = "SAMPLES")]
     pub nfft: Option<usize>,
-    /// Window: hann, hamming, blackman, boxcar, tukey or tukey:ALPHA.
+    /// Window, scipy's names (periodic, as scipy's spectral functions): hann, hamming, blackman,
+    /// boxcar, tukey[:ALPHA], bartlett, triang, flattop, nuttall, blackmanharris, kaiser:BETA,
+    /// gaussian:STD (samples), cosine, parzen, bohman.
     #[arg(long, default_value = "hann", value_parser = parse_window)]
     pub window: Window,
     /// Per-segment detrend: constant, linear or none.
