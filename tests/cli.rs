@@ -573,3 +573,46 @@ fn fit_without_free_takes_the_seal_type_defaults() {
         ["mass.pitch_inertia", "seals.stern.mean_gap", "fans.0.dq_dp"]
     );
 }
+
+#[test]
+fn segment_length_in_seconds_is_rounded_to_samples_and_printed() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/trials.toml#bag_45kn");
+    let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    let run = cobble()
+        .args([
+            "spectra",
+            log,
+            "--pairs",
+            "p_aft:p_fwd",
+            "--segment-s",
+            "2.557",
+        ])
+        .arg("--out")
+        .arg(&a)
+        .assert()
+        .success();
+    let err = String::from_utf8(run.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("nperseg 256 at 100 Hz"), "{err}");
+    cobble()
+        .args(["spectra", log, "--pairs", "p_aft:p_fwd", "--nperseg", "256"])
+        .arg("--out")
+        .arg(&b)
+        .assert()
+        .success();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // one or the other
+    cobble()
+        .args([
+            "spectra",
+            log,
+            "--segment-s",
+            "2",
+            "--nperseg",
+            "256",
+            "--out",
+        ])
+        .arg(dir.path().join("c.csv"))
+        .assert()
+        .code(2);
+}

@@ -18,6 +18,8 @@ pub struct Estimator {
     pub window: Window,
     /// Segment length [samples].
     pub nperseg: usize,
+    /// Segment length [s] instead of `nperseg`: rounded to whole samples at the trial's rate.
+    pub segment_s: Option<f64>,
     /// Overlap [samples], default nperseg/2.
     pub noverlap: Option<usize>,
     /// FFT length, default nperseg.
@@ -36,6 +38,7 @@ impl Default for Estimator {
         Estimator {
             window: c.window,
             nperseg: c.nperseg,
+            segment_s: None,
             noverlap: c.noverlap,
             nfft: c.nfft,
             detrend: c.detrend,
@@ -46,12 +49,16 @@ impl Default for Estimator {
 }
 
 impl Estimator {
-    /// The Welch settings for a trial sampled at `fs_hz`.
+    /// The Welch settings for a trial sampled at `fs_hz` (`segment_s` rounded to the nearest
+    /// whole number of samples, at least 1).
     pub fn config(&self, fs_hz: f64) -> WelchConfig {
         WelchConfig {
             fs_hz,
             window: self.window,
-            nperseg: self.nperseg,
+            nperseg: match self.segment_s {
+                Some(t) => ((t * fs_hz).round() as usize).max(1),
+                None => self.nperseg,
+            },
             noverlap: self.noverlap,
             nfft: self.nfft,
             detrend: self.detrend,

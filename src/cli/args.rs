@@ -404,6 +404,10 @@ pub struct SpectraArgs {
     /// Samples per segment.
     #[arg(long, value_name = "SAMPLES", default_value_t = 512)]
     pub nperseg: usize,
+    /// Segment length in seconds instead of --nperseg: rounded to whole samples at the log's
+    /// rate, the result printed (the bin spacing is 1/SECONDS).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "nperseg", value_parser = parse_positive)]
+    pub segment_s: Option<f64>,
     /// Overlap between segments (default: nperseg/2).
     #[arg(long, value_name = "SAMPLES")]
     pub noverlap: Option<usize>,

@@ -28,6 +28,7 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
         estimator: Estimator {
             window: a.window,
             nperseg: a.nperseg,
+            segment_s: a.segment_s,
             noverlap: a.noverlap,
             nfft: a.nfft,
             detrend: a.detrend,
@@ -44,6 +45,16 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
         out: a.out,
     };
     let summary = app::spectra::run(&opts)?;
+    if let Some(t) = a.segment_s {
+        let e = &summary.estimator;
+        eprintln!(
+            "--segment-s {t}: nperseg {} at {} Hz ({} s, df {} Hz)",
+            e.nperseg,
+            summary.fs_hz,
+            e.nperseg as f64 / summary.fs_hz,
+            e.df_hz
+        );
+    }
     if a.json {
         let text =
             serde_json::to_string_pretty(&summary).map_err(|e| Error::Internal(e.to_string()))?;
