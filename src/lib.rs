@@ -31,6 +31,7 @@ pub mod craft;
 pub mod design;
 pub mod fit;
 pub mod ingest;
+pub mod modal;
 pub mod model;
 pub mod output;
 pub mod plot;

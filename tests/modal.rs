@@ -1,0 +1,108 @@
+//! Output-only modal identification (cobble::modal, SSI-COV) against the model's own roots:
+//! synthetic calm-water records of both reference crafts, driven by the seal flutter alone
+//! (broadband, as SSI assumes), identified with the default settings. Issue 13 point 7:
+//! natural frequency within 2 %, damping ratio within 20 %.
+
+use std::path::PathBuf;
+
+use cobble::craft::Craft;
+use cobble::ingest::{read_trial, IngestOptions};
+use cobble::modal::{identify, SsiConfig};
+use cobble::model::channels::{craft_channels, map_channels};
+use cobble::model::modes::resonances;
+use cobble::model::{Condition, Model};
+use cobble::synth::{synthesise, SynthSpec};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A calm-water record of `craft` at its own speed, identified, beside the model's roots.
+fn check(craft_name: &str, duration_s: f64, seed: u64) {
+    let craft = Craft::load(&root().join(format!("trials/crafts/{craft_name}.toml"))).unwrap();
+    let mut condition = Condition::of_craft(&craft);
+    condition.sea.hs = 0.0;
+    let channels = map_channels(&craft, &craft_channels(&craft)).unwrap();
+    let spec = SynthSpec {
+        engine: Default::default(),
+        max_dt_s: None,
+        condition,
+        craft: craft.clone(),
+        channels,
+        duration_s,
+        seed,
+        extra: vec![],
+        name: Some("calm".into()),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("calm.parquet");
+    synthesise(&spec, &log).unwrap();
+    let trial = read_trial(&log, &IngestOptions::default()).unwrap();
+    let id = identify(&trial, &SsiConfig::default()).unwrap();
+
+    let model = Model::new(&craft, &condition);
+    let lin = model.linearise(&craft.solver, None).unwrap();
+    let roots = resonances(&model, &model.freeze(&lin), id.f_max_hz);
+    let wanted: Vec<_> = roots
+        .iter()
+        .filter(|r| r.f_d_hz > 1.0 && r.f_n_hz < 0.9 * id.f_max_hz)
+        .collect();
+    assert!(wanted.len() >= 3, "{craft_name}: roots {roots:?}");
+    for r in wanted {
+        let m = id
+            .modes
+            .iter()
+            .min_by(|a, b| {
+                (a.f_n_hz - r.f_n_hz)
+                    .abs()
+                    .total_cmp(&(b.f_n_hz - r.f_n_hz).abs())
+            })
+            .unwrap_or_else(|| panic!("{craft_name}: no mode identified"));
+        let df = (m.f_n_hz - r.f_n_hz).abs() / r.f_n_hz;
+        let dz = (m.zeta - r.zeta).abs() / r.zeta;
+        println!(
+            "{craft_name} {}: model {:.3} Hz ζ {:.3}; identified {:.3} ± {:.3} Hz ζ {:.3} ± {:.3}",
+            r.dominant,
+            r.f_n_hz,
+            r.zeta,
+            m.f_n_hz,
+            m.f_n_se_hz.unwrap_or(f64::NAN),
+            m.zeta,
+            m.zeta_se.unwrap_or(f64::NAN)
+        );
+        assert!(
+            df < 0.02,
+            "{craft_name} {}: frequency off by {:.1} %",
+            r.dominant,
+            100.0 * df
+        );
+        assert!(
+            dz < 0.20,
+            "{craft_name} {}: damping off by {:.0} %",
+            r.dominant,
+            100.0 * dz
+        );
+        let se = m.f_n_se_hz.expect("an uncertainty");
+        assert!(se > 0.0 && se < 0.05 * r.f_n_hz, "{craft_name}: se {se}");
+        assert!(m.notes.is_empty(), "{:?}", m.notes);
+        // the odd acoustic mode moves fore and aft in antiphase, the others in phase
+        let anti = m.antiphase().expect("p_fwd and p_aft are recorded");
+        assert_eq!(
+            anti,
+            r.dominant == "mode 1",
+            "{craft_name} {}: {:?}",
+            r.dominant,
+            m.fore_aft_phase_deg
+        );
+    }
+}
+
+#[test]
+fn the_bag_crafts_modes_are_those_of_the_model() {
+    check("ses35_bag", 1800.0, 3);
+}
+
+#[test]
+fn the_panel_crafts_modes_are_those_of_the_model() {
+    check("ses35_panel", 1800.0, 4);
+}
