@@ -148,11 +148,50 @@ impl Encounter {
         let w0 = self.omega_0(2.0 * PI * fe_hz);
         2.0 * PI * spectrum.s_omega(w0) / self.jacobian(w0)
     }
+
+    /// The encounter frequencies [Hz] where the encounter spectrum of `spectrum` reaches at
+    /// least `share` of its peak (scanned 0.01–30 Hz in 0.005 Hz steps); none for a calm sea.
+    /// Where a response peak, or a pole an output-only identification finds, may be the sea's
+    /// rather than the craft's.
+    pub fn band_hz(&self, spectrum: &Spectrum, share: f64) -> Option<(f64, f64)> {
+        let f: Vec<f64> = (2..=6000).map(|k| k as f64 * 0.005).collect();
+        let v: Vec<f64> = f.iter().map(|&x| self.s_fe(spectrum, x)).collect();
+        let top = v.iter().copied().fold(0.0, f64::max);
+        if top <= 0.0 || !top.is_finite() {
+            return None;
+        }
+        let lo = v.iter().position(|&x| x >= share * top)?;
+        let hi = v.iter().rposition(|&x| x >= share * top)?;
+        Some((f[lo], f[hi]))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_encounter_band_holds_the_encounter_peak_and_moves_up_with_speed() {
+        let sp = Spectrum::pm(0.35, 2.7);
+        let still = Encounter {
+            u_mps: 0.0,
+            g: 9.81,
+        };
+        let (lo, hi) = still.band_hz(&sp, 0.1).unwrap();
+        // PM: S(ω)/S(ω_p) = x⁻⁵ exp(1.25 (1 − x⁻⁴)) ≥ 0.1 for x = ω/ω_p in [0.695, 2.0]
+        let fp = 1.0 / 2.7;
+        assert!(
+            (lo / fp - 0.695).abs() < 0.02 && (hi / fp - 2.0).abs() < 0.03,
+            "{lo} {hi}"
+        );
+        let fast = Encounter {
+            u_mps: 23.15,
+            g: 9.81,
+        };
+        let (lo2, hi2) = fast.band_hz(&sp, 0.1).unwrap();
+        assert!(lo2 > 2.0 * lo && hi2 > 3.0 * hi, "{lo2} {hi2}");
+        assert!(fast.band_hz(&Spectrum::pm(0.0, 2.7), 0.1).is_none());
+    }
 
     fn integrate(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
         let h = (b - a) / n as f64;

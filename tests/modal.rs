@@ -106,3 +106,62 @@ fn the_bag_crafts_modes_are_those_of_the_model() {
 fn the_panel_crafts_modes_are_those_of_the_model() {
     check("ses35_panel", 1800.0, 4);
 }
+
+/// The report takes f2 from an identified antiphase mode when the record shows one, with the
+/// jackknife error, and says so; a wave-driven record without one falls back to the co-spectrum
+/// peak with half a bin as its error.
+#[test]
+fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
+    use cobble::report::analysis::analyse;
+    use cobble::spectral::{estimate, Pairs, WelchConfig};
+    let craft = Craft::load(&root().join("trials/crafts/ses35_bag.toml")).unwrap();
+    let mut condition = Condition::of_craft(&craft);
+    condition.sea.hs = 0.0;
+    let spec = SynthSpec {
+        engine: Default::default(),
+        max_dt_s: None,
+        condition,
+        channels: map_channels(&craft, &craft_channels(&craft)).unwrap(),
+        craft: craft.clone(),
+        duration_s: 900.0,
+        seed: 5,
+        extra: vec![],
+        name: Some("calm".into()),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("calm.parquet");
+    synthesise(&spec, &log).unwrap();
+    let trial = read_trial(&log, &IngestOptions::default()).unwrap();
+    let s = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::All).unwrap();
+    let a = analyse(&trial, &s, None).unwrap();
+    let f2 = a.f2.expect("f2");
+    assert_eq!(f2.source, "SSI mode");
+    assert!((f2.freq_hz - 5.10).abs() < 0.1, "{}", f2.freq_hz);
+    assert!(f2.se_hz > 0.0 && f2.se_hz < 0.2 && f2.zeta.is_some());
+
+    let bag = read_trial(
+        &root().join("trials/logs/bag_45kn.parquet"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    let s = estimate(&bag, &WelchConfig::new(bag.fs_hz), &Pairs::All).unwrap();
+    let a = analyse(&bag, &s, Some((1.5, 2.5))).unwrap();
+    let f2 = a.f2.expect("f2");
+    assert_eq!(f2.source, "co-spectrum peak");
+    assert!((f2.se_hz - 0.5 * 100.0 / 512.0).abs() < 1e-12);
+    assert!(f2.coherence.is_some_and(|g| g > 0.5));
+    let f1 = a.f1.expect("f1");
+    assert!(
+        f1.notes
+            .iter()
+            .any(|n| n.contains("encounter wave spectrum")),
+        "{:?}",
+        f1.notes
+    );
+    // the lightly damped second acoustic mode is found even in waves
+    let m = a.modal.expect("an identification");
+    assert!(m
+        .modes
+        .iter()
+        .any(|x| (x.f_n_hz - 10.6).abs() < 0.2 && x.antiphase() == Some(false)));
+}

@@ -245,10 +245,11 @@ fn fill(
     let cfg = WelchConfig::new(trial.fs_hz);
     let spectra = estimate(&trial, &cfg, &Pairs::All)?;
     rec.welch = Some(cfg);
-    rec.analysis = Some(analyse(&trial, &spectra)?);
+    let craft = craft_path(manifest, entry, opts);
+    let band = sea_band(&trial, craft.as_deref());
+    rec.analysis = Some(analyse(&trial, &spectra, band)?);
     let ts = TrialSpectra { trial, spectra };
     rec.figures = figures(&ts, &entry.name, dir)?;
-    let craft = craft_path(manifest, entry, opts);
     if let Some(c) = &craft {
         rec.craft_file = InputFile::of(c).ok();
     }
@@ -532,4 +533,43 @@ impl Progress {
             b.finish_and_clear();
         }
     }
+}
+
+/// The half-power band of the encounter wave spectrum (≥ 50 % of its peak) at the trial's speed
+/// and sea, where the sea's own spectral shape can pass for a resonance,
+/// when its metadata give both (Tp from its `tp_s`, else from the craft file's sea); none for
+/// calm water or an unknown sea.
+fn sea_band(trial: &crate::trial::Trial, craft: Option<&Path>) -> Option<(f64, f64)> {
+    let md = &trial.metadata;
+    let u = md.speed_kn? * crate::sea::MPS_PER_KNOT;
+    let hs = md.hs_m.filter(|&h| h > 0.0)?;
+    let craft = craft.and_then(|p| Craft::load(p).ok());
+    let tp = md
+        .extra
+        .get("tp_s")
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .or(craft.as_ref().map(|c| c.sea.tp))
+        .filter(|&t| t > 0.0)?;
+    let (sea, g) = match &craft {
+        Some(c) => (
+            crate::craft::SeaState {
+                hs,
+                tp,
+                ..c.sea.clone()
+            },
+            c.environment.g,
+        ),
+        None => (
+            crate::craft::SeaState {
+                spectrum: crate::craft::SpectrumKind::Pm,
+                hs,
+                tp,
+                jonswap_gamma: 3.3,
+                spreading_s: 0.0,
+            },
+            9.81,
+        ),
+    };
+    let enc = crate::sea::Encounter { u_mps: u, g };
+    enc.band_hz(&crate::sea::Spectrum::from_sea(&sea), 0.5)
 }

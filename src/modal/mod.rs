@@ -31,6 +31,10 @@ use covariance::BlockCovariances;
 pub use ssi::SsiError;
 pub use stabilise::{Criteria, DiagramPole};
 
+/// Below this damping ratio a mode is a sustained oscillation rather than a damped mode: the
+/// thesis's zero-speed limit cycles show as ζ ≈ 0.001 (bundled `bag_0kn_calm`).
+pub const UNDAMPED_ZETA: f64 = 0.005;
+
 /// The settings of an identification.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct SsiConfig {
@@ -294,6 +298,11 @@ pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
                 ));
                 (None, None)
             };
+            if c.zeta < UNDAMPED_ZETA {
+                notes.push(format!(
+                    "ζ below {UNDAMPED_ZETA}: a sustained oscillation (a limit cycle or periodic forcing), not a damped mode"
+                ));
+            }
             let si: Vec<Complex64> = c.shape.iter().zip(&stds).map(|(v, s)| v * s).collect();
             let fore_aft = fwd
                 .zip(aft)

@@ -1,10 +1,12 @@
 //! What a report says about one trial, computed from the trial and its spectra: channel
-//! statistics, spectral peaks with their coherence, the resonances, the fore/aft phase at the
-//! acoustic peak and the ISO 2631-1 comfort figures of each accelerometer.
+//! statistics, spectral peaks with their coherence, the measured modes (output-only SSI,
+//! [`crate::modal`]), the resonances f1/f2 with their uncertainty and where they came from, the
+//! fore/aft phase at the acoustic peak and the ISO 2631-1 comfort figures of each accelerometer.
 
 use num_complex::Complex64;
 
 use crate::comfort::{comfort_reaction, msdv, WF, WK};
+use crate::modal::{identify, IdentifiedMode, ModalId, SsiConfig};
 use crate::spectral::stats::{moments, peaks};
 use crate::spectral::{estimate, CrossSpectra, Pairs, SpectralError, WelchConfig};
 use crate::trial::Trial;
@@ -29,6 +31,48 @@ pub struct PeakAt {
     pub psd: f64,
     /// γ² with the reference channel at the peak bin (none for the reference itself).
     pub coherence: Option<f64>,
+}
+
+/// A resonance frequency and where it came from.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Resonance {
+    /// Frequency [Hz]: an identified mode's undamped natural frequency, else a spectral peak.
+    pub freq_hz: f64,
+    /// Its standard error [Hz]: the jackknife's for a mode, half the bin width for a peak.
+    pub se_hz: f64,
+    /// Damping ratio of the mode [-] (modes only).
+    pub zeta: Option<f64>,
+    /// Its standard error [-].
+    pub zeta_se: Option<f64>,
+    /// `SSI mode`, `co-spectrum peak` or `auto-spectrum peak`.
+    pub source: String,
+    /// γ²(p_aft, p_fwd) at the peak bin (peaks only): below 0.5 the peak is mostly noise.
+    pub coherence: Option<f64>,
+    /// What limits the trust in it.
+    pub notes: Vec<String>,
+}
+
+impl Resonance {
+    /// From an identified mode.
+    fn of_mode(m: &IdentifiedMode) -> Resonance {
+        Resonance {
+            freq_hz: m.f_n_hz,
+            se_hz: m.f_n_se_hz.unwrap_or(f64::NAN),
+            zeta: Some(m.zeta),
+            zeta_se: m.zeta_se,
+            source: "SSI mode".into(),
+            coherence: None,
+            notes: m.notes.clone(),
+        }
+    }
+}
+
+/// The note on a mode or peak inside the band of the encounter wave spectrum.
+pub fn sea_band_note(band: (f64, f64)) -> String {
+    format!(
+        "inside the half-power band of the encounter wave spectrum ({:.2}–{:.2} Hz): may be the sea's peak, not the craft's",
+        band.0, band.1
+    )
 }
 
 /// One channel's row of the channel table.
@@ -80,10 +124,14 @@ pub struct Analysis {
     pub reference: Option<String>,
     /// Channel table.
     pub channels: Vec<ChannelStats>,
-    /// The first two resonances [Hz]: with p_aft and p_fwd, the peaks of the in-phase and of the
-    /// antiphase part of their co-spectrum Re S(p_aft, p_fwd) (heave/uniform pressure, first
-    /// acoustic mode); otherwise the two lowest prominent peaks of the reference's auto-spectrum.
-    pub resonances_hz: Vec<f64>,
+    /// The heave/uniform-pressure resonance f1 (see [`Resonance`]).
+    pub f1: Option<Resonance>,
+    /// The first acoustic resonance f2.
+    pub f2: Option<Resonance>,
+    /// The modes the record shows (output-only identification); none when it could not run.
+    pub modal: Option<ModalId>,
+    /// Why there is no identification, or what limits it.
+    pub modal_note: Option<String>,
     /// Phase of S(p_aft, p_fwd) over ±0.25 Hz around the second resonance [deg, (−180, 180]].
     pub fore_aft_phase_deg: Option<f64>,
     /// Comfort figures per vertical accelerometer.
@@ -162,8 +210,18 @@ fn argmax_refined(f: &[f64], v: &[f64], range: std::ops::Range<usize>) -> Option
 }
 
 /// Analyses `trial` with its spectra `s` (every pair, or at least the auto-spectra and the pairs
-/// with the reference).
-pub fn analyse(trial: &Trial, s: &CrossSpectra) -> Result<Analysis, SpectralError> {
+/// with the reference). `sea_band_hz`, when the sea state is known, is the band of the
+/// encounter wave spectrum (a mode or peak inside it is flagged).
+///
+/// f1 and f2 come from the identified modes when the record shows them (f1: the mode in
+/// 0.5–4 Hz with the cushion ends in phase and the most stable poles; f2: the lowest mode in
+/// 3–9 Hz with the ends in antiphase), each with its jackknife error and no note against it;
+/// otherwise from the co-spectrum peaks with half a bin width as error and the coherence there.
+pub fn analyse(
+    trial: &Trial,
+    s: &CrossSpectra,
+    sea_band_hz: Option<(f64, f64)>,
+) -> Result<Analysis, SpectralError> {
     let reference = reference_channel(trial);
     let f = &s.freqs_hz;
     let band = band_indices(f, RESONANCE_BAND_HZ.0, RESONANCE_BAND_HZ.1);
@@ -208,7 +266,7 @@ pub fn analyse(trial: &Trial, s: &CrossSpectra) -> Result<Analysis, SpectralErro
             .map(|c| c.iter().map(|z| z.re).collect::<Vec<f64>>()),
         _ => None,
     };
-    let resonances_hz: Vec<f64> = match (&co, reference) {
+    let peaks_hz: [Option<f64>; 2] = match (&co, reference) {
         // The uniform-pressure (heave) resonance moves both cushion ends in phase, the first
         // acoustic mode in antiphase: the largest in-phase and antiphase parts of the fore/aft
         // co-spectrum single them out even where the sea spectrum puts other bumps on the
@@ -217,10 +275,10 @@ pub fn analyse(trial: &Trial, s: &CrossSpectra) -> Result<Analysis, SpectralErro
             let neg: Vec<f64> = co.iter().map(|v| -v).collect();
             let heave = band_indices(f, HEAVE_BAND_HZ.0, HEAVE_BAND_HZ.1);
             let acoustic = band_indices(f, ACOUSTIC_BAND_HZ.0, ACOUSTIC_BAND_HZ.1);
-            [(co.as_slice(), heave), (neg.as_slice(), acoustic)]
-                .into_iter()
-                .filter_map(|(v, r)| argmax_refined(f, v, r))
-                .collect()
+            [
+                argmax_refined(f, co, heave),
+                argmax_refined(f, &neg, acoustic),
+            ]
         }
         (None, Some(r)) => {
             let p = s.auto(r);
@@ -229,13 +287,68 @@ pub fn analyse(trial: &Trial, s: &CrossSpectra) -> Result<Analysis, SpectralErro
                 .map(|q| q.freq_hz)
                 .collect();
             v.sort_by(f64::total_cmp);
-            v.truncate(2);
-            v
+            [v.first().copied(), v.get(1).copied()]
         }
-        (None, None) => Vec::new(),
+        (None, None) => [None, None],
     };
-    let fore_aft_phase_deg = match (aft, fwd, resonances_hz.get(1)) {
-        (Some(a), Some(b), Some(&fr)) => s.cross(a, b).map(|c| {
+    let (mut modal, modal_note) = match identify(trial, &SsiConfig::default()) {
+        Ok(m) => (Some(m), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    if let (Some(m), Some(b)) = (modal.as_mut(), sea_band_hz) {
+        let note = sea_band_note(b);
+        m.modes
+            .iter_mut()
+            .for_each(|x| x.flag_band(b.0, b.1, &note));
+    }
+    let modes: &[IdentifiedMode] = modal.as_ref().map_or(&[], |m| &m.modes);
+    let in_band = |m: &&IdentifiedMode, b: (f64, f64)| m.f_n_hz >= b.0 && m.f_n_hz <= b.1;
+    let ssi_f1 = modes
+        .iter()
+        .filter(|m| in_band(m, HEAVE_BAND_HZ) && m.antiphase() != Some(true) && m.is_reliable())
+        .max_by_key(|m| m.stable_poles)
+        .map(Resonance::of_mode);
+    let ssi_f2 = modes
+        .iter()
+        .find(|m| in_band(m, ACOUSTIC_BAND_HZ) && m.antiphase() == Some(true) && m.is_reliable())
+        .map(Resonance::of_mode);
+    let coherence = match (aft, fwd) {
+        (Some(a), Some(b)) => s.coherence(a, b),
+        _ => None,
+    };
+    let half_bin = 0.5 * s.config.df_hz();
+    let peak = |fr: f64| {
+        let k = f
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - fr).abs().total_cmp(&(b.1 - fr).abs()))
+            .map_or(0, |x| x.0);
+        let g = coherence.as_ref().map(|c| c[k]);
+        let mut notes = Vec::new();
+        if let Some(b) = sea_band_hz.filter(|b| fr >= b.0 && fr <= b.1) {
+            notes.push(sea_band_note(b));
+        }
+        if g.is_some_and(|g| g < 0.5) {
+            notes.push("fore/aft coherence below 0.5 at the peak".into());
+        }
+        Resonance {
+            freq_hz: fr,
+            se_hz: half_bin,
+            zeta: None,
+            zeta_se: None,
+            source: if co.is_some() {
+                "co-spectrum peak".into()
+            } else {
+                "auto-spectrum peak".into()
+            },
+            coherence: g,
+            notes,
+        }
+    };
+    let f1 = ssi_f1.or_else(|| peaks_hz[0].map(peak));
+    let f2 = ssi_f2.or_else(|| peaks_hz[1].map(peak));
+    let fore_aft_phase_deg = match (aft, fwd, f2.as_ref().map(|r| r.freq_hz)) {
+        (Some(a), Some(b), Some(fr)) => s.cross(a, b).map(|c| {
             let sum: Complex64 = band_indices(f, fr - 0.25, fr + 0.25).map(|k| c[k]).sum();
             sum.arg().to_degrees()
         }),
@@ -245,7 +358,10 @@ pub fn analyse(trial: &Trial, s: &CrossSpectra) -> Result<Analysis, SpectralErro
     Ok(Analysis {
         reference: reference.map(|r| trial.channels[r].name.clone()),
         channels,
-        resonances_hz,
+        f1,
+        f2,
+        modal,
+        modal_note,
         fore_aft_phase_deg,
         comfort,
         comfort_nperseg,

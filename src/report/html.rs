@@ -139,8 +139,10 @@ pub fn index(report: &Report, cols: &[Column]) -> String {
         s,
         "<h1>cobble report</h1><p>{n} trials, {} analysed, {} failed. Click a column heading to sort. \
 Accelerations are the std of the vertical fluctuation; Wk is the ISO 2631-1 comfort weighting; \
-f1 and f2 are the heave/uniform-pressure and the first acoustic resonance, the peaks of the in-phase and \
-the antiphase part of the fore/aft pressure co-spectrum; the phase is that of S(p_aft, p_fwd) over ±0.25 Hz around f2.</p>",
+f1 and f2 are the heave/uniform-pressure and the first acoustic resonance: the modes an output-only \
+identification (SSI) finds with the cushion ends in phase and in antiphase, with their jackknife errors, else the peaks \
+of the in-phase and the antiphase part of the fore/aft pressure co-spectrum (± half a bin); the f1/f2 from columns say \
+which, and what limits it. The phase is that of S(p_aft, p_fwd) over ±0.25 Hz around f2.</p>",
         n - failed.len(),
         failed.len()
     );
@@ -441,21 +443,12 @@ pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
         ));
         let _ = writeln!(
             s,
-            "<p>Reference channel: <b>{}</b>. Resonances (in-phase and antiphase peaks of the fore/aft co-spectrum, or the lowest prominent peaks of the reference): {}. \
-Fore/aft phase of S(p_aft, p_fwd) at the acoustic peak: {}.</p>",
+            "<p>Reference channel: <b>{}</b>. Fore/aft phase of S(p_aft, p_fwd) at f2: {}.</p>",
             esc(a.reference.as_deref().unwrap_or("none")),
-            if a.resonances_hz.is_empty() {
-                "none found".to_string()
-            } else {
-                a.resonances_hz
-                    .iter()
-                    .map(|f| format!("{f:.2} Hz"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            },
             a.fore_aft_phase_deg
                 .map_or("–".into(), |d| format!("{d:.0}°"))
         );
+        s.push_str(&resonances_section(a));
         if !a.comfort.is_empty() {
             s.push_str("<h2>Comfort (ISO 2631-1)</h2>");
             let rows: Vec<Vec<String>> = a
@@ -630,6 +623,107 @@ fn verdict_html(v: &crate::fit::Verdict) -> String {
         .map(|r| format!("<li>{}</li>", esc(r)))
         .collect();
     format!("<div class=\"verdict unreliable\"><p>Verdict: <b>fit unreliable</b>; the values below are not a calibration:</p><ul>{items}</ul></div>")
+}
+
+/// f1/f2 with their source, and the table of the modes the record shows.
+fn resonances_section(a: &crate::report::analysis::Analysis) -> String {
+    let mut s = String::from("<h2>Resonances and measured modes</h2>");
+    let line = |name: &str, r: &Option<crate::report::analysis::Resonance>| match r {
+        None => format!("<li>{name}: none found</li>"),
+        Some(r) => format!(
+            "<li>{name} = <b>{:.2} ± {}</b> Hz{} from the {}{}{}</li>",
+            r.freq_hz,
+            if r.se_hz.is_finite() {
+                format!("{:.2}", r.se_hz)
+            } else {
+                "?".into()
+            },
+            r.zeta.map_or(String::new(), |z| format!(
+                ", ζ = {z:.3}{}",
+                r.zeta_se.map_or(String::new(), |e| format!(" ± {e:.3}"))
+            )),
+            esc(&r.source),
+            r.coherence
+                .map_or(String::new(), |g| format!(" (fore/aft γ² = {g:.2})")),
+            if r.notes.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " <span class=\"flag\">— {}</span>",
+                    esc(&r.notes.join("; "))
+                )
+            }
+        ),
+    };
+    let _ = write!(
+        s,
+        "<ul>{}{}</ul>",
+        line("f1 (heave/uniform pressure)", &a.f1),
+        line("f2 (first acoustic mode)", &a.f2)
+    );
+    match (&a.modal, &a.modal_note) {
+        (Some(m), _) => {
+            if m.modes.is_empty() {
+                s.push_str("<p>The identification found no mode that stays through the model orders: in waves the response follows the encounter spectrum rather than the craft's modes, and a two-minute record rarely shows the heavily damped ones (ζ ≈ 0.25).</p>");
+            } else {
+                let rows: Vec<Vec<String>> = m
+                    .modes
+                    .iter()
+                    .map(|x| {
+                        vec![
+                            format!("{:.3}", x.f_n_hz),
+                            x.f_n_se_hz.map_or("–".into(), |v| format!("{v:.3}")),
+                            format!("{:.3}", x.zeta),
+                            x.zeta_se.map_or("–".into(), |v| format!("{v:.3}")),
+                            x.fore_aft_phase_deg
+                                .map_or("–".into(), |v| format!("{v:.0}°")),
+                            esc(&x
+                                .shape
+                                .iter()
+                                .map(|c| {
+                                    format!("{} {:.2}∠{:.0}°", c.channel, c.amplitude, c.phase_deg)
+                                })
+                                .collect::<Vec<_>>()
+                                .join(", ")),
+                            format!("{} / {} of {}", x.stable_poles, x.found_in, m.blocks),
+                            esc(&x.notes.join("; ")),
+                        ]
+                    })
+                    .collect();
+                s.push_str(&table(
+                    &[
+                        "f_n [Hz]",
+                        "±",
+                        "ζ",
+                        "±",
+                        "p_fwd vs p_aft",
+                        "shape (magnitude rel. to the largest of its quantity, phase rel. to the reference)",
+                        "stable poles / replicates",
+                        "notes",
+                    ],
+                    &rows,
+                ));
+            }
+            let _ = write!(
+                s,
+                "<p class=\"note\">Covariance-driven stochastic subspace identification of {} (each scaled to unit variance) at {:.0} Hz, {} block rows, orders 2–{}; a pole is stable when the previous order has one within {:.0} % in frequency, {:.0} % in damping and MAC ≥ {:.2}, a mode needs stable poles at {:.0} % of the orders; errors from a delete-one jackknife over {} stretches of the record. SSI assumes broadband excitation: a mode inside the sea's encounter band may be the sea's.</p>",
+                esc(&m.channels.join(", ")),
+                m.rate_hz,
+                m.block_rows,
+                m.max_order,
+                100.0 * m.config.criteria.df_rel,
+                100.0 * m.config.criteria.dzeta_rel,
+                m.config.criteria.mac_min,
+                100.0 * m.config.criteria.min_share,
+                m.blocks
+            );
+        }
+        (None, Some(note)) => {
+            let _ = write!(s, "<p>No modal identification: {}.</p>", esc(note));
+        }
+        (None, None) => {}
+    }
+    s
 }
 
 #[cfg(test)]

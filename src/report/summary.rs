@@ -22,13 +22,34 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
             })
             .collect()
     };
+    let res = |k: usize, r: &TrialRecord| {
+        r.analysis
+            .as_ref()
+            .and_then(|a| if k == 0 { a.f1.clone() } else { a.f2.clone() })
+    };
     let resonance = |k: usize| -> Vec<Option<f64>> {
         records
             .iter()
+            .map(|r| res(k, r).map(|x| x.freq_hz))
+            .collect()
+    };
+    let resonance_se = |k: usize| -> Vec<Option<f64>> {
+        records
+            .iter()
+            .map(|r| res(k, r).map(|x| x.se_hz).filter(|v| v.is_finite()))
+            .collect()
+    };
+    let resonance_source = |k: usize| -> Vec<Option<String>> {
+        records
+            .iter()
             .map(|r| {
-                r.analysis
-                    .as_ref()
-                    .and_then(|a| a.resonances_hz.get(k).copied())
+                res(k, r).map(|x| {
+                    if x.notes.is_empty() {
+                        x.source
+                    } else {
+                        format!("{} ({})", x.source, x.notes.join("; "))
+                    }
+                })
             })
             .collect()
     };
@@ -112,11 +133,25 @@ pub fn columns(records: &[TrialRecord]) -> Vec<Column> {
         number("f1_hz", "f1 [Hz]", resonance(0))
             .in_group("resonances")
             .decimals(2)
-            .titled("heave/uniform-pressure resonance: peak of the in-phase fore/aft co-spectrum"),
+            .titled("heave/uniform-pressure resonance: the identified mode (SSI), else the peak of the in-phase fore/aft co-spectrum"),
+        number("f1_se_hz", "± [Hz]", resonance_se(0))
+            .in_group("resonances")
+            .decimals(2)
+            .titled("standard error of f1: jackknife for a mode, half a bin for a peak"),
+        text("f1_source", "f1 from", resonance_source(0))
+            .in_group("resonances")
+            .titled("where f1 came from, and what limits it"),
         number("f2_hz", "f2 [Hz]", resonance(1))
             .in_group("resonances")
             .decimals(2)
-            .titled("first acoustic resonance: peak of the antiphase fore/aft co-spectrum"),
+            .titled("first acoustic resonance: the identified antiphase mode (SSI), else the peak of the antiphase fore/aft co-spectrum"),
+        number("f2_se_hz", "± [Hz]", resonance_se(1))
+            .in_group("resonances")
+            .decimals(2)
+            .titled("standard error of f2"),
+        text("f2_source", "f2 from", resonance_source(1))
+            .in_group("resonances")
+            .titled("where f2 came from, and what limits it"),
         number(
             "fore_aft_phase_deg",
             "phase at f2 [°]",
