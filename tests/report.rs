@@ -280,4 +280,52 @@ fn fit_adds_the_calibration_to_the_summary_and_the_page() {
     }
     let demo_page = std::fs::read_to_string(out.join("demo_two_mode/index.html")).unwrap();
     assert!(demo_page.contains("not calibrated"));
+
+    // the measured modes beside the model's, the craft file's and the fitted craft's: f2 is the
+    // identified antiphase mode, within 5 % of the fitted craft's first acoustic root
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let t = json["trials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == "cal_bag_03")
+        .unwrap();
+    let models = t["model_modes"].as_array().unwrap();
+    assert_eq!(models.len(), 2);
+    assert!(models[0]["source"]
+        .as_str()
+        .unwrap()
+        .starts_with("craft file at speed 36 kn (trial metadata)"));
+    assert!(models[1]["source"]
+        .as_str()
+        .unwrap()
+        .starts_with("fitted craft at"));
+    let f2 = &t["analysis"]["f2"];
+    assert_eq!(f2["source"], "SSI mode");
+    let (f, se) = (
+        f2["freq_hz"].as_f64().unwrap(),
+        f2["se_hz"].as_f64().unwrap(),
+    );
+    let root = models[1]["roots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["dominant"] == "mode 1")
+        .unwrap()["f_n_hz"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (f / root - 1.0).abs() < 0.05 && se > 0.0 && se < 0.2,
+        "f2 {f} ± {se}, model {root}"
+    );
+    assert_eq!(&row[col("f2_source")], "SSI mode");
+    assert!(
+        page.contains("The model&#39;s modes: fitted craft at")
+            || page.contains("The model's modes: fitted craft at")
+    );
+    assert!(
+        page.contains("(mode 1)"),
+        "the nearest model mode of the measured f2"
+    );
 }

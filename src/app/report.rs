@@ -210,6 +210,8 @@ fn process(
         n_samples: None,
         welch: None,
         analysis: None,
+        model_modes: Vec::new(),
+        model_modes_note: None,
         figures: Vec::new(),
         fit: None,
         fit_note: None,
@@ -248,6 +250,16 @@ fn fill(
     let craft = craft_path(manifest, entry, opts);
     let band = sea_band(&trial, craft.as_deref());
     rec.analysis = Some(analyse(&trial, &spectra, band)?);
+    if let Some(c) = &craft {
+        match Craft::load(c).map_err(|e| e.to_string()).and_then(|k| {
+            let (k, cond) = super::craft_at_trial(&k, &trial, &Default::default(), false)
+                .map_err(|e| e.to_string())?;
+            model_modes(&k, format!("craft file at {cond}"))
+        }) {
+            Ok(m) => rec.model_modes.push(m),
+            Err(e) => rec.model_modes_note = Some(e),
+        }
+    }
     let ts = TrialSpectra { trial, spectra };
     rec.figures = figures(&ts, &entry.name, dir)?;
     if let Some(c) = &craft {
@@ -268,6 +280,16 @@ fn fill(
         Error::Fit(f) => Error::Usage(format!("calibration: {f}")),
         other => other,
     })?;
+    if let Some((_, cond)) = done.conditions.first() {
+        match Craft::load(&done.fitted)
+            .map_err(|e| e.to_string())
+            .and_then(|k| cond.apply(&k))
+            .and_then(|k| model_modes(&k, format!("fitted craft at {cond}")))
+        {
+            Ok(m) => rec.model_modes.push(m),
+            Err(e) => rec.model_modes_note = Some(e),
+        }
+    }
     let r = &done.result;
     rec.fit = Some(FitSummary {
         objective: "rtf".into(),
@@ -572,4 +594,17 @@ fn sea_band(trial: &crate::trial::Trial, craft: Option<&Path>) -> Option<(f64, f
     };
     let enc = crate::sea::Encounter { u_mps: u, g };
     enc.band_hz(&crate::sea::Spectrum::from_sea(&sea), 0.5)
+}
+
+/// The resonances of `craft` (its condition already written in) up to 20 Hz, as `cobble modes`
+/// computes them.
+fn model_modes(craft: &Craft, source: String) -> Result<crate::report::ModelModes, String> {
+    let model = crate::model::Model::new(craft, &crate::model::Condition::of_craft(craft));
+    let lin = model
+        .linearise(&craft.solver, None)
+        .map_err(|e| e.to_string())?;
+    Ok(crate::report::ModelModes {
+        source,
+        roots: crate::model::modes::resonances(&model, &model.freeze(&lin), 20.0),
+    })
 }

@@ -448,7 +448,11 @@ pub fn trial_page(t: &TrialRecord, p: &Provenance) -> String {
             a.fore_aft_phase_deg
                 .map_or("–".into(), |d| format!("{d:.0}°"))
         );
-        s.push_str(&resonances_section(a));
+        s.push_str(&resonances_section(
+            a,
+            &t.model_modes,
+            t.model_modes_note.as_deref(),
+        ));
         if !a.comfort.is_empty() {
             s.push_str("<h2>Comfort (ISO 2631-1)</h2>");
             let rows: Vec<Vec<String>> = a
@@ -626,7 +630,22 @@ fn verdict_html(v: &crate::fit::Verdict) -> String {
 }
 
 /// f1/f2 with their source, and the table of the modes the record shows.
-fn resonances_section(a: &crate::report::analysis::Analysis) -> String {
+fn resonances_section(
+    a: &crate::report::analysis::Analysis,
+    models: &[crate::report::ModelModes],
+    models_note: Option<&str>,
+) -> String {
+    // the nearest root (in f_n, within 15 %) of the last model shown: the fitted craft's when
+    // there is one
+    let nearest = |f: f64| {
+        models.last().and_then(|m| {
+            m.roots
+                .iter()
+                .filter(|r| (r.f_n_hz - f).abs() <= 0.15 * f)
+                .min_by(|x, y| (x.f_n_hz - f).abs().total_cmp(&(y.f_n_hz - f).abs()))
+                .map(|r| format!("{:.3} Hz, ζ {:.3} ({})", r.f_n_hz, r.zeta, r.dominant))
+        })
+    };
     let mut s = String::from("<h2>Resonances and measured modes</h2>");
     let line = |name: &str, r: &Option<crate::report::analysis::Resonance>| match r {
         None => format!("<li>{name}: none found</li>"),
@@ -677,15 +696,29 @@ fn resonances_section(a: &crate::report::analysis::Analysis) -> String {
                             x.zeta_se.map_or("–".into(), |v| format!("{v:.3}")),
                             x.fore_aft_phase_deg
                                 .map_or("–".into(), |v| format!("{v:.0}°")),
-                            esc(&x
-                                .shape
-                                .iter()
-                                .map(|c| {
-                                    format!("{} {:.2}∠{:.0}°", c.channel, c.amplitude, c.phase_deg)
-                                })
-                                .collect::<Vec<_>>()
-                                .join(", ")),
+                            {
+                                // pressures on one line, accelerations on the next
+                                let part = |acc: bool| {
+                                    x.shape
+                                        .iter()
+                                        .filter(|c| c.channel.starts_with("acc") == acc)
+                                        .map(|c| {
+                                            esc(&format!(
+                                                "{} {:.2}∠{:.0}°",
+                                                c.channel, c.amplitude, c.phase_deg
+                                            ))
+                                        })
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                };
+                                [part(false), part(true)]
+                                    .into_iter()
+                                    .filter(|v| !v.is_empty())
+                                    .collect::<Vec<_>>()
+                                    .join("<br>")
+                            },
                             format!("{} / {} of {}", x.stable_poles, x.found_in, m.blocks),
+                            esc(&nearest(x.f_n_hz).unwrap_or_else(|| "–".into())),
                             esc(&x.notes.join("; ")),
                         ]
                     })
@@ -699,10 +732,15 @@ fn resonances_section(a: &crate::report::analysis::Analysis) -> String {
                         "p_fwd vs p_aft",
                         "shape (magnitude rel. to the largest of its quantity, phase rel. to the reference)",
                         "stable poles / replicates",
+                        "nearest model mode",
                         "notes",
                     ],
                     &rows,
                 ));
+                s = s.replacen("<table", "<div class=\"wide\"><table", 1);
+                if let Some(i) = s.rfind("</table>") {
+                    s.insert_str(i + "</table>".len(), "</div>");
+                }
             }
             let _ = write!(
                 s,
@@ -722,6 +760,34 @@ fn resonances_section(a: &crate::report::analysis::Analysis) -> String {
             let _ = write!(s, "<p>No modal identification: {}.</p>", esc(note));
         }
         (None, None) => {}
+    }
+    for m in models {
+        let rows: Vec<Vec<String>> = m
+            .roots
+            .iter()
+            .map(|r| {
+                vec![
+                    format!("{:.3}", r.f_n_hz),
+                    format!("{:.3}", r.f_d_hz),
+                    format!("{:.3}", r.zeta),
+                    format!(
+                        "{} ({:.2}), {} ({:.2})",
+                        esc(&r.dominant),
+                        r.share,
+                        esc(&r.second.0),
+                        r.second.1
+                    ),
+                ]
+            })
+            .collect();
+        let _ = write!(s, "<h3>The model's modes: {}</h3>", esc(&m.source));
+        s.push_str(&table(
+            &["f_n [Hz]", "f_d [Hz]", "ζ", "dominant (share), next"],
+            &rows,
+        ));
+    }
+    if let Some(n) = models_note {
+        let _ = write!(s, "<p>No model modes: {}.</p>", esc(n));
     }
     s
 }

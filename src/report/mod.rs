@@ -64,6 +64,16 @@ pub struct Figure {
     pub caption: String,
 }
 
+/// The model's resonances (`cobble modes`) of a craft at a trial's condition, beside the
+/// measured modes.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ModelModes {
+    /// Which craft: `craft file` or `fitted craft`, with the condition and its sources.
+    pub source: String,
+    /// The roots up to 20 Hz.
+    pub roots: Vec<crate::model::modes::Root>,
+}
+
 /// The calibration of one trial, as the report shows it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct FitSummary {
@@ -130,6 +140,11 @@ pub struct TrialRecord {
     pub welch: Option<WelchConfig>,
     /// Statistics, resonances, comfort.
     pub analysis: Option<Analysis>,
+    /// The model's modes at the trial's condition: the craft file's and, after a fit, the
+    /// fitted craft's.
+    pub model_modes: Vec<ModelModes>,
+    /// Why the model's modes are missing, when a craft was given.
+    pub model_modes_note: Option<String>,
     /// Chapter 2-style figures.
     pub figures: Vec<Figure>,
     /// The calibration, when asked for and possible.
