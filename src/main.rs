@@ -87,7 +87,8 @@ enum Command {
     /// Ride-control design on a craft.
     #[command(subcommand)]
     Rcs(cli::design::RcsCommand),
-    /// Resonances of the coupled linear system and the converged describing-function state.
+    /// Resonances of the coupled linear system and the converged describing-function state;
+    /// with --trial, the modes a trial's records show (output-only identification).
     Modes(cli::args::ModesArgs),
 }
 

@@ -165,3 +165,80 @@ fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
         .iter()
         .any(|x| (x.f_n_hz - 10.6).abs() < 0.2 && x.antiphase() == Some(false)));
 }
+
+fn cobble() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("cobble").unwrap()
+}
+
+/// `cobble modes --trial`: the JSON names the modes with their errors and the model's roots at
+/// the trial's condition; the diagram is written; a record too short to identify is a bad-input
+/// error naming the file, and no diagram is left.
+#[test]
+fn modes_of_a_trial_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("stab.svg");
+    let out = cobble()
+        .current_dir(root())
+        .args([
+            "modes",
+            "--trial",
+            "trials/trials.toml#cal_bag_03",
+            "--craft",
+            "trials/crafts/ses35_bag.toml",
+            "--diagram",
+        ])
+        .arg(&svg)
+        .arg("--json")
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let modes = v["identified"]["modes"].as_array().unwrap();
+    let acoustic = modes
+        .iter()
+        .find(|m| m["fore_aft_phase_deg"].as_f64().unwrap().abs() > 90.0)
+        .expect("an antiphase mode");
+    let f = acoustic["f_n_hz"].as_f64().unwrap();
+    assert!((4.8..5.6).contains(&f), "{f}");
+    assert!(acoustic["f_n_se_hz"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["trial"], "cal_bag_03");
+    assert!(v["model"]["source"]
+        .as_str()
+        .unwrap()
+        .contains("speed 36 kn (trial metadata)"));
+    assert!(v["model"]["roots"].as_array().unwrap().len() >= 4);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("Stabilisation diagram"));
+
+    // 20 s of the bundled demo log: too short for the lags and the jackknife
+    let short = dir.path().join("short.csv");
+    let demo = std::fs::read_to_string(root().join("trials/demo_two_mode.csv")).unwrap();
+    let lines: Vec<&str> = demo.lines().collect();
+    let head = lines.iter().take_while(|l| l.starts_with('#')).count() + 1;
+    std::fs::write(&short, lines[..head + 2000].join("\n") + "\n").unwrap();
+    let png = dir.path().join("never.png");
+    let out = cobble()
+        .args(["modes", "--trial"])
+        .arg(&short)
+        .arg("--diagram")
+        .arg(&png)
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        err.contains("short.csv") && err.contains("needs at least"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!png.exists());
+    cobble()
+        .args([
+            "modes",
+            "--diagram",
+            "x.png",
+            "--craft",
+            "trials/crafts/ses35_bag.toml",
+        ])
+        .current_dir(root())
+        .assert()
+        .code(2);
+}

@@ -9,6 +9,7 @@ pub mod figures;
 pub mod fit;
 pub mod info;
 pub mod limit_cycles;
+pub mod modes;
 pub mod rcs;
 pub mod report;
 pub mod simulate;
@@ -131,4 +132,62 @@ impl Error {
             Error::Draw(_) | Error::Internal(_) => 1,
         }
     }
+}
+
+/// The half-power band of the encounter wave spectrum (≥ 50 % of its peak) at the trial's speed
+/// and sea, where the sea's own spectral shape can pass for a resonance,
+/// when its metadata give both (Tp from its `tp_s`, else from the craft file's sea); none for
+/// calm water or an unknown sea.
+pub fn sea_band(
+    trial: &crate::trial::Trial,
+    craft: Option<&std::path::Path>,
+) -> Option<(f64, f64)> {
+    let md = &trial.metadata;
+    let u = md.speed_kn? * crate::sea::MPS_PER_KNOT;
+    let hs = md.hs_m.filter(|&h| h > 0.0)?;
+    let craft = craft.and_then(|p| crate::craft::Craft::load(p).ok());
+    let tp = md
+        .extra
+        .get("tp_s")
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .or(craft.as_ref().map(|c| c.sea.tp))
+        .filter(|&t| t > 0.0)?;
+    let (sea, g) = match &craft {
+        Some(c) => (
+            crate::craft::SeaState {
+                hs,
+                tp,
+                ..c.sea.clone()
+            },
+            c.environment.g,
+        ),
+        None => (
+            crate::craft::SeaState {
+                spectrum: crate::craft::SpectrumKind::Pm,
+                hs,
+                tp,
+                jonswap_gamma: 3.3,
+                spreading_s: 0.0,
+            },
+            9.81,
+        ),
+    };
+    let enc = crate::sea::Encounter { u_mps: u, g };
+    enc.band_hz(&crate::sea::Spectrum::from_sea(&sea), 0.5)
+}
+
+/// The resonances of `craft` (its condition already written in) up to 20 Hz, as `cobble modes`
+/// computes them.
+pub fn model_modes(
+    craft: &crate::craft::Craft,
+    source: String,
+) -> Result<crate::report::ModelModes, String> {
+    let model = crate::model::Model::new(craft, &crate::model::Condition::of_craft(craft));
+    let lin = model
+        .linearise(&craft.solver, None)
+        .map_err(|e| e.to_string())?;
+    Ok(crate::report::ModelModes {
+        source,
+        roots: crate::model::modes::resonances(&model, &model.freeze(&lin), 20.0),
+    })
 }

@@ -248,13 +248,13 @@ fn fill(
     let spectra = estimate(&trial, &cfg, &Pairs::All)?;
     rec.welch = Some(cfg);
     let craft = craft_path(manifest, entry, opts);
-    let band = sea_band(&trial, craft.as_deref());
+    let band = super::sea_band(&trial, craft.as_deref());
     rec.analysis = Some(analyse(&trial, &spectra, band)?);
     if let Some(c) = &craft {
         match Craft::load(c).map_err(|e| e.to_string()).and_then(|k| {
             let (k, cond) = super::craft_at_trial(&k, &trial, &Default::default(), false)
                 .map_err(|e| e.to_string())?;
-            model_modes(&k, format!("craft file at {cond}"))
+            super::model_modes(&k, format!("craft file at {cond}"))
         }) {
             Ok(m) => rec.model_modes.push(m),
             Err(e) => rec.model_modes_note = Some(e),
@@ -284,7 +284,7 @@ fn fill(
         match Craft::load(&done.fitted)
             .map_err(|e| e.to_string())
             .and_then(|k| cond.apply(&k))
-            .and_then(|k| model_modes(&k, format!("fitted craft at {cond}")))
+            .and_then(|k| super::model_modes(&k, format!("fitted craft at {cond}")))
         {
             Ok(m) => rec.model_modes.push(m),
             Err(e) => rec.model_modes_note = Some(e),
@@ -555,56 +555,4 @@ impl Progress {
             b.finish_and_clear();
         }
     }
-}
-
-/// The half-power band of the encounter wave spectrum (≥ 50 % of its peak) at the trial's speed
-/// and sea, where the sea's own spectral shape can pass for a resonance,
-/// when its metadata give both (Tp from its `tp_s`, else from the craft file's sea); none for
-/// calm water or an unknown sea.
-fn sea_band(trial: &crate::trial::Trial, craft: Option<&Path>) -> Option<(f64, f64)> {
-    let md = &trial.metadata;
-    let u = md.speed_kn? * crate::sea::MPS_PER_KNOT;
-    let hs = md.hs_m.filter(|&h| h > 0.0)?;
-    let craft = craft.and_then(|p| Craft::load(p).ok());
-    let tp = md
-        .extra
-        .get("tp_s")
-        .and_then(|v| v.trim().parse::<f64>().ok())
-        .or(craft.as_ref().map(|c| c.sea.tp))
-        .filter(|&t| t > 0.0)?;
-    let (sea, g) = match &craft {
-        Some(c) => (
-            crate::craft::SeaState {
-                hs,
-                tp,
-                ..c.sea.clone()
-            },
-            c.environment.g,
-        ),
-        None => (
-            crate::craft::SeaState {
-                spectrum: crate::craft::SpectrumKind::Pm,
-                hs,
-                tp,
-                jonswap_gamma: 3.3,
-                spreading_s: 0.0,
-            },
-            9.81,
-        ),
-    };
-    let enc = crate::sea::Encounter { u_mps: u, g };
-    enc.band_hz(&crate::sea::Spectrum::from_sea(&sea), 0.5)
-}
-
-/// The resonances of `craft` (its condition already written in) up to 20 Hz, as `cobble modes`
-/// computes them.
-fn model_modes(craft: &Craft, source: String) -> Result<crate::report::ModelModes, String> {
-    let model = crate::model::Model::new(craft, &crate::model::Condition::of_craft(craft));
-    let lin = model
-        .linearise(&craft.solver, None)
-        .map_err(|e| e.to_string())?;
-    Ok(crate::report::ModelModes {
-        source,
-        roots: crate::model::modes::resonances(&model, &model.freeze(&lin), 20.0),
-    })
 }

@@ -23,9 +23,19 @@ pub struct InfoArgs {
 /// `cobble modes`.
 #[derive(Debug, Args)]
 pub struct ModesArgs {
-    /// Craft file (cobble-craft/1 TOML).
-    #[arg(long, value_name = "CRAFT.toml")]
-    pub craft: PathBuf,
+    /// Craft file (cobble-craft/1 TOML): its roots at its own condition, or with --trial at the
+    /// trial's.
+    #[arg(long, value_name = "CRAFT.toml", required_unless_present = "trial")]
+    pub craft: Option<PathBuf>,
+    /// Identify the modes this trial's records show instead (log or MANIFEST.toml#NAME):
+    /// covariance-driven stochastic subspace identification of its pressures and accelerations,
+    /// frequencies and damping ratios with jackknife errors, shapes, and with --craft the model's
+    /// nearest root beside each.
+    #[arg(long, value_name = "TRIAL")]
+    pub trial: Option<String>,
+    /// With --trial: draw the stabilisation diagram to this PNG or SVG.
+    #[arg(long, value_name = "FILE", requires = "trial")]
+    pub diagram: Option<PathBuf>,
     #[command(flatten)]
     pub condition: ConditionFlags,
     /// Highest damped frequency listed.

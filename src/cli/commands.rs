@@ -413,10 +413,29 @@ pub fn rcs_optimise(a: super::design::OptimiseArgs) -> Result<ExitCode, Error> {
 pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
     let ModesArgs {
         craft,
+        trial,
+        diagram,
         condition,
         fmax,
         json,
     } = a;
+    if let Some(t) = trial {
+        let out = app::modes::measured(&app::modes::MeasuredOptions {
+            trial: TrialRef::parse(&t),
+            craft,
+            condition: condition.into_args(),
+            diagram,
+        })?;
+        if json {
+            let t =
+                serde_json::to_string_pretty(&out).map_err(|e| Error::Internal(e.to_string()))?;
+            println!("{t}");
+        } else {
+            print!("{out}");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let craft = craft.expect("clap requires --craft without --trial");
     let (text, roots) = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
     if json {
         let t = serde_json::to_string_pretty(&roots).map_err(|e| Error::Internal(e.to_string()))?;

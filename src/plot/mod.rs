@@ -12,6 +12,7 @@ pub mod heatmap;
 pub mod linearisation;
 pub mod overlay;
 pub mod rtf_overlay;
+pub mod stabilisation;
 pub mod sweep;
 pub mod validation;
 
