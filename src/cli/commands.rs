@@ -265,9 +265,10 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         }
     }
     eprintln!(
-        "chi2/dof {:.2}; misfit-aware: jackknife dof {}, bandwidth {} bins; {} of {} starts reached the best; wrote {} files to {}",
+        "chi2/dof {:.2}; misfit-aware: jackknife dof {} over time, {} over frequency bands, bandwidth {} bins; {} of {} starts reached the best; wrote {} files to {}",
         r.chi2_per_dof,
         r.jackknife_dof,
+        r.band_jackknife_dof,
         r.honest_bandwidth_bins,
         r.starts_at_best,
         r.starts,

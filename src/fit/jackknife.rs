@@ -1,4 +1,5 @@
-//! The misfit-aware ("honest") uncertainty of a fit: a delete-one block jackknife over time.
+//! The misfit-aware ("honest") uncertainty of a fit: a delete-one block jackknife over time,
+//! and one over frequency bands ([`band_covariance`]).
 //!
 //! The record is cut into B contiguous blocks (at most [`MAX_BLOCKS`], each with at least
 //! [`MIN_SEGMENTS`] Welch segments), each block's spectra estimated on their own, and for each
@@ -194,5 +195,109 @@ mod tests {
         assert_eq!(t975(7), 2.365);
         assert_eq!(t975(100), 1.96);
         assert!(t975(0).is_infinite());
+    }
+}
+
+/// Contiguous frequency bands of the band jackknife per trial.
+pub const BANDS: usize = 10;
+
+/// The delete-one-band jackknife covariance of the scaled parameters and its degrees of
+/// freedom: the fit band of every trial cut into [`BANDS`] contiguous bands of bins, and for
+/// each band g the optimum re-solved without its residuals by one Gauss–Newton step,
+/// Δ_g = (JᵀJ − J_gᵀJ_g)⁻¹ J_gᵀ r_g (Jᵀr = 0 at the optimum); the covariance
+/// (G − 1)/G Σ (Δ_g − Δ̄)(Δ_g − Δ̄)ᵀ.
+///
+/// Why, beside the jackknife over time: a discrepancy that biases every stretch of the record
+/// alike (a mechanism the model lacks, a wrong held parameter) is invisible to resampling in
+/// time, but it rarely pulls every part of the spectrum alike. Where the model is right, each
+/// band informs the parameters consistently and this is one more estimate of the statistical
+/// variance; where it is not, the bands disagree, and their scatter is the structural part of
+/// the uncertainty. `None` with fewer than 4 bands or a singular reduced system.
+pub fn band_covariance(
+    scaled: &DMatrix<f64>,
+    r: &DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Option<(DMatrix<f64>, usize)> {
+    let (n, k) = (scaled.nrows(), scaled.ncols());
+    let group = |&(t, b): &(usize, usize)| {
+        let nb = bins_per_trial.get(t).copied().unwrap_or(1).max(1);
+        t * BANDS + (b * BANDS / nb).min(BANDS - 1)
+    };
+    let n_groups = bins_per_trial.len() * BANDS;
+    let mut a_g = vec![DMatrix::<f64>::zeros(k, k); n_groups];
+    let mut g_g = vec![DVector::<f64>::zeros(k); n_groups];
+    let mut used = vec![false; n_groups];
+    for i in 0..n {
+        let g = group(&bins[i]);
+        let row = scaled.row(i).transpose();
+        a_g[g] += &row * row.transpose();
+        g_g[g] += &row * r[i];
+        used[g] = true;
+    }
+    let a: DMatrix<f64> = a_g.iter().fold(DMatrix::zeros(k, k), |s, m| s + m);
+    let ridge = 1e-12 * a.trace().max(1e-300) / k as f64;
+    let deltas: Vec<DVector<f64>> = (0..n_groups)
+        .filter(|&g| used[g])
+        .map(|g| {
+            let mut m = &a - &a_g[g];
+            for c in 0..k {
+                m[(c, c)] += ridge;
+            }
+            m.lu().solve(&g_g[g])
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let g = deltas.len();
+    if g < MIN_BLOCKS {
+        return None;
+    }
+    let mean = deltas.iter().fold(DVector::zeros(k), |s, d| s + d) / g as f64;
+    let mut cov = DMatrix::<f64>::zeros(k, k);
+    for d in &deltas {
+        let e = d - &mean;
+        cov += &e * e.transpose();
+    }
+    Some((cov * ((g - 1) as f64 / g as f64), g - 1))
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::*;
+
+    /// A straight-line fit y = a + b x over 100 bins: with residuals that are pure noise the band
+    /// jackknife's variance of the slope is near the classical σ²/Σ(x − x̄)²; with a parabola the
+    /// line cannot follow, the bands disagree and it grows far beyond that.
+    #[test]
+    fn the_band_jackknife_sees_a_discrepancy_the_noise_does_not_explain() {
+        let n = 100;
+        let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+        let j = DMatrix::from_fn(n, 2, |i, c| if c == 0 { 1.0 } else { x[i] });
+        let bins: Vec<(usize, usize)> = (0..n).map(|i| (0, i)).collect();
+        let fit = |y: &DVector<f64>| {
+            let jt = j.transpose();
+            let p = (&jt * &j).lu().solve(&(&jt * y)).unwrap();
+            y - &j * p
+        };
+        // deterministic pseudo-noise of unit variance
+        let noise: Vec<f64> = (0..n)
+            .map(|i| ((i * 7919 % 101) as f64 / 100.0 - 0.5) * 12f64.sqrt())
+            .collect();
+        let r = fit(&DVector::from_vec(noise.clone()));
+        let (cov, dof) = band_covariance(&j, &r, &bins, &[n]).unwrap();
+        assert_eq!(dof, BANDS - 1);
+        let sxx: f64 = x.iter().map(|v| (v - 0.495).powi(2)).sum();
+        let s2 = r.norm_squared() / (n - 2) as f64;
+        let ratio = cov[(1, 1)] / (s2 / sxx);
+        assert!((0.3..3.0).contains(&ratio), "noise: {ratio}");
+        let curved = DVector::from_fn(n, |i, _| 20.0 * (x[i] - 0.5).powi(2) + noise[i]);
+        let r = fit(&curved);
+        let (cov2, _) = band_covariance(&j, &r, &bins, &[n]).unwrap();
+        let s2c = r.norm_squared() / (n - 2) as f64;
+        // the discrepancy inflates the scatter more than it inflates the residual variance
+        assert!(
+            cov2[(1, 1)] / (s2c / sxx) > 3.0,
+            "{}",
+            cov2[(1, 1)] / (s2c / sxx)
+        );
     }
 }

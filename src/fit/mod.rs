@@ -156,6 +156,9 @@ pub struct FitResult {
     /// The degrees of freedom of the block jackknife ([`jackknife`]; blocks − 1, added over
     /// trials), 0 when the records were too short for one.
     pub jackknife_dof: usize,
+    /// The degrees of freedom of the delete-one-band jackknife over frequency
+    /// ([`jackknife::band_covariance`]; bands − 1; 0 without one).
+    pub band_jackknife_dof: usize,
 }
 
 /// The name of a parameter in results: its key path, with `@trial` for per-trial ones.
@@ -494,16 +497,24 @@ fn summarise(
     let honest = honest_covariance(&scaled, &r, &bins, &per_trial);
     let bandwidth = honest.as_ref().map_or(LAG, |h| h.1);
     let jack = jackknife::covariance(problem, free, p, &jp, &r)?;
+    let bands = jackknife::band_covariance(&scaled, &r, &bins, &per_trial)
+        .map(|(m, dof)| (unscale(m), dof));
     let honest = honest.map(|h| {
         let hac = unscale(h.0);
-        // per parameter the wider of the two, the jackknife's inflated by t(dof)/1.96 so that
-        // ±1.96 of it is the t interval; correlations the sandwich's
+        // per parameter the widest of the three, the jackknives' inflated by t(dof)/1.96 so
+        // that ±1.96 of them is the t interval; correlations the sandwich's
+        let t_sd = |j: &Option<(DMatrix<f64>, usize)>, c: usize| {
+            j.as_ref().map_or(0.0, |(m, dof)| {
+                m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96
+            })
+        };
         let sd: Vec<f64> = (0..k)
             .map(|c| {
-                let j = jack.as_ref().map_or(0.0, |(m, dof)| {
-                    m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96
-                });
-                hac[(c, c)].max(0.0).sqrt().max(j)
+                hac[(c, c)]
+                    .max(0.0)
+                    .sqrt()
+                    .max(t_sd(&jack, c))
+                    .max(t_sd(&bands, c))
             })
             .collect();
         DMatrix::from_fn(k, k, |i, j| {
@@ -543,6 +554,7 @@ fn summarise(
         verdict,
         honest_bandwidth_bins: bandwidth,
         jackknife_dof: jack.map_or(0, |j| j.1),
+        band_jackknife_dof: bands.map_or(0, |j| j.1),
     })
 }
 
