@@ -65,6 +65,14 @@ pub struct FitOptions {
     pub out: PathBuf,
 }
 
+impl FitOptions {
+    /// Whether a free parameter is a sea-state one (`sea.hs`, `sea.tp`): the sea is then fitted,
+    /// not estimated beside the fit.
+    pub fn frees_sea(&self) -> bool {
+        self.free.iter().any(|f| f.starts_with("sea."))
+    }
+}
+
 /// How an `rtf` fit treats the sea state, which it is not free of (the describing functions
 /// depend on it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -203,7 +211,7 @@ fn prepare(
         .clone()
         .unwrap_or_else(|| trial.source.display().to_string());
     let calm = condition.hs_m.value == 0.0 && condition.hs_m.source != Source::CraftDefault;
-    let sea_free = opts.free.iter().any(|f| f.starts_with("sea."));
+    let sea_free = opts.frees_sea();
     let sea = if opts.objective == Objective::Rtf
         && opts.sea == SeaMode::Estimate
         && !calm
@@ -513,10 +521,9 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
 /// fit estimated or freed the sea of its own trials.
 pub fn held_out(opts: &FitOptions, fitted: &Craft, tref: &TrialRef) -> Result<Prediction, Error> {
     let p = prepare(opts, fitted, tref, &Overrides::default(), false)?;
-    let sea_free = opts.free.iter().any(|f| f.starts_with("sea."));
     let sea = match (&p.sea, opts.objective) {
         (Some(s), _) => Some(s),
-        (None, Objective::Psd) if sea_free => Some(&p.fit),
+        (None, Objective::Psd) if opts.frees_sea() => Some(&p.fit),
         _ => None,
     };
     crate::fit::validate::predict(&p.fit, sea).map_err(|e| {
