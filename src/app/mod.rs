@@ -176,11 +176,12 @@ pub fn sea_band(
     enc.band_hz(&crate::sea::Spectrum::from_sea(&sea), 0.5)
 }
 
-/// The resonances of `craft` (its condition already written in) up to 20 Hz, as `cobble modes`
-/// computes them.
+/// The resonances of `craft` (its condition already written in) up to `f_max_hz` (damped), as
+/// `cobble modes` computes them.
 pub fn model_modes(
     craft: &crate::craft::Craft,
     source: String,
+    f_max_hz: f64,
 ) -> Result<crate::report::ModelModes, String> {
     let model = crate::model::Model::new(craft, &crate::model::Condition::of_craft(craft));
     let lin = model
@@ -188,6 +189,6 @@ pub fn model_modes(
         .map_err(|e| e.to_string())?;
     Ok(crate::report::ModelModes {
         source,
-        roots: crate::model::modes::resonances(&model, &model.freeze(&lin), 20.0),
+        roots: crate::model::modes::resonances(&model, &model.freeze(&lin), f_max_hz),
     })
 }

@@ -23,6 +23,8 @@ pub struct MeasuredOptions {
     pub condition: ConditionArgs,
     /// Where to draw the stabilisation diagram (PNG or SVG).
     pub diagram: Option<PathBuf>,
+    /// Highest damped frequency of the model's roots listed [Hz].
+    pub fmax_hz: f64,
 }
 
 /// What it found.
@@ -74,7 +76,7 @@ pub fn measured(opts: &MeasuredOptions) -> Result<MeasuredOutcome, Error> {
             };
             let (k, cond) = super::craft_at_trial(c, &trial, &overrides, false)?;
             Some(
-                super::model_modes(&k, format!("craft file at {cond}"))
+                super::model_modes(&k, format!("craft file at {cond}"), opts.fmax_hz)
                     .map_err(|e| Error::Usage(format!("{}: {e}", path_of(&opts.craft))))?,
             )
         }

@@ -254,7 +254,7 @@ fn fill(
         match Craft::load(c).map_err(|e| e.to_string()).and_then(|k| {
             let (k, cond) = super::craft_at_trial(&k, &trial, &Default::default(), false)
                 .map_err(|e| e.to_string())?;
-            super::model_modes(&k, format!("craft file at {cond}"))
+            super::model_modes(&k, format!("craft file at {cond}"), 20.0)
         }) {
             Ok(m) => rec.model_modes.push(m),
             Err(e) => rec.model_modes_note = Some(e),
@@ -284,7 +284,7 @@ fn fill(
         match Craft::load(&done.fitted)
             .map_err(|e| e.to_string())
             .and_then(|k| cond.apply(&k))
-            .and_then(|k| super::model_modes(&k, format!("fitted craft at {cond}")))
+            .and_then(|k| super::model_modes(&k, format!("fitted craft at {cond}"), 20.0))
         {
             Ok(m) => rec.model_modes.push(m),
             Err(e) => rec.model_modes_note = Some(e),

@@ -426,6 +426,7 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
             craft,
             condition: condition.into_args(),
             diagram,
+            fmax_hz: fmax,
         })?;
         if json {
             let t =
