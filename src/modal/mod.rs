@@ -209,18 +209,11 @@ pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
     let mut y = Vec::new();
     for &i in &picked {
         let c = &trial.channels[i];
-        let n = c.samples.len().max(1) as f64;
-        let mean = c.samples.iter().sum::<f64>() / n;
-        let var = c
-            .samples
-            .iter()
-            .map(|v| (v - mean) * (v - mean))
-            .sum::<f64>()
-            / n;
-        if var <= 0.0 || var.is_nan() {
+        let m = crate::spectral::stats::moments(&c.samples);
+        if m.std <= 0.0 || m.std.is_nan() {
             continue;
         }
-        let sd = var.sqrt();
+        let (mean, sd) = (m.mean, m.std);
         let z: Vec<f64> = c.samples.iter().map(|v| (v - mean) / sd).collect();
         names.push(c.name.clone());
         stds.push(sd);
@@ -313,7 +306,7 @@ pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
                 f_n_se_hz: f_se,
                 zeta: c.zeta,
                 zeta_se: z_se,
-                shape: shape_components(trial, &picked_names(&names), &si, reference),
+                shape: shape_components(trial, &names, &si, reference),
                 fore_aft_phase_deg: fore_aft,
                 stable_poles: c.members,
                 found_in: found,
@@ -336,10 +329,6 @@ pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
     })
 }
 
-fn picked_names(names: &[String]) -> Vec<&str> {
-    names.iter().map(String::as_str).collect()
-}
-
 /// Delete-one jackknife standard error of replicate estimates `v`: √((m−1)/m Σ(vᵢ − v̄)²).
 fn jackknife_se(v: &[f64]) -> f64 {
     let m = v.len() as f64;
@@ -351,7 +340,7 @@ fn jackknife_se(v: &[f64]) -> f64 {
 /// quantity and phases relative to channel `reference`.
 fn shape_components(
     trial: &Trial,
-    names: &[&str],
+    names: &[String],
     si: &[Complex64],
     reference: usize,
 ) -> Vec<ShapeComponent> {
@@ -364,7 +353,7 @@ fn shape_components(
             let top = names
                 .iter()
                 .zip(si)
-                .filter(|(m, _)| quantity(m) == quantity(n))
+                .filter(|(m, _)| quantity(m.as_str()) == quantity(n.as_str()))
                 .map(|(_, w)| w.norm())
                 .fold(0.0, f64::max);
             ShapeComponent {
