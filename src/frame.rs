@@ -77,6 +77,7 @@ pub fn frame_to_trial(
     }
     RawTable {
         path: source.to_path_buf(),
+        time_base: None,
         time,
         rows: crate::ingest::RowLocations::Samples,
         columns,

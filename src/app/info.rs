@@ -8,8 +8,13 @@ use crate::trial::Trial;
 
 /// Loads the trial and describes it: channels with units, positions, prefilters and moments,
 /// the sample rate, the duration and the metadata.
-pub fn run(trial: &TrialRef, fs_hz: Option<f64>) -> Result<String, super::Error> {
-    let t = trial.load(fs_hz)?;
+/// `group` chooses the group of a TDMS or MDF4 log.
+pub fn run(
+    trial: &TrialRef,
+    fs_hz: Option<f64>,
+    group: Option<&str>,
+) -> Result<String, super::Error> {
+    let t = trial.load_group(fs_hz, group)?;
     Ok(describe(&t))
 }
 

@@ -75,6 +75,9 @@ pub struct SpectraOptions {
     pub trial: TrialRef,
     /// Sample rate for logs without a time column.
     pub fs_hz: Option<f64>,
+    /// The group of a TDMS or MDF4 log (default: the only one, or the first with a known
+    /// channel).
+    pub group: Option<String>,
     /// Channels to analyse (default: all).
     pub channels: Option<Vec<String>>,
     /// Channel pairs (x, y) (default: all pairs of the channels).
@@ -235,7 +238,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         crate::table::EXTENSIONS,
         &opts.trial.input_paths(),
     )?;
-    let mut trial = opts.trial.load(opts.fs_hz)?;
+    let mut trial = opts.trial.load_group(opts.fs_hz, opts.group.as_deref())?;
     // --channels selects channels; --pairs may name any channel of the log, whatever
     // --channels says: the analysed channels are those of --channels, then those the pairs add.
     let wanted: Option<Vec<String>> = match (&opts.channels, &opts.pairs) {

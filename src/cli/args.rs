@@ -18,6 +18,10 @@ pub struct InfoArgs {
     /// Sample rate for logs without a time column.
     #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     pub fs: Option<f64>,
+    /// The group to read from a TDMS or MDF4 log with several (default: the only one, or the
+    /// first with a channel cobble knows by name, such as p_aft or acc_bow).
+    #[arg(long, value_name = "NAME")]
+    pub group: Option<String>,
 }
 
 /// `cobble modes`.
@@ -448,6 +452,10 @@ pub struct SpectraArgs {
     /// Sample rate for logs without a time column.
     #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     pub fs: Option<f64>,
+    /// The group to read from a TDMS or MDF4 log with several (default: the only one, or the
+    /// first with a channel cobble knows by name, such as p_aft or acc_bow).
+    #[arg(long, value_name = "NAME")]
+    pub group: Option<String>,
     /// Print a JSON summary (per-channel statistics and spectral peaks) to stdout.
     #[arg(long)]
     pub json: bool,

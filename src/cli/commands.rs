@@ -13,8 +13,11 @@ use super::args::*;
 
 /// `cobble info`: the trial summary on stdout.
 pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
-    let InfoArgs { trial, fs } = a;
-    print!("{}", app::info::run(&TrialRef::parse(&trial), fs)?);
+    let InfoArgs { trial, fs, group } = a;
+    print!(
+        "{}",
+        app::info::run(&TrialRef::parse(&trial), fs, group.as_deref())?
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -23,6 +26,7 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
     let opts = app::spectra::SpectraOptions {
         trial: TrialRef::parse(&a.trial),
         fs_hz: a.fs,
+        group: a.group,
         channels: a.channels,
         pairs: a.pairs,
         estimator: Estimator {

@@ -253,6 +253,7 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
     };
     Ok(RawTable {
         path: path.to_path_buf(),
+        time_base: None,
         time: time_idx.map(|_| time),
         rows,
         columns,

@@ -254,6 +254,38 @@ pub enum IngestError {
         /// Its type.
         found: String,
     },
+    /// A TDMS file whose segments do not add up, or that holds what cobble cannot decode.
+    #[error("{}: TDMS segment {segment} (byte {offset}): {detail}", path.display())]
+    Tdms {
+        /// The file.
+        path: PathBuf,
+        /// 0-based segment number.
+        segment: usize,
+        /// Byte offset of the segment (or of its raw data) in the file.
+        offset: u64,
+        /// What is wrong and what was expected.
+        detail: String,
+    },
+    /// An MDF4 file whose blocks do not add up, or that holds what cobble cannot decode.
+    #[error("{}: MDF block at byte {offset}: {detail}", path.display())]
+    Mdf {
+        /// The file.
+        path: PathBuf,
+        /// Byte offset of the block in the file.
+        offset: u64,
+        /// What is wrong and what was expected.
+        detail: String,
+    },
+    /// A group (TDMS group, MDF channel group) asked for that the file lacks.
+    #[error("{}: no group '{group}'; groups: {available}", path.display())]
+    NoSuchGroup {
+        /// The file.
+        path: PathBuf,
+        /// The group asked for.
+        group: String,
+        /// The groups present.
+        available: String,
+    },
     /// A Parquet file that cannot be decoded.
     #[error("{}: corrupt Parquet: {detail}", path.display())]
     Parquet {

@@ -86,6 +86,8 @@ pub struct ManifestEntry {
     pub notes: Option<String>,
     /// Sample rate for logs without a time column [Hz].
     pub fs_hz: Option<f64>,
+    /// The group to read from a TDMS or MDF4 log with several.
+    pub group: Option<String>,
     /// Prefilter for every channel of this trial.
     pub prefilter: Option<PrefilterSpec>,
     /// Channel units, positions, prefilters.
@@ -267,6 +269,7 @@ impl Manifest {
             channels,
             metadata: Some(metadata),
             prefilter: entry.prefilter.or(self.defaults.prefilter),
+            group: entry.group.clone(),
         }
     }
 

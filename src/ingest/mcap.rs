@@ -328,6 +328,7 @@ fn assemble(
     pairs.extend(channel_pairs);
     Ok(RawTable {
         path: path.to_path_buf(),
+        time_base: None,
         time,
         rows: RowLocations::Samples,
         columns,

@@ -17,6 +17,7 @@ mod meta;
 mod parquet;
 pub mod sink;
 mod table;
+mod tdms;
 mod timebase;
 
 pub use error::{IngestError, Location};
@@ -48,6 +49,9 @@ pub struct IngestOptions {
     pub metadata: Option<Metadata>,
     /// Trial-wide prefilter for channels that give none (from a manifest).
     pub prefilter: Option<crate::trial::PrefilterSpec>,
+    /// The group to read from a file that holds several (a TDMS group, an MDF channel group);
+    /// `None` takes the only one, or the first with a channel cobble knows by name.
+    pub group: Option<String>,
 }
 
 /// The log formats cobble reads, chosen by file extension.
@@ -59,6 +63,8 @@ pub enum Format {
     Parquet,
     /// MCAP with JSON messages (`.mcap`).
     Mcap,
+    /// NI TDMS (`.tdms`).
+    Tdms,
 }
 
 impl Format {
@@ -72,6 +78,7 @@ impl Format {
             Some("csv" | "tsv" | "txt") => Ok(Format::Csv),
             Some("parquet" | "pq") => Ok(Format::Parquet),
             Some("mcap") => Ok(Format::Mcap),
+            Some("tdms") => Ok(Format::Tdms),
             _ => Err(IngestError::UnsupportedFormat {
                 path: path.to_path_buf(),
             }),
@@ -86,16 +93,26 @@ impl Format {
 /// finite number, duplicated channels, an unknown unit, time that is not monotonic, uniform or
 /// gap-free, a truncated or corrupt MCAP.
 pub fn read_trial(path: &Path, options: &IngestOptions) -> Result<Trial, IngestError> {
-    let raw = read_raw(path)?;
+    let raw = read_raw(path, options.group.as_deref())?;
     raw.into_trial(options)
 }
 
-/// Reads the log at `path` into a [`RawTable`] without assembling a trial.
-pub fn read_raw(path: &Path) -> Result<RawTable, IngestError> {
-    match Format::of(path)? {
+/// Reads the log at `path` into a [`RawTable`] without assembling a trial. `group` chooses the
+/// group of a file that has several (TDMS, MDF4); other formats have one and refuse a name.
+pub fn read_raw(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
+    let format = Format::of(path)?;
+    if let (Some(g), Format::Csv | Format::Parquet | Format::Mcap) = (group, format) {
+        return Err(IngestError::NoSuchGroup {
+            path: path.to_path_buf(),
+            group: crate::text::quote_input(g),
+            available: "none (only TDMS and MDF4 files have groups)".into(),
+        });
+    }
+    match format {
         Format::Csv => csv::read(path),
         Format::Parquet => parquet::read(path),
         Format::Mcap => mcap::read(path),
+        Format::Tdms => tdms::read(path, group),
     }
 }
 
@@ -227,20 +244,40 @@ impl TrialRef {
     /// Loads the trial this reference names. `fs_hz` is the sample rate for logs without a time
     /// column (`--fs`).
     pub fn load(&self, fs_hz: Option<f64>) -> Result<Trial, IngestError> {
+        self.load_group(fs_hz, None)
+    }
+
+    /// [`TrialRef::load`], reading group `group` of a TDMS or MDF4 log (`--group`; for a
+    /// manifest entry it overrides the entry's `group`).
+    pub fn load_group(
+        &self,
+        fs_hz: Option<f64>,
+        group: Option<&str>,
+    ) -> Result<Trial, IngestError> {
+        let from_manifest = |m: &Manifest, entry: &ManifestEntry| {
+            let mut options = m.options(entry, fs_hz);
+            if let Some(g) = group {
+                options.group = Some(g.to_string());
+            }
+            read_trial(&m.log_path(entry), &options)
+        };
         match self {
             TrialRef::File(p) if p.extension().and_then(|e| e.to_str()) == Some("toml") => {
                 let m = Manifest::load(p)?;
-                let entry = m.single_entry()?;
-                m.load_trial(&entry.name, fs_hz)
+                from_manifest(&m, m.single_entry()?)
             }
             TrialRef::File(p) => read_trial(
                 p,
                 &IngestOptions {
                     fs_hz,
+                    group: group.map(str::to_string),
                     ..Default::default()
                 },
             ),
-            TrialRef::Entry { manifest, name } => Manifest::load(manifest)?.load_trial(name, fs_hz),
+            TrialRef::Entry { manifest, name } => {
+                let m = Manifest::load(manifest)?;
+                from_manifest(&m, m.entry(name)?)
+            }
         }
     }
 }

@@ -233,6 +233,7 @@ fn read_unguarded(path: &Path) -> Result<RawTable, IngestError> {
     }
     Ok(RawTable {
         path: path.to_path_buf(),
+        time_base: None,
         time: time_idx.map(|_| time),
         rows: RowLocations::Samples,
         columns,

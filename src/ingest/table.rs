@@ -53,6 +53,9 @@ pub struct RawTable {
     pub path: PathBuf,
     /// Time column [s], if the log has one.
     pub time: Option<Vec<f64>>,
+    /// The rate and start the file states without a time column (TDMS waveform properties),
+    /// used when `time` is `None`.
+    pub time_base: Option<TimeBase>,
     /// How to name rows in errors.
     pub rows: RowLocations,
     /// Channel columns.
@@ -161,6 +164,7 @@ impl RawTable {
         let RawTable {
             path,
             time,
+            time_base,
             rows,
             columns,
             pairs,
@@ -199,24 +203,32 @@ impl RawTable {
                 });
             }
         }
-        let tb = match (&time, options.fs_hz.or(parsed.fs_hz)) {
-            (Some(t), given) => {
-                let tb = validate_time(&path, t, &|i| rows.of(i))?;
-                if let Some(fs) = given {
-                    if !(fs.is_finite() && (fs - tb.fs_hz).abs() <= 0.01 * tb.fs_hz) {
-                        return Err(IngestError::BadMetadata {
-                            path,
-                            key: "fs_hz (or --fs)".into(),
-                            value: fs.to_string(),
-                            expected: format!(
-                                "the rate of the time column, {} Hz (or leave it out)",
-                                crate::units::short(tb.fs_hz)
-                            ),
-                        });
-                    }
+        let given = options.fs_hz.or(parsed.fs_hz);
+        // the rate the file itself states, and how to name it when --fs disagrees
+        let stated = match (&time, time_base) {
+            (Some(t), _) => Some((
+                validate_time(&path, t, &|i| rows.of(i))?,
+                "the rate of the time column",
+            )),
+            (None, Some(tb)) => Some((tb, "the rate the file's waveform properties give")),
+            (None, None) => None,
+        };
+        let tb = match (stated, given) {
+            (Some((tb, what)), Some(fs)) => {
+                if !(fs.is_finite() && (fs - tb.fs_hz).abs() <= 0.01 * tb.fs_hz) {
+                    return Err(IngestError::BadMetadata {
+                        path,
+                        key: "fs_hz (or --fs)".into(),
+                        value: fs.to_string(),
+                        expected: format!(
+                            "{what}, {} Hz (or leave it out)",
+                            crate::units::short(tb.fs_hz)
+                        ),
+                    });
                 }
                 tb
             }
+            (Some((tb, _)), None) => tb,
             (None, Some(fs)) => {
                 if !(fs.is_finite() && fs > 0.0) {
                     return Err(IngestError::BadSampleRate { path, fs_hz: fs });
@@ -348,6 +360,7 @@ mod tests {
         RawTable {
             path: "t.csv".into(),
             time,
+            time_base: None,
             rows: RowLocations::Contiguous { first: 2 },
             columns: cols,
             pairs: vec![],

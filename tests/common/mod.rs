@@ -111,3 +111,34 @@ pub fn assert_structured_equals_dense(
 pub fn repo(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
+
+/// Asserts two trials hold the same channels (names, quantities, positions, prefilters, samples to
+/// 1e-12 of the largest), rate, start and trial metadata: what every reader must agree on.
+pub fn assert_same(a: &cobble::trial::Trial, b: &cobble::trial::Trial, what: &str) {
+    assert_eq!(a.channel_names(), b.channel_names(), "{what}: channels");
+    assert!((a.fs_hz - b.fs_hz).abs() < 1e-9 * a.fs_hz, "{what}: fs");
+    assert!((a.t0_s - b.t0_s).abs() < 1e-12, "{what}: t0");
+    for (x, y) in a.channels.iter().zip(&b.channels) {
+        assert_eq!(x.quantity, y.quantity, "{what}: {}", x.name);
+        assert_eq!(x.x_m, y.x_m, "{what}: {} position", x.name);
+        assert_eq!(x.prefilter, y.prefilter, "{what}: {} prefilter", x.name);
+        assert_eq!(x.samples.len(), y.samples.len());
+        let scale = y.samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (u, v) in x.samples.iter().zip(&y.samples) {
+            assert!(
+                (u - v).abs() <= 1e-12 * scale,
+                "{what}: {} {u} vs {v}",
+                x.name
+            );
+        }
+    }
+    let (ma, mb) = (&a.metadata, &b.metadata);
+    assert_eq!(ma.craft, mb.craft, "{what}");
+    assert_eq!(ma.seal_type, mb.seal_type, "{what}");
+    assert_eq!(ma.speed_kn, mb.speed_kn, "{what}");
+    assert_eq!(ma.hs_m, mb.hs_m, "{what}");
+    assert!(
+        (ma.p0_pa.unwrap() - mb.p0_pa.unwrap()).abs() < 1e-9,
+        "{what}"
+    );
+}

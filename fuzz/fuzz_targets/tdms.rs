@@ -1,0 +1,9 @@
+//! The TDMS reader on arbitrary bytes.
+#![no_main]
+
+#[path = "common.rs"]
+mod common;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    common::read_as("tdms", data);
+});

@@ -1,0 +1,141 @@
+//! The data-acquisition formats: TDMS (and MDF4) files written by the real client libraries
+//! (nptdms, asammdf) and laid out byte by byte where those cannot write a layout
+//! (tests/fixtures/generate_daq.py, each checked with the client's reader) read to the same
+//! trial as the equivalent CSV; damaged and unsupported files are one-line errors with exit 2.
+
+mod common;
+
+use std::process::Command;
+
+use cobble::ingest::{read_trial, IngestError, IngestOptions};
+use cobble::trial::Trial;
+use common::{assert_same, data};
+
+fn read(name: &str) -> Result<Trial, IngestError> {
+    read_trial(&data(&format!("daq/{name}")), &IngestOptions::default())
+}
+
+fn reference() -> Trial {
+    read("daq_equivalent.csv").unwrap()
+}
+
+/// Everything [`assert_same`] checks, and the units the log states.
+fn assert_equivalent(t: &Trial, what: &str) {
+    let r = reference();
+    assert_same(t, &r, what);
+    for (a, b) in t.channels.iter().zip(&r.channels) {
+        assert_eq!(a.source_unit, b.source_unit, "{what}: {} unit", a.name);
+    }
+}
+
+#[test]
+fn every_tdms_layout_reads_to_the_equivalent_csv() {
+    let r = reference();
+    assert_eq!(r.n_samples(), 2000);
+    assert_eq!(r.t0_s, 12.5);
+    assert_eq!(r.channels.len(), 7);
+    for name in [
+        "nptdms_segmented.tdms",
+        "nptdms_time_channel.tdms",
+        "nptdms_scaled.tdms",
+        "raw_interleaved.tdms",
+        "raw_incremental.tdms",
+        "raw_bigendian.tdms",
+    ] {
+        let t = read(name).unwrap_or_else(|e| panic!("{e}"));
+        assert_equivalent(&t, name);
+    }
+}
+
+#[test]
+fn tdms_properties_give_rate_start_units_positions_and_metadata() {
+    let t = read("nptdms_segmented.tdms").unwrap();
+    assert_eq!(t.fs_hz, 200.0, "1 / wf_increment exactly");
+    assert_eq!(t.t0_s, 12.5, "wf_start_offset");
+    let m = &t.metadata;
+    assert_eq!(m.extra["start_time"], "1992-06-12T10:15:00.250000Z");
+    assert_eq!(m.notes.as_deref(), Some("nptdms fixture"), "group property");
+    assert!(
+        m.extra["ingest_note"].contains("group 'Cushion' of 2"),
+        "{:?}",
+        m.extra
+    );
+    let p_bag = t.channel("p_bag").unwrap();
+    assert_eq!(p_bag.source_unit.to_string(), "kPa");
+    assert_eq!(p_bag.x_m, Some(-15.0));
+    // a property added later without a new object list is kept
+    let inc = read("raw_incremental.tdms").unwrap();
+    assert!(!inc.metadata.extra.contains_key("ingest_note"), "one group");
+}
+
+#[test]
+fn a_tdms_group_is_chosen_by_name_or_by_its_channels() {
+    let path = data("daq/nptdms_segmented.tdms");
+    let options = |g: &str| IngestOptions {
+        group: Some(g.into()),
+        ..Default::default()
+    };
+    let hk = read_trial(&path, &options("Housekeeping")).unwrap();
+    assert_eq!(hk.channel_names(), ["fan_speed", "battery"]);
+    assert_eq!(hk.fs_hz, 10.0);
+    assert_eq!(hk.n_samples(), 100);
+    let e = read_trial(&path, &options("Engine"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nptdms_segmented.tdms") && e.contains("no group 'Engine'"),
+        "{e}"
+    );
+    assert!(e.contains("groups: Housekeeping, Cushion"), "{e}");
+    // a group name for a format without groups is refused, not ignored
+    let e = read_trial(&data("daq/daq_equivalent.csv"), &options("Cushion")).unwrap_err();
+    assert!(matches!(e, IngestError::NoSuchGroup { .. }), "{e}");
+}
+
+/// Runs `cobble info FILE`: (exit code, stderr).
+fn info(name: &str) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args(["info", data(&format!("daq/{name}")).to_str().unwrap()])
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn damaged_and_unsupported_tdms_are_one_line_errors_with_exit_2() {
+    for (name, want) in [
+        (
+            "bad_truncated.tdms",
+            "TDMS segment 2 (byte 59734): the segment claims 28333 bytes after its lead-in but the file has 100; truncated segment",
+        ),
+        (
+            "bad_tag.tdms",
+            "TDMS segment 1 (byte 31373): lead-in tag TDSx; expected 'TDSm'",
+        ),
+        (
+            "bad_raw_size.tdms",
+            "112008 bytes of raw data is not a whole number of 112000-byte chunks; raw-data size mismatch",
+        ),
+        (
+            "bad_length.tdms",
+            "channel 'p_bag' has 1999 samples, expected 2000 as the others",
+        ),
+        (
+            "bad_dtype.tdms",
+            "channel /'Cushion'/'acc_bow' has data type 0x99; expected an integer, float, boolean, timestamp or string type",
+        ),
+        (
+            "raw_daqmx.tdms",
+            "channel /'Cushion'/'p_aft' holds DAQmx raw data (scaler index 0x00001269); unsupported",
+        ),
+    ] {
+        let (code, err) = info(name);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
+        assert!(err.contains(name), "{name}: names the file: {err}");
+        assert!(err.contains(want), "{name}: {err}");
+    }
+}
