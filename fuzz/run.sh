@@ -33,6 +33,7 @@ seed mcap tests/data/py_*.mcap
 seed manifest trials/trials.toml
 seed craft trials/crafts/*.toml
 seed tdms tests/data/daq/raw_daqmx.tdms tests/data/daq/bad_dtype.tdms
+seed mdf tests/data/daq/bad_mdf_conversion.mf4 tests/data/daq/asammdf_transposed.mf4
 # small TDMS seeds: the first 3 kB of each layout (the reader reports the cut, and the fuzzer
 # grows them)
 for f in tests/data/daq/nptdms_segmented.tdms tests/data/daq/raw_interleaved.tdms tests/data/daq/raw_incremental.tdms tests/data/daq/raw_bigendian.tdms; do
@@ -40,9 +41,9 @@ for f in tests/data/daq/nptdms_segmented.tdms tests/data/daq/raw_interleaved.tdm
   seed tdms "$work/$(basename "$f")"
 done
 cargo fuzz build -O --sanitizer none
-declare -A runs=([csv]=200000 [parquet]=60000 [mcap]=150000 [manifest]=150000 [craft]=40000 [tdms]=150000)
+declare -A runs=([csv]=200000 [parquet]=60000 [mcap]=150000 [manifest]=150000 [craft]=40000 [tdms]=150000 [mdf]=100000)
 summary=()
-for t in csv parquet mcap manifest craft tdms; do
+for t in csv parquet mcap manifest craft tdms mdf; do
   mkdir -p "$work/corpus/$t"
   log="$work/$t.log"
   if [ "$secs" = ci ]; then

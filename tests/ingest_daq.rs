@@ -139,3 +139,86 @@ fn damaged_and_unsupported_tdms_are_one_line_errors_with_exit_2() {
         assert!(err.contains(want), "{name}: {err}");
     }
 }
+
+#[test]
+fn every_mdf4_layout_reads_to_the_equivalent_csv() {
+    for name in [
+        "asammdf_sorted.mf4",
+        "asammdf_deflate.mf4",
+        "asammdf_transposed.mf4",
+        "mdf_unsorted.mf4",
+    ] {
+        let t = read(name).unwrap_or_else(|e| panic!("{e}"));
+        assert_equivalent(&t, name);
+        let m = &t.metadata;
+        assert_eq!(
+            m.extra["start_time"], "1992-06-12T10:15:00.250000Z",
+            "{name}"
+        );
+        assert_eq!(m.notes.as_deref(), Some("asammdf fixture"), "{name}");
+        assert!(
+            m.extra["ingest_note"].contains("channel group 'Cushion' of 2"),
+            "{name}: {:?}",
+            m.extra
+        );
+    }
+}
+
+#[test]
+fn an_mdf4_channel_group_is_chosen_by_its_acquisition_name() {
+    let options = |g: &str| IngestOptions {
+        group: Some(g.into()),
+        ..Default::default()
+    };
+    // sorted: one group per data group; the housekeeping group's battery is in volts, a unit
+    // cobble does not convert: refused by name, as in every format
+    let e = read_trial(&data("daq/asammdf_sorted.mf4"), &options("Housekeeping"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'battery'") && e.contains("'V'"), "{e}");
+    // unsorted: the other group's records, picked out by record id, every tenth sample
+    let hk = read_trial(&data("daq/mdf_unsorted.mf4"), &options("Housekeeping")).unwrap();
+    let counts = &hk.channel("fan_counts").unwrap().samples;
+    assert_eq!(counts.len(), 200);
+    assert!(counts
+        .iter()
+        .enumerate()
+        .all(|(i, &c)| c == (10 * i) as f64));
+    let e = read_trial(&data("daq/mdf_unsorted.mf4"), &options("Engine"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("groups: Cushion, Housekeeping"), "{e}");
+}
+
+#[test]
+fn damaged_and_unsupported_mdf4_are_one_line_errors_with_exit_2() {
+    for (name, want) in [
+        (
+            "bad_mdf_truncated.mf4",
+            "runs past the end of the 135296-byte file; truncated file",
+        ),
+        (
+            "bad_mdf_block_id.mf4",
+            "MDF block at byte 440: block id ##XX; expected ##CN",
+        ),
+        (
+            "bad_mdf_unfinished.mf4",
+            "an unfinalised MDF file (the logger did not close it)",
+        ),
+        (
+            "bad_mdf_cycles.mf4",
+            "channel group 'Cushion' says 2001 records, the data holds 2000; raw-data size mismatch",
+        ),
+        (
+            "bad_mdf_conversion.mf4",
+            "channel 'p_mid' has a conversion of type 3 (algebraic (a formula)); expected identity, linear or rational",
+        ),
+        ("bad_mdf_invalid.mf4", "sample 7, channel 'p_aft (marked invalid)'"),
+    ] {
+        let (code, err) = info(name);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
+        assert!(err.contains(name), "{name}: names the file: {err}");
+        assert!(err.contains(want), "{name}: {err}");
+    }
+}

@@ -13,6 +13,7 @@ mod csv;
 mod error;
 pub mod manifest;
 mod mcap;
+mod mdf;
 mod meta;
 mod parquet;
 pub mod sink;
@@ -65,6 +66,8 @@ pub enum Format {
     Mcap,
     /// NI TDMS (`.tdms`).
     Tdms,
+    /// ASAM MDF 4 (`.mf4`, `.mdf`).
+    Mdf4,
 }
 
 impl Format {
@@ -79,6 +82,7 @@ impl Format {
             Some("parquet" | "pq") => Ok(Format::Parquet),
             Some("mcap") => Ok(Format::Mcap),
             Some("tdms") => Ok(Format::Tdms),
+            Some("mf4" | "mdf") => Ok(Format::Mdf4),
             _ => Err(IngestError::UnsupportedFormat {
                 path: path.to_path_buf(),
             }),
@@ -113,6 +117,7 @@ pub fn read_raw(path: &Path, group: Option<&str>) -> Result<RawTable, IngestErro
         Format::Parquet => parquet::read(path),
         Format::Mcap => mcap::read(path),
         Format::Tdms => tdms::read(path, group),
+        Format::Mdf4 => mdf::read(path, group),
     }
 }
 

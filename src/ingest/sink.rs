@@ -90,10 +90,10 @@ pub fn create(path: &Path, header: &LogHeader) -> Result<Box<dyn TrialSink>, Wri
         Format::Csv => Box::new(CsvSink::new(path, header)?),
         Format::Parquet => Box::new(ParquetSink::new(path, header)?),
         Format::Mcap => Box::new(McapSink::new(path, header)?),
-        Format::Tdms => {
+        Format::Tdms | Format::Mdf4 => {
             return Err(WriteError {
                 path: path.to_path_buf(),
-                detail: "cobble reads TDMS but writes CSV, Parquet or MCAP logs; choose one of those extensions".into(),
+                detail: "cobble reads TDMS and MDF4 but writes CSV, Parquet or MCAP logs; choose one of those extensions".into(),
             })
         }
     })
