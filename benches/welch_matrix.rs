@@ -41,6 +41,7 @@ fn trial(n: usize) -> Trial {
             })
             .collect(),
         metadata: Metadata::default(),
+        gaps: Vec::new(),
     }
 }
 

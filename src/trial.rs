@@ -244,6 +244,18 @@ impl Metadata {
     }
 }
 
+/// A gap in a record: samples missing between two contiguous runs (a DAQ restart). Only a trial
+/// read with `--gaps split` has any; its samples are the runs one after the other.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Gap {
+    /// Index of the first sample after the gap.
+    pub index: usize,
+    /// Time of that sample [s].
+    pub t_s: f64,
+    /// Length of the gap [s]: the step across it less one sample interval.
+    pub missing_s: f64,
+}
+
 /// A trial: channels of equal length sampled at `fs_hz`, plus metadata.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trial {
@@ -257,9 +269,19 @@ pub struct Trial {
     pub channels: Vec<Channel>,
     /// Trial metadata.
     pub metadata: Metadata,
+    /// Gaps between contiguous runs, in order (empty for a gap-free record).
+    pub gaps: Vec<Gap>,
 }
 
 impl Trial {
+    /// The contiguous runs of samples, as index ranges (one run without gaps).
+    pub fn runs(&self) -> Vec<std::ops::Range<usize>> {
+        let mut starts: Vec<usize> = vec![0];
+        starts.extend(self.gaps.iter().map(|g| g.index));
+        starts.push(self.n_samples());
+        starts.windows(2).map(|w| w[0]..w[1]).collect()
+    }
+
     /// Number of samples per channel (0 for a trial without channels).
     pub fn n_samples(&self) -> usize {
         self.channels.first().map_or(0, |c| c.samples.len())
@@ -307,6 +329,7 @@ impl Trial {
             t0_s: self.t0_s,
             channels,
             metadata: self.metadata.clone(),
+            gaps: self.gaps.clone(),
         })
     }
 }
@@ -356,6 +379,7 @@ mod tests {
                 prefilter: None,
             }],
             metadata: Metadata::default(),
+            gaps: Vec::new(),
         };
         let e = t.select(&["p_fwd".into()]).unwrap_err();
         assert_eq!(

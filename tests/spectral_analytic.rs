@@ -28,6 +28,7 @@ fn trial(fs: f64, chans: Vec<(&str, Vec<f64>)>) -> Trial {
             })
             .collect(),
         metadata: Metadata::default(),
+        gaps: Vec::new(),
     }
 }
 

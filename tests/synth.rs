@@ -146,6 +146,7 @@ fn the_recording_chain_folds_what_lies_above_nyquist() {
             prefilter: None,
         }],
         metadata: Default::default(),
+        gaps: Vec::new(),
     };
     let est = estimate(&trial, &WelchConfig::new(100.0), &Pairs::AutoOnly).unwrap();
     let (lo, hi) = chi2_interval_factors(est.edof, 0.95);

@@ -65,6 +65,7 @@ fn sine_trial(a: f64, f0: f64, fs: f64) -> Trial {
             prefilter: None,
         }],
         metadata: Metadata::default(),
+        gaps: Vec::new(),
     }
 }
 

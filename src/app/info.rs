@@ -8,13 +8,10 @@ use crate::trial::Trial;
 
 /// Loads the trial and describes it: channels with units, positions, prefilters and moments,
 /// the sample rate, the duration and the metadata.
-/// `group` chooses the group of a TDMS or MDF4 log.
-pub fn run(
-    trial: &TrialRef,
-    fs_hz: Option<f64>,
-    group: Option<&str>,
-) -> Result<String, super::Error> {
-    let t = trial.load_group(fs_hz, group)?;
+/// `how` gives the rate of a log without time, the group of a TDMS or MDF4 log and the gap
+/// policy.
+pub fn run(trial: &TrialRef, how: &crate::ingest::ReadAs) -> Result<String, super::Error> {
+    let t = trial.load_as(how)?;
     Ok(describe(&t))
 }
 
@@ -26,6 +23,27 @@ pub fn describe(t: &Trial) -> String {
     let _ = writeln!(s, "source     {}", t.source.display());
     let _ = writeln!(s, "samples    {} at {:.6} Hz", t.n_samples(), t.fs_hz);
     let _ = writeln!(s, "duration   {:.3} s (t0 = {} s)", t.duration_s(), t.t0_s);
+    if !t.gaps.is_empty() {
+        let list: Vec<String> = t
+            .gaps
+            .iter()
+            .map(|g| {
+                format!(
+                    "before sample {} at t = {} s ({} s missing)",
+                    g.index,
+                    crate::units::short(g.t_s),
+                    crate::units::short(g.missing_s)
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "gaps       {}, so {} runs: {}",
+            t.gaps.len(),
+            t.gaps.len() + 1,
+            list.join("; ")
+        );
+    }
     let opt = |v: Option<f64>, unit: &str| v.map_or("-".to_string(), |x| format!("{x} {unit}"));
     let _ = writeln!(s, "craft      {}", m.craft.as_deref().unwrap_or("-"));
     let _ = writeln!(

@@ -73,11 +73,9 @@ impl Estimator {
 pub struct SpectraOptions {
     /// The trial.
     pub trial: TrialRef,
-    /// Sample rate for logs without a time column.
-    pub fs_hz: Option<f64>,
-    /// The group of a TDMS or MDF4 log (default: the only one, or the first with a known
-    /// channel).
-    pub group: Option<String>,
+    /// How to read the trial: the rate of a log without time, the group of a TDMS or MDF4 log,
+    /// the gap policy (`--gaps split`: Welch over the contiguous runs).
+    pub read: crate::ingest::ReadAs,
     /// Channels to analyse (default: all).
     pub channels: Option<Vec<String>>,
     /// Channel pairs (x, y) (default: all pairs of the channels).
@@ -134,6 +132,10 @@ pub struct EstimatorCard {
     pub df_hz: f64,
     /// Segments averaged.
     pub n_segments: usize,
+    /// Contiguous runs of the record that gave segments (more than 1 only with `--gaps split`).
+    pub runs_used: usize,
+    /// Length of the record inside at least one segment [s].
+    pub duration_used_s: f64,
     /// Equivalent degrees of freedom of auto-spectra.
     pub edof: f64,
     /// 95 % coherence significance level.
@@ -159,6 +161,8 @@ impl EstimatorCard {
             average: cfg.average.to_string(),
             df_hz: cfg.df_hz(),
             n_segments: spectra.n_segments,
+            runs_used: spectra.runs_used,
+            duration_used_s: spectra.samples_used as f64 / cfg.fs_hz,
             edof: spectra.edof,
             coherence_significance_95: spectra.coherence_significance(0.05),
             prefilter_corrected_to_hz: corrected_to,
@@ -177,6 +181,8 @@ impl EstimatorCard {
             ("average".into(), self.average.clone()),
             ("df_hz".into(), self.df_hz.to_string()),
             ("n_segments".into(), self.n_segments.to_string()),
+            ("runs_used".into(), self.runs_used.to_string()),
+            ("duration_used_s".into(), self.duration_used_s.to_string()),
             ("edof".into(), self.edof.to_string()),
             (
                 "coherence_significance_95".into(),
@@ -199,8 +205,10 @@ pub struct SpectraSummary {
     pub source: String,
     /// Sample rate [Hz].
     pub fs_hz: f64,
-    /// Duration [s].
+    /// Duration [s]: samples / rate (the runs only, for a record split at its gaps).
     pub duration_s: f64,
+    /// The gaps the record was split at (`--gaps split`).
+    pub gaps: Vec<crate::trial::Gap>,
     /// Estimator.
     pub estimator: EstimatorCard,
     /// Channels.
@@ -238,7 +246,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         crate::table::EXTENSIONS,
         &opts.trial.input_paths(),
     )?;
-    let mut trial = opts.trial.load_group(opts.fs_hz, opts.group.as_deref())?;
+    let mut trial = opts.trial.load_as(&opts.read)?;
     // --channels selects channels; --pairs may name any channel of the log, whatever
     // --channels says: the analysed channels are those of --channels, then those the pairs add.
     let wanted: Option<Vec<String>> = match (&opts.channels, &opts.pairs) {
@@ -362,6 +370,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         source: trial.source.display().to_string(),
         fs_hz: trial.fs_hz,
         duration_s: trial.duration_s(),
+        gaps: trial.gaps.clone(),
         estimator: card,
         channels,
         rows: rows.len(),

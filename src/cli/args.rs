@@ -22,6 +22,10 @@ pub struct InfoArgs {
     /// first with a channel cobble knows by name, such as p_aft or acc_bow).
     #[arg(long, value_name = "NAME")]
     pub group: Option<String>,
+    /// What a gap in the time column (a DAQ restart) is: `error` (default, naming it) or `split`
+    /// (the record's contiguous runs, no Welch segment spanning a gap).
+    #[arg(long, value_name = "error|split", default_value = "error", value_parser = parse_gaps)]
+    pub gaps: cobble::ingest::GapPolicy,
 }
 
 /// `cobble modes`.
@@ -456,6 +460,10 @@ pub struct SpectraArgs {
     /// first with a channel cobble knows by name, such as p_aft or acc_bow).
     #[arg(long, value_name = "NAME")]
     pub group: Option<String>,
+    /// What a gap in the time column (a DAQ restart) is: `error` (default, naming it) or `split`
+    /// (the record's contiguous runs, no Welch segment spanning a gap).
+    #[arg(long, value_name = "error|split", default_value = "error", value_parser = parse_gaps)]
+    pub gaps: cobble::ingest::GapPolicy,
     /// Print a JSON summary (per-channel statistics and spectral peaks) to stdout.
     #[arg(long)]
     pub json: bool,
@@ -489,6 +497,10 @@ pub fn parse_pair(s: &str) -> Result<(String, String), String> {
 }
 
 pub fn parse_window(s: &str) -> Result<Window, String> {
+    s.parse()
+}
+
+pub fn parse_gaps(s: &str) -> Result<cobble::ingest::GapPolicy, String> {
     s.parse()
 }
 

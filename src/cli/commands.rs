@@ -7,17 +7,24 @@ use std::process::ExitCode;
 
 use cobble::app::simulate::SimulateOptions;
 use cobble::app::{self, spectra::Estimator, Error};
-use cobble::ingest::TrialRef;
+use cobble::ingest::{ReadAs, TrialRef};
 
 use super::args::*;
 
 /// `cobble info`: the trial summary on stdout.
 pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
-    let InfoArgs { trial, fs, group } = a;
-    print!(
-        "{}",
-        app::info::run(&TrialRef::parse(&trial), fs, group.as_deref())?
-    );
+    let InfoArgs {
+        trial,
+        fs,
+        group,
+        gaps,
+    } = a;
+    let how = ReadAs {
+        fs_hz: fs,
+        group,
+        gaps,
+    };
+    print!("{}", app::info::run(&TrialRef::parse(&trial), &how)?);
     Ok(ExitCode::SUCCESS)
 }
 
@@ -25,8 +32,11 @@ pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
 pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
     let opts = app::spectra::SpectraOptions {
         trial: TrialRef::parse(&a.trial),
-        fs_hz: a.fs,
-        group: a.group,
+        read: ReadAs {
+            fs_hz: a.fs,
+            group: a.group,
+            gaps: a.gaps,
+        },
         channels: a.channels,
         pairs: a.pairs,
         estimator: Estimator {
@@ -49,6 +59,18 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
         out: a.out,
     };
     let summary = app::spectra::run(&opts)?;
+    if !summary.gaps.is_empty() {
+        let e = &summary.estimator;
+        eprintln!(
+            "split at {} gap(s): {} segments from {} of {} runs, {:.3} s of {:.3} s recorded used",
+            summary.gaps.len(),
+            e.n_segments,
+            e.runs_used,
+            summary.gaps.len() + 1,
+            e.duration_used_s,
+            summary.duration_s
+        );
+    }
     if let Some(t) = a.segment_s {
         let e = &summary.estimator;
         eprintln!(

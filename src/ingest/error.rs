@@ -173,7 +173,7 @@ pub enum IngestError {
         median_dt: f64,
     },
     /// Missing samples.
-    #[error("{}: {location}: gap of {missing} samples at t = {} s (step {} s, median {} s)", path.display(), crate::units::short(*t), crate::units::short(*dt), crate::units::short(*median_dt))]
+    #[error("{}: {location}: gap of {missing} samples at t = {} s (step {} s, median {} s); `spectra` and `info` take --gaps split to use the runs on either side", path.display(), crate::units::short(*t), crate::units::short(*dt), crate::units::short(*median_dt))]
     Gap {
         /// The file.
         path: PathBuf,

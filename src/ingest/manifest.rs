@@ -270,6 +270,7 @@ impl Manifest {
             metadata: Some(metadata),
             prefilter: entry.prefilter.or(self.defaults.prefilter),
             group: entry.group.clone(),
+            gaps: Default::default(),
         }
     }
 

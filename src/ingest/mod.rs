@@ -27,7 +27,7 @@ pub use meta::ChannelInfo;
 pub use table::{
     parse_unit, split_header as split_header_cell, RawColumn, RawTable, RowLocations, TIME_COLUMNS,
 };
-pub use timebase::{validate_time, TimeBase};
+pub use timebase::{validate_time, validate_time_runs, GapPolicy, TimeBase};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -53,6 +53,8 @@ pub struct IngestOptions {
     /// The group to read from a file that holds several (a TDMS group, an MDF channel group);
     /// `None` takes the only one, or the first with a channel cobble knows by name.
     pub group: Option<String>,
+    /// What a gap in the time column is: an error (default) or a split into runs.
+    pub gaps: GapPolicy,
 }
 
 /// The log formats cobble reads, chosen by file extension.
@@ -182,6 +184,17 @@ pub fn thesis_units(c: &crate::trial::Channel) -> crate::units::Unit {
     }
 }
 
+/// How a command reads its trial beyond the file itself: `--fs`, `--group`, `--gaps`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReadAs {
+    /// Sample rate for logs without a time column [Hz].
+    pub fs_hz: Option<f64>,
+    /// The group of a TDMS or MDF4 log.
+    pub group: Option<String>,
+    /// What a gap in the time column is.
+    pub gaps: GapPolicy,
+}
+
 /// What a command was given as its trial: a log file, or an entry of a manifest
 /// (`trials/trials.toml#bag_45kn`).
 #[derive(Debug, Clone, PartialEq)]
@@ -249,21 +262,23 @@ impl TrialRef {
     /// Loads the trial this reference names. `fs_hz` is the sample rate for logs without a time
     /// column (`--fs`).
     pub fn load(&self, fs_hz: Option<f64>) -> Result<Trial, IngestError> {
-        self.load_group(fs_hz, None)
+        self.load_as(&ReadAs {
+            fs_hz,
+            ..Default::default()
+        })
     }
 
-    /// [`TrialRef::load`], reading group `group` of a TDMS or MDF4 log (`--group`; for a
-    /// manifest entry it overrides the entry's `group`).
-    pub fn load_group(
-        &self,
-        fs_hz: Option<f64>,
-        group: Option<&str>,
-    ) -> Result<Trial, IngestError> {
+    /// [`TrialRef::load`] with the reading choices of `how` (for a manifest entry they override
+    /// the entry's).
+    pub fn load_as(&self, how: &ReadAs) -> Result<Trial, IngestError> {
+        let ReadAs { fs_hz, group, gaps } = how;
+        let (fs_hz, group, gaps) = (*fs_hz, group.as_deref(), *gaps);
         let from_manifest = |m: &Manifest, entry: &ManifestEntry| {
             let mut options = m.options(entry, fs_hz);
             if let Some(g) = group {
                 options.group = Some(g.to_string());
             }
+            options.gaps = gaps;
             read_trial(&m.log_path(entry), &options)
         };
         match self {
@@ -276,6 +291,7 @@ impl TrialRef {
                 &IngestOptions {
                     fs_hz,
                     group: group.map(str::to_string),
+                    gaps,
                     ..Default::default()
                 },
             ),

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use super::error::{IngestError, Location};
 use super::meta::{parse_pairs, ChannelInfo};
-use super::timebase::{validate_time, TimeBase};
+use super::timebase::{validate_time_runs, TimeBase};
 use super::IngestOptions;
 use crate::trial::{Channel, Metadata, Trial};
 use crate::units::{default_unit_for, Quantity, Unit};
@@ -205,11 +205,13 @@ impl RawTable {
         }
         let given = options.fs_hz.or(parsed.fs_hz);
         // the rate the file itself states, and how to name it when --fs disagrees
+        let mut gaps = Vec::new();
         let stated = match (&time, time_base) {
-            (Some(t), _) => Some((
-                validate_time(&path, t, &|i| rows.of(i))?,
-                "the rate of the time column",
-            )),
+            (Some(t), _) => {
+                let (tb, g) = validate_time_runs(&path, t, &|i| rows.of(i), options.gaps)?;
+                gaps = g;
+                Some((tb, "the rate of the time column"))
+            }
             (None, Some(tb)) => Some((tb, "the rate the file's waveform properties give")),
             (None, None) => None,
         };
@@ -348,6 +350,7 @@ impl RawTable {
             t0_s: tb.t0_s,
             channels,
             metadata,
+            gaps,
         })
     }
 }

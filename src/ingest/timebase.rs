@@ -22,6 +22,21 @@ pub struct TimeBase {
     pub t0_s: f64,
 }
 
+/// What to do with a gap in the time column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GapPolicy {
+    /// A gap is an error naming it (the default: most analyses need one contiguous record).
+    #[default]
+    Error,
+    /// The record is split at its gaps into contiguous runs ([`crate::trial::Trial::gaps`]);
+    /// the spectra are averaged over segments inside the runs.
+    Split,
+}
+
+const NAMES_GAPS: &[(&str, GapPolicy)] =
+    &[("error", GapPolicy::Error), ("split", GapPolicy::Split)];
+crate::choice_names!(GapPolicy, NAMES_GAPS);
+
 /// Validates `time` [s] and returns its rate. `location(i)` names sample `i` in the file
 /// (a line for CSV, a sample index otherwise).
 pub fn validate_time(
@@ -29,6 +44,17 @@ pub fn validate_time(
     time: &[f64],
     location: &dyn Fn(usize) -> Location,
 ) -> Result<TimeBase, IngestError> {
+    validate_time_runs(path, time, location, GapPolicy::Error).map(|(tb, _)| tb)
+}
+
+/// [`validate_time`] under a gap policy: with [`GapPolicy::Split`] the gaps are returned instead
+/// of refused, and the rate is that of the runs, Σ(n_run − 1) / Σ(run duration).
+pub fn validate_time_runs(
+    path: &Path,
+    time: &[f64],
+    location: &dyn Fn(usize) -> Location,
+    policy: GapPolicy,
+) -> Result<(TimeBase, Vec<crate::trial::Gap>), IngestError> {
     let n = time.len();
     if n < 2 {
         return Err(IngestError::TooShort {
@@ -59,8 +85,17 @@ pub fn validate_time(
     let (_, median, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
     let median_dt = *median;
     drop(steps);
+    let mut gaps = Vec::new();
     for i in 1..n {
         let dt = time[i] - time[i - 1];
+        if dt > GAP_FACTOR * median_dt && policy == GapPolicy::Split {
+            gaps.push(crate::trial::Gap {
+                index: i,
+                t_s: time[i],
+                missing_s: dt - median_dt,
+            });
+            continue;
+        }
         if dt > GAP_FACTOR * median_dt {
             return Err(IngestError::Gap {
                 path: path.to_path_buf(),
@@ -81,10 +116,27 @@ pub fn validate_time(
             });
         }
     }
-    Ok(TimeBase {
-        fs_hz: (n - 1) as f64 / (time[n - 1] - time[0]),
-        t0_s: time[0],
-    })
+    // the rate over the runs: steps inside runs only
+    let mut starts = vec![0];
+    starts.extend(gaps.iter().map(|g| g.index));
+    starts.push(n);
+    let (steps, span) = starts
+        .windows(2)
+        .map(|w| (w[1] - w[0] - 1, time[w[1] - 1] - time[w[0]]))
+        .fold((0usize, 0.0), |(a, b), (c, d)| (a + c, b + d));
+    if steps == 0 {
+        return Err(IngestError::TooShort {
+            path: path.to_path_buf(),
+            found: 1,
+        });
+    }
+    Ok((
+        TimeBase {
+            fs_hz: steps as f64 / span,
+            t0_s: time[0],
+        },
+        gaps,
+    ))
 }
 
 #[cfg(test)]

@@ -96,16 +96,29 @@ pub fn estimate(
     }
     let mut w = Welch::new(config.clone(), ids, pairs)?;
     const CHUNK: usize = 1 << 16;
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        let chunk: Vec<&[f64]> = trial
-            .channels
-            .iter()
-            .map(|c| &c.samples[start..end])
-            .collect();
-        w.push(&chunk)?;
-        start = end;
+    // a record split at its gaps: segments inside each run only
+    for (r, run) in trial.runs().into_iter().enumerate() {
+        if r > 0 {
+            w.break_run();
+        }
+        let mut start = run.start;
+        while start < run.end {
+            let end = (start + CHUNK).min(run.end);
+            let chunk: Vec<&[f64]> = trial
+                .channels
+                .iter()
+                .map(|c| &c.samples[start..end])
+                .collect();
+            w.push(&chunk)?;
+            start = end;
+        }
+    }
+    if w.n_segments() == 0 {
+        return Err(SpectralError::ShortTrial {
+            path: trial.source.clone(),
+            samples: trial.runs().iter().map(|r| r.len()).max().unwrap_or(0),
+            nperseg: config.nperseg,
+        });
     }
     w.finish()
 }
@@ -136,6 +149,7 @@ pub fn estimate_blocks(
                 fs_hz: trial.fs_hz,
                 t0_s: trial.t0_s + (b * len) as f64 / trial.fs_hz,
                 metadata: trial.metadata.clone(),
+                gaps: Vec::new(),
             };
             estimate(&part, config, pairs)
         })

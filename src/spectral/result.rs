@@ -28,6 +28,10 @@ pub struct CrossSpectra {
     pub values: Vec<Vec<Complex64>>,
     /// Number of averaged segments K.
     pub n_segments: usize,
+    /// Samples inside at least one segment (the record's length used).
+    pub samples_used: usize,
+    /// Contiguous runs of the record that gave at least one segment (1 without gaps).
+    pub runs_used: usize,
     /// Equivalent degrees of freedom ν of each auto-spectral estimate (Welch 1967).
     pub edof: f64,
     /// The settings used.
@@ -68,6 +72,8 @@ impl CrossSpectra {
         Some(CrossSpectra {
             values,
             n_segments: total,
+            samples_used: parts.iter().map(|p| p.samples_used).sum(),
+            runs_used: parts.iter().map(|p| p.runs_used).sum(),
             edof: parts.iter().map(|p| p.edof).sum(),
             ..first.clone()
         })

@@ -41,6 +41,10 @@ pub struct Welch {
     per_segment: Vec<Vec<Complex64>>,
     n_segments: usize,
     n_samples: usize,
+    /// Segments of each contiguous run (the current run last; see [`Welch::break_run`]).
+    run_segments: Vec<usize>,
+    /// Samples inside at least one segment.
+    covered: usize,
 }
 
 /// The pair list a [`Pairs`] selection implies for `n` channels: autos first (in channel
@@ -127,6 +131,8 @@ impl Welch {
             ],
             n_segments: 0,
             n_samples: 0,
+            run_segments: vec![0],
+            covered: 0,
             pairs,
             channels,
             config,
@@ -215,7 +221,27 @@ impl Welch {
                 }
             }
         }
+        let run = self.run_segments.last_mut().expect("a current run");
+        self.covered += if *run == 0 {
+            nperseg
+        } else {
+            self.config.step()
+        };
+        *run += 1;
         self.n_segments += 1;
+    }
+
+    /// Ends the current contiguous run (a gap in the record follows): the samples not yet in a
+    /// segment are dropped, so that no segment spans the gap. The next [`Welch::push`] starts a
+    /// new run.
+    pub fn break_run(&mut self) {
+        for p in self.pending.iter_mut() {
+            p.clear();
+        }
+        self.start = 0;
+        if self.run_segments.last().is_some_and(|&k| k > 0) {
+            self.run_segments.push(0);
+        }
     }
 
     /// Segments processed so far.
@@ -283,8 +309,17 @@ impl Welch {
                     .collect()
             }
         };
-        let edof = super::ci::welch_edof(&self.window, cfg.step(), k_seg);
+        // runs are independent: their degrees of freedom add (one run: Welch's formula)
+        let edof = self
+            .run_segments
+            .iter()
+            .filter(|&&k| k > 0)
+            .map(|&k| super::ci::welch_edof(&self.window, cfg.step(), k))
+            .sum();
+        let runs_used = self.run_segments.iter().filter(|&&k| k > 0).count();
         Ok(CrossSpectra {
+            samples_used: self.covered,
+            runs_used,
             freqs_hz: cfg.freqs_hz(),
             channels: self.channels,
             pairs: self.pairs,
