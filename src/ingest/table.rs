@@ -170,23 +170,10 @@ impl RawTable {
             pairs,
             notes,
         } = self;
-        let parsed = parse_pairs(&path, pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
-        if columns.is_empty() {
-            return Err(IngestError::Empty {
-                path,
-                what: "no channel columns".into(),
-            });
-        }
-        let mut seen = HashSet::new();
-        for c in &columns {
-            if !seen.insert(c.name.as_str()) {
-                return Err(IngestError::DuplicateChannel {
-                    path,
-                    channel: c.name.clone(),
-                });
-            }
-        }
-        let n = columns[0].values.len();
+        let heads: Vec<(String, Option<Unit>)> =
+            columns.iter().map(|c| (c.name.clone(), c.unit)).collect();
+        let resolved = resolve(&path, &heads, &pairs, &notes, options)?;
+        let n = columns.first().map_or(0, |c| c.values.len());
         if n == 0 {
             return Err(IngestError::Empty {
                 path,
@@ -203,7 +190,6 @@ impl RawTable {
                 });
             }
         }
-        let given = options.fs_hz.or(parsed.fs_hz);
         // the rate the file itself states, and how to name it when --fs disagrees
         let mut gaps = Vec::new();
         let stated = match (&time, time_base) {
@@ -215,144 +201,235 @@ impl RawTable {
             (None, Some(tb)) => Some((tb, "the rate the file's waveform properties give")),
             (None, None) => None,
         };
-        let tb = match (stated, given) {
-            (Some((tb, what)), Some(fs)) => {
-                if !(fs.is_finite() && (fs - tb.fs_hz).abs() <= 0.01 * tb.fs_hz) {
-                    return Err(IngestError::BadMetadata {
-                        path,
-                        key: "fs_hz (or --fs)".into(),
-                        value: fs.to_string(),
-                        expected: format!(
-                            "{what}, {} Hz (or leave it out)",
-                            crate::units::short(tb.fs_hz)
-                        ),
-                    });
-                }
-                tb
-            }
-            (Some((tb, _)), None) => tb,
-            (None, Some(fs)) => {
-                if !(fs.is_finite() && fs > 0.0) {
-                    return Err(IngestError::BadSampleRate { path, fs_hz: fs });
-                }
-                TimeBase {
-                    fs_hz: fs,
-                    t0_s: 0.0,
-                }
-            }
-            (None, None) => {
-                return Err(IngestError::NoTimeColumn {
-                    columns: columns
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    path,
-                })
-            }
-        };
         drop(time);
-
-        let empty = ChannelInfo::default();
-        let mut channels = Vec::with_capacity(columns.len());
-        for col in columns {
-            let from_manifest = options.channels.get(&col.name).unwrap_or(&empty);
-            let from_file = parsed.channels.get(&col.name).unwrap_or(&empty);
-            if let (Some(a), Some(b)) = (col.unit, from_file.unit) {
-                if a != b {
-                    return Err(IngestError::BadMetadata {
-                        path,
-                        key: format!("{}.unit", col.name),
-                        value: b.to_string(),
-                        expected: format!("the unit the header gives, {a} (make them agree)"),
-                    });
-                }
-            }
-            let in_log = col.unit.or(from_file.unit);
-            if let (Some(a), Some(b)) = (in_log, from_manifest.unit) {
-                if a != b {
-                    return Err(IngestError::UnitConflict {
-                        path,
-                        channel: col.name,
-                        in_log: a.to_string(),
-                        in_manifest: b.to_string(),
-                    });
-                }
-            }
-            let unit = in_log
-                .or(from_manifest.unit)
-                .or_else(|| default_unit_for(&col.name))
-                .unwrap_or(Unit::One);
-            let quantity: Quantity = unit.quantity();
-            let factor = unit.to_si_factor();
+        let tb = decide_rate(&path, stated, resolved.given_fs_hz, &heads)?;
+        check_prefilters(&path, &resolved.channels, tb.fs_hz)?;
+        let mut channels = resolved.channels;
+        for ((ch, col), &factor) in channels.iter_mut().zip(columns).zip(&resolved.factors) {
             let mut samples = col.values;
-            if factor != 1.0 {
-                samples.iter_mut().for_each(|v| *v *= factor);
-            }
-            if let Some(i) = samples.iter().position(|v| v.abs() > super::MAX_ABS_SAMPLE) {
-                return Err(IngestError::OutOfRange {
-                    path,
-                    location: rows.of(i),
-                    channel: col.name,
-                    value: samples[i] / factor,
-                });
-            }
-            let prefilter = from_manifest
-                .prefilter
-                .or(options.prefilter)
-                .or(from_file.prefilter)
-                .or(parsed.prefilter);
-            if let Some(pf) = &prefilter {
-                if let Err(detail) = pf.check_against_rate(tb.fs_hz) {
-                    return Err(IngestError::BadPrefilter {
-                        path,
-                        channel: col.name,
-                        detail,
-                    });
-                }
-            }
-            let x_m = from_manifest.x_m.or(from_file.x_m);
-            if let Some(x) = x_m.filter(|x| !x.is_finite()) {
-                return Err(IngestError::BadMetadata {
-                    path,
-                    key: format!("{}.x_m", col.name),
-                    value: x.to_string(),
-                    expected: "a finite position in m".into(),
-                });
-            }
-            channels.push(Channel {
-                x_m,
-                prefilter,
-                name: col.name,
-                quantity,
-                source_unit: unit,
-                samples,
-            });
-        }
-        // Positions and prefilters may name channels the log lacks: that is a manifest shared
-        // by logs with different channel sets, not an error.
-
-        let mut metadata = parsed.metadata;
-        if let Some(over) = &options.metadata {
-            merge_metadata(&mut metadata, over);
-        }
-        if metadata.name.is_none() {
-            metadata.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-        }
-        if !notes.is_empty() {
-            metadata
-                .extra
-                .insert("ingest_note".into(), notes.join("; "));
+            to_si(&path, &ch.name, &mut samples, factor, &|i| rows.of(i))?;
+            ch.samples = samples;
         }
         Ok(Trial {
             source: path,
             fs_hz: tb.fs_hz,
             t0_s: tb.t0_s,
             channels,
-            metadata,
+            metadata: resolved.metadata,
             gaps,
         })
     }
+}
+
+/// What a log's header and metadata say about its channels, resolved against the options
+/// (manifest units, positions, prefilters, metadata): the part of validation that needs no
+/// samples, shared by the whole-file and the streaming readers.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// The channels with their units, positions and prefilters, without samples.
+    pub channels: Vec<Channel>,
+    /// The factor from each column's unit to SI.
+    pub factors: Vec<f64>,
+    /// The trial metadata (the log's, then the options').
+    pub metadata: Metadata,
+    /// The rate the options or the metadata give (`--fs`, `fs_hz`) [Hz].
+    pub given_fs_hz: Option<f64>,
+}
+
+/// Resolves the columns `heads` (name, unit in the header) and the metadata `pairs` of the log
+/// at `path`; `notes` go to the metadata as `ingest_note`.
+pub fn resolve(
+    path: &std::path::Path,
+    heads: &[(String, Option<Unit>)],
+    pairs: &[(String, String)],
+    notes: &[String],
+    options: &IngestOptions,
+) -> Result<Resolved, IngestError> {
+    let path_buf = || path.to_path_buf();
+    let parsed = parse_pairs(path, pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+    if heads.is_empty() {
+        return Err(IngestError::Empty {
+            path: path_buf(),
+            what: "no channel columns".into(),
+        });
+    }
+    let mut seen = HashSet::new();
+    for (name, _) in heads {
+        if !seen.insert(name.as_str()) {
+            return Err(IngestError::DuplicateChannel {
+                path: path_buf(),
+                channel: name.clone(),
+            });
+        }
+    }
+    let empty = ChannelInfo::default();
+    let mut channels = Vec::with_capacity(heads.len());
+    let mut factors = Vec::with_capacity(heads.len());
+    for (name, header_unit) in heads {
+        let from_manifest = options.channels.get(name).unwrap_or(&empty);
+        let from_file = parsed.channels.get(name).unwrap_or(&empty);
+        if let (Some(a), Some(b)) = (header_unit, from_file.unit) {
+            if *a != b {
+                return Err(IngestError::BadMetadata {
+                    path: path_buf(),
+                    key: format!("{name}.unit"),
+                    value: b.to_string(),
+                    expected: format!("the unit the header gives, {a} (make them agree)"),
+                });
+            }
+        }
+        let in_log = header_unit.or(from_file.unit);
+        if let (Some(a), Some(b)) = (in_log, from_manifest.unit) {
+            if a != b {
+                return Err(IngestError::UnitConflict {
+                    path: path_buf(),
+                    channel: name.clone(),
+                    in_log: a.to_string(),
+                    in_manifest: b.to_string(),
+                });
+            }
+        }
+        let unit = in_log
+            .or(from_manifest.unit)
+            .or_else(|| default_unit_for(name))
+            .unwrap_or(Unit::One);
+        let quantity: Quantity = unit.quantity();
+        let prefilter = from_manifest
+            .prefilter
+            .or(options.prefilter)
+            .or(from_file.prefilter)
+            .or(parsed.prefilter);
+        let x_m = from_manifest.x_m.or(from_file.x_m);
+        if let Some(x) = x_m.filter(|x| !x.is_finite()) {
+            return Err(IngestError::BadMetadata {
+                path: path_buf(),
+                key: format!("{name}.x_m"),
+                value: x.to_string(),
+                expected: "a finite position in m".into(),
+            });
+        }
+        factors.push(unit.to_si_factor());
+        channels.push(Channel {
+            x_m,
+            prefilter,
+            name: name.clone(),
+            quantity,
+            source_unit: unit,
+            samples: Vec::new(),
+        });
+    }
+    // Positions and prefilters may name channels the log lacks: that is a manifest shared
+    // by logs with different channel sets, not an error.
+
+    let mut metadata = parsed.metadata;
+    if let Some(over) = &options.metadata {
+        merge_metadata(&mut metadata, over);
+    }
+    if metadata.name.is_none() {
+        metadata.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    }
+    if !notes.is_empty() {
+        metadata
+            .extra
+            .insert("ingest_note".into(), notes.join("; "));
+    }
+    Ok(Resolved {
+        channels,
+        factors,
+        metadata,
+        given_fs_hz: options.fs_hz.or(parsed.fs_hz),
+    })
+}
+
+/// The time base from what the file states (`stated`: its time column's or its waveform
+/// properties' rate, and how to name it) and what is given (`--fs`, `fs_hz`): they must agree
+/// within 1 %; a log with neither is an error listing its columns.
+pub fn decide_rate(
+    path: &std::path::Path,
+    stated: Option<(TimeBase, &str)>,
+    given: Option<f64>,
+    heads: &[(String, Option<Unit>)],
+) -> Result<TimeBase, IngestError> {
+    match (stated, given) {
+        (Some((tb, what)), Some(fs)) => {
+            if !(fs.is_finite() && (fs - tb.fs_hz).abs() <= 0.01 * tb.fs_hz) {
+                return Err(IngestError::BadMetadata {
+                    path: path.to_path_buf(),
+                    key: "fs_hz (or --fs)".into(),
+                    value: fs.to_string(),
+                    expected: format!(
+                        "{what}, {} Hz (or leave it out)",
+                        crate::units::short(tb.fs_hz)
+                    ),
+                });
+            }
+            Ok(tb)
+        }
+        (Some((tb, _)), None) => Ok(tb),
+        (None, Some(fs)) => {
+            if !(fs.is_finite() && fs > 0.0) {
+                return Err(IngestError::BadSampleRate {
+                    path: path.to_path_buf(),
+                    fs_hz: fs,
+                });
+            }
+            Ok(TimeBase {
+                fs_hz: fs,
+                t0_s: 0.0,
+            })
+        }
+        (None, None) => Err(IngestError::NoTimeColumn {
+            columns: heads
+                .iter()
+                .map(|c| c.0.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// Checks every channel's prefilter against the sample rate `fs_hz`.
+pub fn check_prefilters(
+    path: &std::path::Path,
+    channels: &[Channel],
+    fs_hz: f64,
+) -> Result<(), IngestError> {
+    for c in channels {
+        if let Some(pf) = &c.prefilter {
+            if let Err(detail) = pf.check_against_rate(fs_hz) {
+                return Err(IngestError::BadPrefilter {
+                    path: path.to_path_buf(),
+                    channel: c.name.clone(),
+                    detail,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Converts `samples` of channel `name` to SI by `factor`, refusing a sample beyond
+/// [`super::MAX_ABS_SAMPLE`] (named by `location`, with its value in the log's unit).
+pub fn to_si(
+    path: &std::path::Path,
+    name: &str,
+    samples: &mut [f64],
+    factor: f64,
+    location: &dyn Fn(usize) -> Location,
+) -> Result<(), IngestError> {
+    if factor != 1.0 {
+        samples.iter_mut().for_each(|v| *v *= factor);
+    }
+    if let Some(i) = samples.iter().position(|v| v.abs() > super::MAX_ABS_SAMPLE) {
+        return Err(IngestError::OutOfRange {
+            path: path.to_path_buf(),
+            location: location(i),
+            channel: name.to_string(),
+            value: samples[i] / factor,
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

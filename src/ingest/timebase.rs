@@ -55,6 +55,19 @@ pub fn validate_time_runs(
     location: &dyn Fn(usize) -> Location,
     policy: GapPolicy,
 ) -> Result<(TimeBase, Vec<crate::trial::Gap>), IngestError> {
+    let median_dt = median_step(path, time, location)?;
+    let mut checker = TimeChecker::new(path, policy, median_dt);
+    checker.feed(time, location)?;
+    checker.finish()
+}
+
+/// The median step of `time` [s], after checking that it has two samples or more, all finite
+/// and strictly increasing (the first offending sample is named).
+pub fn median_step(
+    path: &Path,
+    time: &[f64],
+    location: &dyn Fn(usize) -> Location,
+) -> Result<f64, IngestError> {
     let n = time.len();
     if n < 2 {
         return Err(IngestError::TooShort {
@@ -83,60 +96,130 @@ pub fn validate_time_runs(
     let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
     let mid = steps.len() / 2;
     let (_, median, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
-    let median_dt = *median;
-    drop(steps);
-    let mut gaps = Vec::new();
-    for i in 1..n {
-        let dt = time[i] - time[i - 1];
-        if dt > GAP_FACTOR * median_dt && policy == GapPolicy::Split {
-            gaps.push(crate::trial::Gap {
-                index: i,
-                t_s: time[i],
-                missing_s: dt - median_dt,
-            });
-            continue;
-        }
-        if dt > GAP_FACTOR * median_dt {
-            return Err(IngestError::Gap {
-                path: path.to_path_buf(),
-                location: location(i),
-                t: time[i],
-                dt,
-                median_dt,
-                missing: ((dt / median_dt).round() as u64).saturating_sub(1),
-            });
-        }
-        if (dt - median_dt).abs() > UNIFORM_TOLERANCE * median_dt {
-            return Err(IngestError::NonUniform {
-                path: path.to_path_buf(),
-                location: location(i),
-                t: time[i],
-                dt,
-                median_dt,
-            });
+    Ok(*median)
+}
+
+/// Checks a time column piece by piece against a reference step (the median of the whole
+/// column for a file read at once, of its first block when streamed): finite, increasing,
+/// uniform within [`UNIFORM_TOLERANCE`], and gaps refused or collected by the policy.
+pub struct TimeChecker<'a> {
+    path: &'a Path,
+    policy: GapPolicy,
+    median_dt: f64,
+    prev: Option<f64>,
+    n: usize,
+    t0: f64,
+    gaps: Vec<crate::trial::Gap>,
+    /// Steps inside runs and the time the finished runs span [s]: the rate.
+    steps: usize,
+    span: f64,
+    /// Time of the current run's first sample [s].
+    run_t0: f64,
+}
+
+impl<'a> TimeChecker<'a> {
+    /// A checker with reference step `median_dt` [s].
+    pub fn new(path: &'a Path, policy: GapPolicy, median_dt: f64) -> TimeChecker<'a> {
+        TimeChecker {
+            path,
+            policy,
+            median_dt,
+            prev: None,
+            n: 0,
+            t0: 0.0,
+            gaps: Vec::new(),
+            steps: 0,
+            span: 0.0,
+            run_t0: 0.0,
         }
     }
-    // the rate over the runs: steps inside runs only
-    let mut starts = vec![0];
-    starts.extend(gaps.iter().map(|g| g.index));
-    starts.push(n);
-    let (steps, span) = starts
-        .windows(2)
-        .map(|w| (w[1] - w[0] - 1, time[w[1] - 1] - time[w[0]]))
-        .fold((0usize, 0.0), |(a, b), (c, d)| (a + c, b + d));
-    if steps == 0 {
-        return Err(IngestError::TooShort {
-            path: path.to_path_buf(),
-            found: 1,
-        });
+
+    /// Checks the next times `t` [s]; `location(i)` names `t[i]` in the file. Gaps found are
+    /// numbered by sample from the start of the column.
+    pub fn feed(
+        &mut self,
+        t: &[f64],
+        location: &dyn Fn(usize) -> Location,
+    ) -> Result<(), IngestError> {
+        let path = self.path;
+        let median_dt = self.median_dt;
+        for (i, &ti) in t.iter().enumerate() {
+            if !ti.is_finite() {
+                return Err(IngestError::NonFinite {
+                    path: path.to_path_buf(),
+                    location: location(i),
+                    channel: "time".into(),
+                    value: ti,
+                });
+            }
+            let Some(prev) = self.prev else {
+                self.prev = Some(ti);
+                self.t0 = ti;
+                self.run_t0 = ti;
+                continue;
+            };
+            if ti <= prev {
+                return Err(IngestError::NonMonotonicTime {
+                    path: path.to_path_buf(),
+                    location: location(i),
+                    t_prev: prev,
+                    t: ti,
+                });
+            }
+            let dt = ti - prev;
+            self.prev = Some(ti);
+            if dt > GAP_FACTOR * median_dt {
+                if self.policy == GapPolicy::Split {
+                    self.span += prev - self.run_t0;
+                    self.run_t0 = ti;
+                    self.gaps.push(crate::trial::Gap {
+                        index: self.n + i,
+                        t_s: ti,
+                        missing_s: dt - median_dt,
+                    });
+                    continue;
+                }
+                return Err(IngestError::Gap {
+                    path: path.to_path_buf(),
+                    location: location(i),
+                    t: ti,
+                    dt,
+                    median_dt,
+                    missing: ((dt / median_dt).round() as u64).saturating_sub(1),
+                });
+            }
+            if (dt - median_dt).abs() > UNIFORM_TOLERANCE * median_dt {
+                return Err(IngestError::NonUniform {
+                    path: path.to_path_buf(),
+                    location: location(i),
+                    t: ti,
+                    dt,
+                    median_dt,
+                });
+            }
+            self.steps += 1;
+        }
+        self.n += t.len();
+        Ok(())
     }
-    Ok((
-        TimeBase {
-            fs_hz: steps as f64 / span,
-            t0_s: time[0],
-        },
-        gaps,
-    ))
+
+    /// The time base (the rate over the steps inside runs) and the gaps.
+    pub fn finish(self) -> Result<(TimeBase, Vec<crate::trial::Gap>), IngestError> {
+        if self.steps == 0 {
+            return Err(IngestError::TooShort {
+                path: self.path.to_path_buf(),
+                found: self.n.min(1),
+            });
+        }
+        let span = self.span + (self.prev.unwrap_or(0.0) - self.run_t0);
+        Ok((
+            TimeBase {
+                fs_hz: self.steps as f64 / span,
+                t0_s: self.t0,
+            },
+            self.gaps,
+        ))
+    }
 }
 
 #[cfg(test)]
