@@ -9,6 +9,7 @@ use std::io::BufReader;
 use std::path::Path;
 
 use super::error::{IngestError, Location};
+use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
 use super::table::{
     bad_name, is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable,
     RowLocations,
@@ -61,9 +62,81 @@ fn metadata_comment(text: &str) -> Option<(String, String)> {
 
 /// Reads a CSV log into a [`RawTable`].
 pub fn read(path: &Path) -> Result<RawTable, IngestError> {
+    let (head, mut blocks) = open(path)?;
+    let mut columns: Vec<RawColumn> = head
+        .heads
+        .iter()
+        .map(|(name, unit)| RawColumn {
+            name: name.clone(),
+            unit: *unit,
+            values: Vec::new(),
+        })
+        .collect();
+    let mut time = Vec::new();
+    let mut lines: Vec<u64> = Vec::new();
+    while let Some(b) = blocks.next_block()? {
+        for (c, v) in columns.iter_mut().zip(b.columns) {
+            c.values.extend(v);
+        }
+        time.extend(b.time.unwrap_or_default());
+        let n = blocks.last_lines.len();
+        lines.extend_from_slice(&blocks.last_lines[..n]);
+    }
+    let mut pairs = head.pairs;
+    pairs.extend(blocks.late_pairs());
+    let contiguous = lines.windows(2).all(|w| w[1] == w[0] + 1);
+    let rows = if contiguous {
+        RowLocations::Contiguous {
+            first: lines.first().copied().unwrap_or(1),
+        }
+    } else {
+        RowLocations::Lines(lines)
+    };
+    Ok(RawTable {
+        path: path.to_path_buf(),
+        time_base: None,
+        time: head.has_time.then_some(time),
+        rows,
+        columns,
+        pairs,
+        notes: head.notes,
+    })
+}
+
+/// A CSV log being read block by block (after its header).
+pub struct CsvBlocks {
+    path: std::path::PathBuf,
+    reader: csv::Reader<BufReader<File>>,
+    record: csv::ByteRecord,
+    delimiter: char,
+    fields: Vec<Field>,
+    names: Vec<String>,
+    time_scale: f64,
+    has_time: bool,
+    late: Vec<(String, String)>,
+    rows_read: usize,
+    /// The lines of the rows of the last block.
+    last_lines: Vec<u64>,
+}
+
+fn csv_error(path: &Path, e: csv::Error) -> IngestError {
+    match e.kind() {
+        csv::ErrorKind::Io(_) => match e.into_kind() {
+            csv::ErrorKind::Io(ioe) => IngestError::io(path, ioe),
+            _ => unreachable!("kind checked above"),
+        },
+        _ => IngestError::BadHeader {
+            path: path.to_path_buf(),
+            location: Location::Line(e.position().map_or(0, |p| p.line())),
+            detail: e.to_string(),
+        },
+    }
+}
+
+/// Opens a CSV log: reads its metadata comments and header row.
+pub fn open(path: &Path) -> Result<(RawHead, CsvBlocks), IngestError> {
     let io = |e| IngestError::io(path, e);
     let delimiter = sniff_delimiter(&first_content_line(path)?.unwrap_or_default());
-
     let file = File::open(path).map_err(io)?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
@@ -71,35 +144,19 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         .delimiter(delimiter)
         .trim(csv::Trim::All)
         .from_reader(BufReader::with_capacity(1 << 20, file));
-
     let mut pairs = Vec::new();
-    let mut header: Option<Vec<String>> = None;
-    let mut time_idx: Option<usize> = None;
-    let mut columns: Vec<RawColumn> = Vec::new();
-    let mut col_of_field: Vec<Field> = Vec::new();
     let mut notes = Vec::new();
-    let mut time_scale = 1.0;
-    let mut time = Vec::new();
-    let mut lines: Vec<u64> = Vec::new();
-    let mut contiguous = true;
     let mut record = csv::ByteRecord::new();
     let d = delimiter as char;
     loop {
         let more = reader
             .read_byte_record(&mut record)
-            .map_err(|e| match e.kind() {
-                csv::ErrorKind::Io(_) => match e.into_kind() {
-                    csv::ErrorKind::Io(ioe) => IngestError::io(path, ioe),
-                    _ => unreachable!("kind checked above"),
-                },
-                _ => IngestError::BadHeader {
-                    path: path.to_path_buf(),
-                    location: Location::Line(e.position().map_or(0, |p| p.line())),
-                    detail: e.to_string(),
-                },
-            })?;
+            .map_err(|e| csv_error(path, e))?;
         if !more {
-            break;
+            return Err(IngestError::Empty {
+                path: path.to_path_buf(),
+                what: "no header row".into(),
+            });
         }
         let line = record.position().map_or(0, |p| p.line());
         if let Some(byte) = non_utf8(&record) {
@@ -111,155 +168,205 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
         }
         let first = record.get(0).unwrap_or(b"");
         if first.starts_with(b"#") {
-            let text = record
-                .iter()
-                .map(String::from_utf8_lossy)
-                .collect::<Vec<_>>()
-                .join(&d.to_string());
-            if let Some(kv) = metadata_comment(&text) {
+            if let Some(kv) = metadata_comment(&comment_text(&record, d)) {
                 pairs.push(kv);
-            }
-            if header.is_some() {
-                contiguous = false;
             }
             continue;
         }
         if record.len() == 1 && first.is_empty() {
             continue;
         }
-        let Some(h) = &header else {
-            let cells: Vec<String> = record
-                .iter()
-                .map(|c| String::from_utf8_lossy(c).into_owned())
-                .collect();
-            for (i, cell) in cells.iter().enumerate() {
-                let (name, unit) = split_header(cell);
-                if name.is_empty() && i == 0 && cells.len() > 1 {
-                    // pandas' to_csv writes its index as an unnamed first column
-                    notes.push("the unnamed first column (a table index) was ignored".to_string());
-                    col_of_field.push(Field::Skip);
-                    continue;
-                }
-                if let Some(why) = bad_name(&name) {
-                    return Err(IngestError::BadHeader {
-                        path: path.to_path_buf(),
-                        location: Location::Line(line),
-                        detail: format!("column {} {why}", i + 1),
-                    });
-                }
-                if unit.as_deref().is_some_and(str::is_empty) {
-                    return Err(IngestError::BadHeader {
-                        path: path.to_path_buf(),
-                        location: Location::Line(line),
-                        detail: format!(
-                            "column '{name}' has empty unit brackets; write the unit, or no brackets for the default"
-                        ),
-                    });
-                }
-                if is_time_name(&name) {
-                    if let Some(t) = time_idx {
-                        return Err(IngestError::AmbiguousTime {
-                            path: path.to_path_buf(),
-                            first: split_header(cells[t].as_str()).0,
-                            second: name,
-                        });
-                    }
-                }
-                if time_idx.is_none() && is_time_name(&name) {
-                    time_scale = time_factor(&name, unit.as_deref()).map_err(|detail| {
-                        IngestError::BadHeader {
-                            path: path.to_path_buf(),
-                            location: Location::Line(line),
-                            detail,
-                        }
-                    })?;
-                    time_idx = Some(i);
-                    col_of_field.push(Field::Time);
-                    continue;
-                }
-                let unit = unit.map(|u| parse_unit(path, &name, &u)).transpose()?;
-                col_of_field.push(Field::Channel(columns.len()));
-                columns.push(RawColumn {
-                    name,
-                    unit,
-                    values: Vec::new(),
-                });
-            }
-            header = Some(cells);
-            continue;
-        };
-        if record.len() != h.len() {
-            return Err(IngestError::RaggedRow {
-                path: path.to_path_buf(),
-                location: Location::Line(line),
-                expected: h.len(),
-                found: record.len(),
-            });
-        }
-        if let Some(&last) = lines.last() {
-            if line != last + 1 {
-                contiguous = false;
-            }
-        }
-        lines.push(line);
-        for (i, cell) in record.iter().enumerate() {
-            let name = || match col_of_field[i] {
-                Field::Channel(c) => columns[c].name.clone(),
-                _ => "time".to_string(),
-            };
-            if col_of_field[i] == Field::Skip {
+        let cells: Vec<String> = record
+            .iter()
+            .map(|c| String::from_utf8_lossy(c).into_owned())
+            .collect();
+        let mut time_idx: Option<usize> = None;
+        let mut time_scale = 1.0;
+        let mut fields = Vec::new();
+        let mut heads = Vec::new();
+        for (i, cell) in cells.iter().enumerate() {
+            let (name, unit) = split_header(cell);
+            if name.is_empty() && i == 0 && cells.len() > 1 {
+                // pandas' to_csv writes its index as an unnamed first column
+                notes.push("the unnamed first column (a table index) was ignored".to_string());
+                fields.push(Field::Skip);
                 continue;
             }
-            let v = std::str::from_utf8(cell)
-                .ok()
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| IngestError::BadNumber {
+            if let Some(why) = bad_name(&name) {
+                return Err(IngestError::BadHeader {
                     path: path.to_path_buf(),
                     location: Location::Line(line),
-                    channel: name(),
-                    found: crate::text::quote_input(&String::from_utf8_lossy(cell)),
-                })?;
-            if !v.is_finite() {
-                return Err(IngestError::NonFinite {
-                    path: path.to_path_buf(),
-                    location: Location::Line(line),
-                    channel: name(),
-                    value: v,
+                    detail: format!("column {} {why}", i + 1),
                 });
             }
-            match col_of_field[i] {
-                Field::Channel(c) => columns[c].values.push(v),
-                Field::Time => time.push(v * time_scale),
-                Field::Skip => {}
+            if unit.as_deref().is_some_and(str::is_empty) {
+                return Err(IngestError::BadHeader {
+                    path: path.to_path_buf(),
+                    location: Location::Line(line),
+                    detail: format!(
+                        "column '{name}' has empty unit brackets; write the unit, or no brackets for the default"
+                    ),
+                });
+            }
+            if is_time_name(&name) {
+                if let Some(t) = time_idx {
+                    return Err(IngestError::AmbiguousTime {
+                        path: path.to_path_buf(),
+                        first: split_header(cells[t].as_str()).0,
+                        second: name,
+                    });
+                }
+                time_scale = time_factor(&name, unit.as_deref()).map_err(|detail| {
+                    IngestError::BadHeader {
+                        path: path.to_path_buf(),
+                        location: Location::Line(line),
+                        detail,
+                    }
+                })?;
+                time_idx = Some(i);
+                fields.push(Field::Time);
+                continue;
+            }
+            let unit = unit.map(|u| parse_unit(path, &name, &u)).transpose()?;
+            fields.push(Field::Channel(heads.len()));
+            heads.push((name, unit));
+        }
+        let head = RawHead {
+            path: path.to_path_buf(),
+            heads: heads.clone(),
+            has_time: time_idx.is_some(),
+            time_base: None,
+            pairs,
+            notes,
+        };
+        let blocks = CsvBlocks {
+            path: path.to_path_buf(),
+            reader,
+            record,
+            delimiter: d,
+            fields,
+            names: heads.into_iter().map(|h| h.0).collect(),
+            time_scale,
+            has_time: time_idx.is_some(),
+            late: Vec::new(),
+            rows_read: 0,
+            last_lines: Vec::new(),
+        };
+        return Ok((head, blocks));
+    }
+}
+
+fn comment_text(record: &csv::ByteRecord, d: char) -> String {
+    record
+        .iter()
+        .map(String::from_utf8_lossy)
+        .collect::<Vec<_>>()
+        .join(&d.to_string())
+}
+
+impl BlockSource for CsvBlocks {
+    fn next_block(&mut self) -> Result<Option<RawBlock>, IngestError> {
+        let path = self.path.clone();
+        let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK_ROWS); self.names.len()];
+        let mut time = Vec::with_capacity(if self.has_time { BLOCK_ROWS } else { 0 });
+        self.last_lines.clear();
+        while self.last_lines.len() < BLOCK_ROWS {
+            let more = self
+                .reader
+                .read_byte_record(&mut self.record)
+                .map_err(|e| csv_error(&path, e))?;
+            if !more {
+                break;
+            }
+            let record = &self.record;
+            let line = record.position().map_or(0, |p| p.line());
+            if let Some(byte) = non_utf8(record) {
+                return Err(IngestError::NotUtf8 {
+                    path,
+                    location: Location::Line(line),
+                    byte,
+                });
+            }
+            let first = record.get(0).unwrap_or(b"");
+            if first.starts_with(b"#") {
+                if let Some(kv) = metadata_comment(&comment_text(record, self.delimiter)) {
+                    self.late.push(kv);
+                }
+                continue;
+            }
+            if record.len() == 1 && first.is_empty() {
+                continue;
+            }
+            if record.len() != self.fields.len() {
+                return Err(IngestError::RaggedRow {
+                    path,
+                    location: Location::Line(line),
+                    expected: self.fields.len(),
+                    found: record.len(),
+                });
+            }
+            self.last_lines.push(line);
+            for (i, cell) in record.iter().enumerate() {
+                let field = self.fields[i];
+                if field == Field::Skip {
+                    continue;
+                }
+                let name = || match field {
+                    Field::Channel(c) => self.names[c].clone(),
+                    _ => "time".to_string(),
+                };
+                let v = std::str::from_utf8(cell)
+                    .ok()
+                    .and_then(|s| s.parse::<f64>().ok())
+                    .ok_or_else(|| IngestError::BadNumber {
+                        path: path.clone(),
+                        location: Location::Line(line),
+                        channel: name(),
+                        found: crate::text::quote_input(&String::from_utf8_lossy(cell)),
+                    })?;
+                if !v.is_finite() {
+                    return Err(IngestError::NonFinite {
+                        path,
+                        location: Location::Line(line),
+                        channel: name(),
+                        value: v,
+                    });
+                }
+                match field {
+                    Field::Channel(c) => columns[c].push(v),
+                    Field::Time => time.push(v * self.time_scale),
+                    Field::Skip => {}
+                }
             }
         }
+        if self.last_lines.is_empty() {
+            if self.rows_read == 0 {
+                return Err(IngestError::Empty {
+                    path,
+                    what: "a header but no data rows".into(),
+                });
+            }
+            return Ok(None);
+        }
+        self.rows_read += self.last_lines.len();
+        let contiguous = self.last_lines.windows(2).all(|w| w[1] == w[0] + 1);
+        let rows = if contiguous {
+            RowLocations::Contiguous {
+                first: self.last_lines[0],
+            }
+        } else {
+            RowLocations::Lines(self.last_lines.clone())
+        };
+        Ok(Some(RawBlock {
+            time: self.has_time.then_some(time),
+            columns,
+            rows,
+        }))
     }
-    if header.is_none() {
-        return Err(IngestError::Empty {
-            path: path.to_path_buf(),
-            what: "no header row".into(),
-        });
+
+    fn late_pairs(&mut self) -> Vec<(String, String)> {
+        std::mem::take(&mut self.late)
     }
-    if lines.is_empty() {
-        return Err(IngestError::Empty {
-            path: path.to_path_buf(),
-            what: "a header but no data rows".into(),
-        });
-    }
-    let rows = if contiguous {
-        RowLocations::Contiguous { first: lines[0] }
-    } else {
-        RowLocations::Lines(lines)
-    };
-    Ok(RawTable {
-        path: path.to_path_buf(),
-        time_base: None,
-        time: time_idx.map(|_| time),
-        rows,
-        columns,
-        pairs,
-        notes,
-    })
 }
 
 /// What a CSV field holds.

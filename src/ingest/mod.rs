@@ -17,6 +17,7 @@ mod mdf;
 mod meta;
 mod parquet;
 pub mod sink;
+pub mod stream;
 mod table;
 mod tdms;
 mod timebase;
@@ -99,8 +100,7 @@ impl Format {
 /// finite number, duplicated channels, an unknown unit, time that is not monotonic, uniform or
 /// gap-free, a truncated or corrupt MCAP.
 pub fn read_trial(path: &Path, options: &IngestOptions) -> Result<Trial, IngestError> {
-    let raw = read_raw(path, options.group.as_deref())?;
-    raw.into_trial(options)
+    stream::TrialStream::open(path, options)?.collect()
 }
 
 /// Reads the log at `path` into a [`RawTable`] without assembling a trial. `group` chooses the

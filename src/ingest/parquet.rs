@@ -12,6 +12,7 @@ use std::fs::File;
 use std::path::Path;
 
 use super::error::{IngestError, Location};
+use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
 use super::table::{
     bad_name, is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable,
     RowLocations,
@@ -133,6 +134,64 @@ pub fn read(path: &Path) -> Result<RawTable, IngestError> {
 }
 
 fn read_unguarded(path: &Path) -> Result<RawTable, IngestError> {
+    let (head, mut blocks) = open_unguarded(path)?;
+    let mut columns: Vec<RawColumn> = head
+        .heads
+        .iter()
+        .map(|(name, unit)| RawColumn {
+            name: name.clone(),
+            unit: *unit,
+            values: Vec::with_capacity(blocks.n_rows),
+        })
+        .collect();
+    let mut time = Vec::with_capacity(if head.has_time { blocks.n_rows } else { 0 });
+    while let Some(b) = blocks.next_block()? {
+        for (c, v) in columns.iter_mut().zip(b.columns) {
+            c.values.extend(v);
+        }
+        time.extend(b.time.unwrap_or_default());
+    }
+    Ok(RawTable {
+        path: path.to_path_buf(),
+        time_base: None,
+        time: head.has_time.then_some(time),
+        rows: RowLocations::Samples,
+        columns,
+        pairs: head.pairs,
+        notes: head.notes,
+    })
+}
+
+/// A Parquet log being read record batch by record batch.
+pub struct ParquetBlocks {
+    path: std::path::PathBuf,
+    reader: parquet::arrow::arrow_reader::ParquetRecordBatchReader,
+    /// Column of each field: a channel index, the time, or none.
+    target: Vec<Option<usize>>,
+    time_idx: Option<usize>,
+    time_scale: f64,
+    names: Vec<String>,
+    offset: usize,
+    /// Rows the file claims, bounded by what its bytes could hold (a reservation hint).
+    n_rows: usize,
+}
+
+/// Opens a Parquet log: reads its footer, schema and metadata.
+pub fn open(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> {
+    crate::catch_foreign(|| open_unguarded(path)).unwrap_or_else(|why| Err(gave_up(path, &why)))
+}
+
+fn gave_up(path: &Path, why: &str) -> IngestError {
+    IngestError::Parquet {
+        path: path.to_path_buf(),
+        detail: format!(
+            "the Parquet decoder gave up: {}",
+            crate::text::quote_input(why)
+        ),
+    }
+}
+
+fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| corrupt(path, e))?;
     let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
@@ -155,7 +214,7 @@ fn read_unguarded(path: &Path) -> Result<RawTable, IngestError> {
     let schema = builder.schema().clone();
     let mut time_idx = None;
     let mut time_scale = 1.0;
-    let mut columns = Vec::new();
+    let mut heads = Vec::new();
     let mut target: Vec<Option<usize>> = Vec::new();
     for (i, field) in schema.fields().iter().enumerate() {
         let (name, unit) = split_header(field.name());
@@ -192,52 +251,85 @@ fn read_unguarded(path: &Path) -> Result<RawTable, IngestError> {
             continue;
         }
         let unit = unit.map(|u| parse_unit(path, &name, &u)).transpose()?;
-        target.push(Some(columns.len()));
-        columns.push(RawColumn {
-            name,
-            unit,
-            values: Vec::with_capacity(n_rows),
-        });
+        target.push(Some(heads.len()));
+        heads.push((name, unit));
     }
-    let mut time = Vec::with_capacity(if time_idx.is_some() { n_rows } else { 0 });
     let reader = builder
-        .with_batch_size(65536)
+        .with_batch_size(BLOCK_ROWS)
         .build()
         .map_err(|e| corrupt(path, e))?;
-    let mut offset = 0;
-    for batch in reader {
-        let batch = batch.map_err(|e| corrupt(path, e))?;
+    let head = RawHead {
+        path: path.to_path_buf(),
+        heads: heads.clone(),
+        has_time: time_idx.is_some(),
+        time_base: None,
+        pairs,
+        notes: Vec::new(),
+    };
+    Ok((
+        head,
+        ParquetBlocks {
+            path: path.to_path_buf(),
+            reader,
+            target,
+            time_idx,
+            time_scale,
+            names: heads.into_iter().map(|h| h.0).collect(),
+            offset: 0,
+            n_rows,
+        },
+    ))
+}
+
+impl ParquetBlocks {
+    fn next_unguarded(&mut self) -> Result<Option<RawBlock>, IngestError> {
+        let path = self.path.clone();
+        let Some(batch) = self.reader.next() else {
+            if self.offset == 0 {
+                return Err(IngestError::Empty {
+                    path,
+                    what: "no rows".into(),
+                });
+            }
+            return Ok(None);
+        };
+        let batch = batch.map_err(|e| corrupt(&path, e))?;
+        let mut columns: Vec<Vec<f64>> =
+            vec![Vec::with_capacity(batch.num_rows()); self.names.len()];
+        let mut time = Vec::new();
         for (i, array) in batch.columns().iter().enumerate() {
-            match (target[i], Some(i) == time_idx) {
+            match (
+                self.target.get(i).copied().flatten(),
+                Some(i) == self.time_idx,
+            ) {
                 (Some(c), _) => {
-                    let col = &mut columns[c];
-                    extend_f64(path, &col.name, array, offset, &mut col.values)?
+                    extend_f64(&path, &self.names[c], array, self.offset, &mut columns[c])?
                 }
                 (None, true) => {
-                    let start = time.len();
-                    extend_f64(path, "time", array, offset, &mut time)?;
-                    if time_scale != 1.0 {
-                        time[start..].iter_mut().for_each(|t| *t *= time_scale);
+                    extend_f64(&path, "time", array, self.offset, &mut time)?;
+                    if self.time_scale != 1.0 {
+                        time.iter_mut().for_each(|t| *t *= self.time_scale);
                     }
                 }
                 (None, false) => {}
             }
         }
-        offset += batch.num_rows();
+        let rows = RowLocations::SamplesFrom(self.offset);
+        self.offset += batch.num_rows();
+        Ok(Some(RawBlock {
+            time: self.time_idx.map(|_| time),
+            columns,
+            rows,
+        }))
     }
-    if offset == 0 {
-        return Err(IngestError::Empty {
-            path: path.to_path_buf(),
-            what: "no rows".into(),
-        });
+}
+
+impl BlockSource for ParquetBlocks {
+    /// The next record batch. A panic of the decoder on corrupt pages becomes a "corrupt
+    /// Parquet" error, as in [`read`].
+    fn next_block(&mut self) -> Result<Option<RawBlock>, IngestError> {
+        let path = self.path.clone();
+        crate::catch_foreign(|| self.next_unguarded())
+            .unwrap_or_else(|why| Err(gave_up(&path, &why)))
     }
-    Ok(RawTable {
-        path: path.to_path_buf(),
-        time_base: None,
-        time: time_idx.map(|_| time),
-        rows: RowLocations::Samples,
-        columns,
-        pairs,
-        notes: Vec::new(),
-    })
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use super::error::{IngestError, Location};
 use super::meta::{parse_pairs, ChannelInfo};
-use super::timebase::{validate_time_runs, TimeBase};
+use super::timebase::TimeBase;
 use super::IngestOptions;
 use crate::trial::{Channel, Metadata, Trial};
 use crate::units::{default_unit_for, Quantity, Unit};
@@ -33,6 +33,8 @@ pub enum RowLocations {
     Lines(Vec<u64>),
     /// Sample indices (binary formats).
     Samples,
+    /// Sample indices from this one on (a block of a streamed binary log).
+    SamplesFrom(usize),
 }
 
 impl RowLocations {
@@ -42,6 +44,7 @@ impl RowLocations {
             RowLocations::Contiguous { first } => Location::Line(first + i as u64),
             RowLocations::Lines(l) => Location::Line(l[i]),
             RowLocations::Samples => Location::Sample(i),
+            RowLocations::SamplesFrom(first) => Location::Sample(first + i),
         }
     }
 }
@@ -161,63 +164,8 @@ fn merge_metadata(base: &mut Metadata, over: &Metadata) {
 impl RawTable {
     /// Validates the table and converts it to a [`Trial`] in SI units.
     pub fn into_trial(self, options: &IngestOptions) -> Result<Trial, IngestError> {
-        let RawTable {
-            path,
-            time,
-            time_base,
-            rows,
-            columns,
-            pairs,
-            notes,
-        } = self;
-        let heads: Vec<(String, Option<Unit>)> =
-            columns.iter().map(|c| (c.name.clone(), c.unit)).collect();
-        let resolved = resolve(&path, &heads, &pairs, &notes, options)?;
-        let n = columns.first().map_or(0, |c| c.values.len());
-        if n == 0 {
-            return Err(IngestError::Empty {
-                path,
-                what: "no samples".into(),
-            });
-        }
-        for c in &columns {
-            if c.values.len() != n {
-                return Err(IngestError::LengthMismatch {
-                    path,
-                    channel: c.name.clone(),
-                    found: c.values.len(),
-                    expected: n,
-                });
-            }
-        }
-        // the rate the file itself states, and how to name it when --fs disagrees
-        let mut gaps = Vec::new();
-        let stated = match (&time, time_base) {
-            (Some(t), _) => {
-                let (tb, g) = validate_time_runs(&path, t, &|i| rows.of(i), options.gaps)?;
-                gaps = g;
-                Some((tb, "the rate of the time column"))
-            }
-            (None, Some(tb)) => Some((tb, "the rate the file's waveform properties give")),
-            (None, None) => None,
-        };
-        drop(time);
-        let tb = decide_rate(&path, stated, resolved.given_fs_hz, &heads)?;
-        check_prefilters(&path, &resolved.channels, tb.fs_hz)?;
-        let mut channels = resolved.channels;
-        for ((ch, col), &factor) in channels.iter_mut().zip(columns).zip(&resolved.factors) {
-            let mut samples = col.values;
-            to_si(&path, &ch.name, &mut samples, factor, &|i| rows.of(i))?;
-            ch.samples = samples;
-        }
-        Ok(Trial {
-            source: path,
-            fs_hz: tb.fs_hz,
-            t0_s: tb.t0_s,
-            channels,
-            metadata: resolved.metadata,
-            gaps,
-        })
+        // one block: the time check's reference step is the median of the whole column
+        super::stream::TrialStream::from_table(self, options)?.collect()
     }
 }
 

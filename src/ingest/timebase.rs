@@ -102,8 +102,8 @@ pub fn median_step(
 /// Checks a time column piece by piece against a reference step (the median of the whole
 /// column for a file read at once, of its first block when streamed): finite, increasing,
 /// uniform within [`UNIFORM_TOLERANCE`], and gaps refused or collected by the policy.
-pub struct TimeChecker<'a> {
-    path: &'a Path,
+pub struct TimeChecker {
+    path: std::path::PathBuf,
     policy: GapPolicy,
     median_dt: f64,
     prev: Option<f64>,
@@ -117,11 +117,11 @@ pub struct TimeChecker<'a> {
     run_t0: f64,
 }
 
-impl<'a> TimeChecker<'a> {
+impl TimeChecker {
     /// A checker with reference step `median_dt` [s].
-    pub fn new(path: &'a Path, policy: GapPolicy, median_dt: f64) -> TimeChecker<'a> {
+    pub fn new(path: &Path, policy: GapPolicy, median_dt: f64) -> TimeChecker {
         TimeChecker {
-            path,
+            path: path.to_path_buf(),
             policy,
             median_dt,
             prev: None,
@@ -141,7 +141,7 @@ impl<'a> TimeChecker<'a> {
         t: &[f64],
         location: &dyn Fn(usize) -> Location,
     ) -> Result<(), IngestError> {
-        let path = self.path;
+        let path = self.path.clone();
         let median_dt = self.median_dt;
         for (i, &ti) in t.iter().enumerate() {
             if !ti.is_finite() {
@@ -203,11 +203,16 @@ impl<'a> TimeChecker<'a> {
         Ok(())
     }
 
+    /// The gaps found so far.
+    pub fn gaps(&self) -> &[crate::trial::Gap] {
+        &self.gaps
+    }
+
     /// The time base (the rate over the steps inside runs) and the gaps.
     pub fn finish(self) -> Result<(TimeBase, Vec<crate::trial::Gap>), IngestError> {
         if self.steps == 0 {
             return Err(IngestError::TooShort {
-                path: self.path.to_path_buf(),
+                path: self.path,
                 found: self.n.min(1),
             });
         }
