@@ -214,6 +214,11 @@ fn damaged_and_unsupported_mdf4_are_one_line_errors_with_exit_2() {
             "channel 'p_mid' has a conversion of type 3 (algebraic (a formula)); expected identity, linear or rational",
         ),
         ("bad_mdf_invalid.mf4", "sample 7, channel 'p_aft (marked invalid)'"),
+        // found by fuzzing (fuzz/run.sh): a link count whose byte size overflowed
+        (
+            "fuzz_mdf_link_count.mf4",
+            "MDF block at byte 136264: data block with 18446744073709551104 links; corrupt block header",
+        ),
     ] {
         let (code, err) = info(name);
         assert_eq!(code, Some(2), "{name}: {err}");

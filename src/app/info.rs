@@ -3,26 +3,48 @@
 use std::fmt::Write;
 
 use crate::ingest::TrialRef;
-use crate::spectral::stats::moments;
+use crate::spectral::stats::{Moments, MomentsAcc};
 use crate::trial::Trial;
 
 /// Loads the trial and describes it: channels with units, positions, prefilters and moments,
 /// the sample rate, the duration and the metadata.
 /// `how` gives the rate of a log without time, the group of a TDMS or MDF4 log and the gap
 /// policy.
+///
+/// The log is read block by block (constant memory): the moments are accumulated, the samples
+/// not kept.
 pub fn run(trial: &TrialRef, how: &crate::ingest::ReadAs) -> Result<String, super::Error> {
-    let t = trial.load_as(how)?;
-    Ok(describe(&t))
+    let mut stream = trial.open_stream(how)?;
+    let mut acc = vec![MomentsAcc::default(); stream.head.channels.len()];
+    while let Some(block) = stream.next_block()? {
+        for (a, col) in acc.iter_mut().zip(&block.columns) {
+            a.push(col);
+        }
+    }
+    let mut head = stream.head.clone();
+    let end = stream.finish()?;
+    head.fs_hz = end.time_base.fs_hz;
+    head.t0_s = end.time_base.t0_s;
+    head.gaps = end.gaps;
+    head.metadata = end.metadata;
+    let moments: Vec<Moments> = acc.iter().map(MomentsAcc::moments).collect();
+    Ok(describe(&head, end.n_samples, &moments))
 }
 
-/// The text `cobble info` prints for a trial.
-pub fn describe(t: &Trial) -> String {
+/// The text `cobble info` prints for a trial of `n_samples` samples per channel whose channels
+/// have `moments` (the trial's own samples are not used: it may be a streamed record's head).
+pub fn describe(t: &Trial, n_samples: usize, moments: &[Moments]) -> String {
     let mut s = String::new();
     let m = &t.metadata;
     let _ = writeln!(s, "trial      {}", m.name.as_deref().unwrap_or("-"));
     let _ = writeln!(s, "source     {}", t.source.display());
-    let _ = writeln!(s, "samples    {} at {:.6} Hz", t.n_samples(), t.fs_hz);
-    let _ = writeln!(s, "duration   {:.3} s (t0 = {} s)", t.duration_s(), t.t0_s);
+    let _ = writeln!(s, "samples    {} at {:.6} Hz", n_samples, t.fs_hz);
+    let _ = writeln!(
+        s,
+        "duration   {:.3} s (t0 = {} s)",
+        n_samples as f64 / t.fs_hz,
+        t.t0_s
+    );
     if !t.gaps.is_empty() {
         let list: Vec<String> = t
             .gaps
@@ -75,8 +97,7 @@ pub fn describe(t: &Trial) -> String {
         "\n{:<12} {:>6} {:>6} {:>8} {:>14} {:>13} {:>13}",
         "channel", "unit", "logged", "x [m]", "prefilter", "mean", "std"
     );
-    for c in &t.channels {
-        let mo = moments(&c.samples);
+    for (c, mo) in t.channels.iter().zip(moments) {
         let _ = writeln!(
             s,
             "{:<12} {:>6} {:>6} {:>8} {:>14} {:>13.6e} {:>13.6e}",

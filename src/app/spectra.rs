@@ -246,7 +246,10 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         crate::table::EXTENSIONS,
         &opts.trial.input_paths(),
     )?;
-    let mut trial = opts.trial.load_as(&opts.read)?;
+    // the log is read block by block: the samples go into the Welch sums and the moments, and
+    // are not kept (constant memory whatever the log's length)
+    let mut stream = opts.trial.open_stream(&opts.read)?;
+    let mut trial = stream.head.clone();
     // --channels selects channels; --pairs may name any channel of the log, whatever
     // --channels says: the analysed channels are those of --channels, then those the pairs add.
     let wanted: Option<Vec<String>> = match (&opts.channels, &opts.pairs) {
@@ -264,7 +267,19 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
     if let Some(ch) = &wanted {
         trial = trial.select(ch).map_err(crate::ingest::IngestError::from)?;
     }
-    let cfg = opts.estimator.config(trial.fs_hz);
+    // the columns of the analysed channels in the stream's blocks
+    let columns: Vec<usize> = trial
+        .channels
+        .iter()
+        .map(|c| {
+            stream
+                .head
+                .channel_index(&c.name)
+                .expect("selected from the head")
+        })
+        .collect();
+    // the rate from the first block; the final one (the whole record's) scales the estimate
+    let mut cfg = opts.estimator.config(trial.fs_hz);
     if let Some(f) = opts.fmax_hz.filter(|&f| f > 0.5 * trial.fs_hz) {
         return Err(Error::Usage(format!(
             "--fmax {f} Hz is above the Nyquist frequency of {}, {} Hz; give at most that",
@@ -300,7 +315,40 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
             (Pairs::Some(all), out)
         }
     };
-    let mut spectra = spectral::estimate(&trial, &cfg, &pairs_sel)?;
+    let ids = trial
+        .channels
+        .iter()
+        .map(|c| spectral::ChannelId {
+            name: c.name.clone(),
+            quantity: c.quantity,
+        })
+        .collect();
+    let mut welch = spectral::Welch::new(cfg.clone(), ids, &pairs_sel)?;
+    let mut acc = vec![stats::MomentsAcc::default(); columns.len()];
+    while let Some(block) = stream.next_block()? {
+        let cols: Vec<&[f64]> = columns.iter().map(|&i| &block.columns[i][..]).collect();
+        let starts: Vec<usize> = block.gaps.iter().map(|g| g.index).collect();
+        welch.push_runs(&cols, block.first, &starts)?;
+        for (a, c) in acc.iter_mut().zip(&cols) {
+            a.push(c);
+        }
+    }
+    let end = stream.finish()?;
+    if welch.n_segments() == 0 {
+        return Err(spectral::SpectralError::ShortTrial {
+            path: trial.source.clone(),
+            samples: end.n_samples,
+            nperseg: cfg.nperseg,
+        }
+        .into());
+    }
+    trial.fs_hz = end.time_base.fs_hz;
+    trial.t0_s = end.time_base.t0_s;
+    trial.gaps = end.gaps;
+    trial.metadata = end.metadata;
+    cfg.fs_hz = trial.fs_hz;
+    welch.set_fs_hz(trial.fs_hz);
+    let mut spectra = welch.finish()?;
     let mut fmax = opts.fmax_hz;
     let mut corrected_to = None;
     if opts.correct_prefilter {
@@ -360,7 +408,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
                 unit: c.unit().to_string(),
                 logged_unit: c.source_unit.symbol().to_string(),
                 x_m: c.x_m,
-                moments: stats::moments(&c.samples),
+                moments: acc[i].moments(),
                 peaks: stats::peaks(&f[..n], &psd[..n], 0.01, 5),
             }
         })
@@ -369,7 +417,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         trial: trial.metadata.name.clone(),
         source: trial.source.display().to_string(),
         fs_hz: trial.fs_hz,
-        duration_s: trial.duration_s(),
+        duration_s: end.n_samples as f64 / trial.fs_hz,
         gaps: trial.gaps.clone(),
         estimator: card,
         channels,

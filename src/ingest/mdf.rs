@@ -231,9 +231,15 @@ impl Mdf<'_> {
         let n_links = u64::from_le_bytes(head[16..24].try_into().expect("8"));
         match &id {
             b"DT" | b"DV" if &head[0..2] == b"##" => {
+                // n_links is a claim of the file: bounded before it is multiplied
+                if n_links > MAX_LINKS {
+                    return Err(self.err(
+                        offset,
+                        format!("data block with {n_links} links; corrupt block header"),
+                    ));
+                }
                 let start = 24 + 8 * n_links;
-                if n_links > MAX_LINKS || length < start || offset.saturating_add(length) > self.len
-                {
+                if length < start || offset.saturating_add(length) > self.len {
                     return Err(self.err(
                         offset,
                         format!("data block of {length} bytes in a {}-byte file; truncated or corrupt data block", self.len),

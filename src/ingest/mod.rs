@@ -271,6 +271,12 @@ impl TrialRef {
     /// [`TrialRef::load`] with the reading choices of `how` (for a manifest entry they override
     /// the entry's).
     pub fn load_as(&self, how: &ReadAs) -> Result<Trial, IngestError> {
+        self.open_stream(how)?.collect()
+    }
+
+    /// Opens the trial this reference names as a [`stream::TrialStream`], to be read block by
+    /// block in constant memory.
+    pub fn open_stream(&self, how: &ReadAs) -> Result<stream::TrialStream, IngestError> {
         let ReadAs { fs_hz, group, gaps } = how;
         let (fs_hz, group, gaps) = (*fs_hz, group.as_deref(), *gaps);
         let from_manifest = |m: &Manifest, entry: &ManifestEntry| {
@@ -279,14 +285,14 @@ impl TrialRef {
                 options.group = Some(g.to_string());
             }
             options.gaps = gaps;
-            read_trial(&m.log_path(entry), &options)
+            stream::TrialStream::open(&m.log_path(entry), &options)
         };
         match self {
             TrialRef::File(p) if p.extension().and_then(|e| e.to_str()) == Some("toml") => {
                 let m = Manifest::load(p)?;
                 from_manifest(&m, m.single_entry()?)
             }
-            TrialRef::File(p) => read_trial(
+            TrialRef::File(p) => stream::TrialStream::open(
                 p,
                 &IngestOptions {
                     fs_hz,

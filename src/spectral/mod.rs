@@ -97,21 +97,17 @@ pub fn estimate(
     let mut w = Welch::new(config.clone(), ids, pairs)?;
     const CHUNK: usize = 1 << 16;
     // a record split at its gaps: segments inside each run only
-    for (r, run) in trial.runs().into_iter().enumerate() {
-        if r > 0 {
-            w.break_run();
-        }
-        let mut start = run.start;
-        while start < run.end {
-            let end = (start + CHUNK).min(run.end);
-            let chunk: Vec<&[f64]> = trial
-                .channels
-                .iter()
-                .map(|c| &c.samples[start..end])
-                .collect();
-            w.push(&chunk)?;
-            start = end;
-        }
+    let run_starts: Vec<usize> = trial.gaps.iter().map(|g| g.index).collect();
+    let mut start = 0;
+    while start < n {
+        let end = (start + CHUNK).min(n);
+        let chunk: Vec<&[f64]> = trial
+            .channels
+            .iter()
+            .map(|c| &c.samples[start..end])
+            .collect();
+        w.push_runs(&chunk, start, &run_starts)?;
+        start = end;
     }
     if w.n_segments() == 0 {
         return Err(SpectralError::ShortTrial {

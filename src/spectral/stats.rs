@@ -30,6 +30,60 @@ pub fn moments(x: &[f64]) -> Moments {
     }
 }
 
+/// [`Moments`] accumulated block by block (a streamed record). Sums are taken about the first
+/// sample, so a large mean (an absolute pressure) costs no precision in the variance.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MomentsAcc {
+    n: usize,
+    shift: f64,
+    sum: f64,
+    sum_sq: f64,
+    sum_sq_zero: f64,
+    min: f64,
+    max: f64,
+}
+
+impl MomentsAcc {
+    /// Adds the samples `x`.
+    pub fn push(&mut self, x: &[f64]) {
+        if x.is_empty() {
+            return;
+        }
+        if self.n == 0 {
+            self.shift = x[0];
+            self.min = f64::INFINITY;
+            self.max = f64::NEG_INFINITY;
+        }
+        for &v in x {
+            let d = v - self.shift;
+            self.sum += d;
+            self.sum_sq += d * d;
+            self.sum_sq_zero += v * v;
+            self.min = self.min.min(v);
+            self.max = self.max.max(v);
+        }
+        self.n += x.len();
+    }
+
+    /// The moments of everything pushed.
+    pub fn moments(&self) -> Moments {
+        let n = self.n.max(1) as f64;
+        let d = self.sum / n;
+        let var = (self.sum_sq / n - d * d).max(0.0);
+        Moments {
+            mean: self.shift + d,
+            std: var.sqrt(),
+            rms: (self.sum_sq_zero / n).sqrt(),
+            min: if self.n == 0 { f64::INFINITY } else { self.min },
+            max: if self.n == 0 {
+                f64::NEG_INFINITY
+            } else {
+                self.max
+            },
+        }
+    }
+}
+
 /// A peak of an auto-spectrum.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Peak {
@@ -91,6 +145,22 @@ pub fn peaks(f: &[f64], s: &[f64], min_rel: f64, max_peaks: usize) -> Vec<Peak> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn streamed_moments_equal_two_pass_moments() {
+        let x: Vec<f64> = (0..10_000)
+            .map(|i| 4600.0 + 100.0 * (i as f64 * 0.37).sin())
+            .collect();
+        let mut acc = MomentsAcc::default();
+        for c in x.chunks(777) {
+            acc.push(c);
+        }
+        let (a, b) = (acc.moments(), moments(&x));
+        assert!((a.mean - b.mean).abs() < 1e-12 * b.mean);
+        assert!((a.std - b.std).abs() < 1e-10 * b.std, "{} {}", a.std, b.std);
+        assert!((a.rms - b.rms).abs() < 1e-12 * b.rms);
+        assert_eq!((a.min, a.max), (b.min, b.max));
+    }
 
     #[test]
     fn moments_of_a_known_set() {

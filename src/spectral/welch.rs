@@ -231,6 +231,40 @@ impl Welch {
         self.n_segments += 1;
     }
 
+    /// Feeds `chunk` (as [`Welch::push`]) whose first sample is sample `first` of the record,
+    /// ending the run before each sample index in `run_starts` (the gaps of a split record).
+    ///
+    /// # Errors
+    /// As [`Welch::push`].
+    pub fn push_runs(
+        &mut self,
+        chunk: &[&[f64]],
+        first: usize,
+        run_starts: &[usize],
+    ) -> Result<(), SpectralError> {
+        let len = chunk.first().map_or(0, |c| c.len());
+        let mut at = 0;
+        for &g in run_starts {
+            let Some(cut) = g.checked_sub(first).filter(|&c| c < len) else {
+                continue;
+            };
+            if cut > at {
+                let part: Vec<&[f64]> = chunk.iter().map(|c| &c[at..cut]).collect();
+                self.push(&part)?;
+            }
+            self.break_run();
+            at = cut;
+        }
+        let part: Vec<&[f64]> = chunk.iter().map(|c| &c[at..]).collect();
+        self.push(&part)
+    }
+
+    /// Sets the sample rate [Hz] the estimate is scaled with at [`Welch::finish`]: a streamed
+    /// record's rate is known only at its end (the accumulated sums do not depend on it).
+    pub fn set_fs_hz(&mut self, fs_hz: f64) {
+        self.config.fs_hz = fs_hz;
+    }
+
     /// Ends the current contiguous run (a gap in the record follows): the samples not yet in a
     /// segment are dropped, so that no segment spans the gap. The next [`Welch::push`] starts a
     /// new run.

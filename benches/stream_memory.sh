@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Constant memory whatever the log's length: times `cobble spectra` and `cobble info` on 7-channel
+# Parquet logs of 1 h and HOURS h (100 Hz, zstd, row groups of 2^20 rows as vs_scipy.sh writes
+# them) and prints wall time, peak RSS, the RSS ratio (target: within 1.2 x of the 1 h run and
+# below 64 MB) and the time per hour (target: linear within 10 %).
+# Needs: python3 with numpy and pyarrow (tests/fixtures/requirements.txt); GNU time; about 2.2 GB
+# of disk per 100 h.
+# Usage: benches/stream_memory.sh [HOURS]   (default 100)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+hours="${1:-100}"
+work="${TMPDIR:-/tmp}/cobble-stream"
+mkdir -p "$work"
+make_log() { # hours -> path
+  local h="$1" log="$work/trial_${1}h.parquet"
+  if [ ! -f "$log" ]; then
+    python3 - "$log" "$h" <<'PY'
+import sys
+import numpy as np, pyarrow as pa, pyarrow.parquet as pq
+out, hours = sys.argv[1], float(sys.argv[2])
+n = int(hours * 3600 * 100)
+rng = np.random.default_rng(1)
+names = ["acc_bow", "acc_cg", "acc_stern", "p_fwd", "p_mid", "p_aft", "p_bag"]
+schema = pa.schema([("time_s", pa.float64())] + [(f"{c} [Pa]", pa.float64()) for c in names])
+with pq.ParquetWriter(out, schema, compression="zstd") as w:
+    step = 1 << 20
+    for start in range(0, n, step):
+        m = min(step, n - start)
+        cols = {"time_s": (start + np.arange(m)) / 100.0}
+        for c in names:
+            cols[f"{c} [Pa]"] = rng.standard_normal(m)
+        w.write_table(pa.table(cols, schema=schema), row_group_size=step)
+PY
+  fi
+  echo "$log"
+}
+cargo build --release --quiet
+measure() { # label, command... -> "wall rss_kb"
+  local label="$1"; shift
+  /usr/bin/time -f "%e %M" -o "$work/$label.time" "$@" >/dev/null 2>&1
+  cat "$work/$label.time"
+}
+short=$(make_log 1)
+long=$(make_log "$hours")
+results=()
+for cmd in spectra info; do
+  for h in 1 "$hours"; do
+    log="$work/trial_${h}h.parquet"
+    if [ "$cmd" = spectra ]; then
+      r=$(measure "${cmd}_$h" target/release/cobble spectra "$log" --out "$work/spectra_$h.csv")
+    else
+      r=$(measure "${cmd}_$h" target/release/cobble info "$log")
+    fi
+    results+=("$cmd $h $r")
+  done
+done
+python3 - "$hours" "${results[@]}" <<'PY'
+import sys
+hours = float(sys.argv[1])
+rows = [r.split() for r in sys.argv[2:]]
+by = {(c, float(h)): (float(w), float(k) / 1024) for c, h, w, k in rows}
+for cmd in ["spectra", "info"]:
+    (w1, m1), (wn, mn) = by[(cmd, 1.0)], by[(cmd, hours)]
+    print(f"{cmd:8s}  1 h: {w1:7.2f} s {m1:6.1f} MB   {hours:g} h: {wn:8.2f} s {mn:6.1f} MB   "
+          f"RSS ratio {mn / m1:.2f} (target <= 1.2, < 64 MB)   "
+          f"time per hour {wn / hours:.3f} s vs {w1:.3f} s ({(wn / hours) / w1:.2f} x)")
+PY
