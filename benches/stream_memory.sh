@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Constant memory whatever the log's length: times `cobble spectra` and `cobble info` on 7-channel
-# Parquet logs of 1 h and HOURS h (100 Hz, zstd, row groups of 2^20 rows as vs_scipy.sh writes
-# them) and prints wall time, peak RSS, the RSS ratio (target: within 1.2 x of the 1 h run and
-# below 64 MB) and the time per hour (target: linear within 10 %).
+# Parquet logs of 1 h, 10 h and HOURS h (100 Hz, zstd, row groups of 2^20 rows as vs_scipy.sh
+# writes them) and prints wall time, peak RSS, the RSS ratio (target: within 1.2 x of the 1 h
+# run and below 64 MB) and the marginal time per hour from 1 to 10 h and from 10 to HOURS h
+# (target: linear, the two within 10 %).
 # Needs: python3 with numpy and pyarrow (tests/fixtures/requirements.txt); GNU time; about 2.2 GB
 # of disk per 100 h.
 # Usage: benches/stream_memory.sh [HOURS]   (default 100)
@@ -40,11 +41,10 @@ measure() { # label, command... -> "wall rss_kb"
   /usr/bin/time -f "%e %M" -o "$work/$label.time" "$@" >/dev/null 2>&1
   cat "$work/$label.time"
 }
-short=$(make_log 1)
-long=$(make_log "$hours")
+for h in 1 10 "$hours"; do make_log "$h" >/dev/null; done
 results=()
 for cmd in spectra info; do
-  for h in 1 "$hours"; do
+  for h in 1 10 "$hours"; do
     log="$work/trial_${h}h.parquet"
     if [ "$cmd" = spectra ]; then
       r=$(measure "${cmd}_$h" target/release/cobble spectra "$log" --out "$work/spectra_$h.csv")
@@ -60,8 +60,10 @@ hours = float(sys.argv[1])
 rows = [r.split() for r in sys.argv[2:]]
 by = {(c, float(h)): (float(w), float(k) / 1024) for c, h, w, k in rows}
 for cmd in ["spectra", "info"]:
-    (w1, m1), (wn, mn) = by[(cmd, 1.0)], by[(cmd, hours)]
-    print(f"{cmd:8s}  1 h: {w1:7.2f} s {m1:6.1f} MB   {hours:g} h: {wn:8.2f} s {mn:6.1f} MB   "
-          f"RSS ratio {mn / m1:.2f} (target <= 1.2, < 64 MB)   "
-          f"time per hour {wn / hours:.3f} s vs {w1:.3f} s ({(wn / hours) / w1:.2f} x)")
+    (w1, m1), (w10, m10), (wn, mn) = by[(cmd, 1.0)], by[(cmd, 10.0)], by[(cmd, hours)]
+    a, b = (w10 - w1) / 9, (wn - w10) / (hours - 10)
+    print(f"{cmd:8s} 1 h {w1:6.2f} s {m1:5.1f} MB | 10 h {w10:6.2f} s {m10:5.1f} MB | "
+          f"{hours:g} h {wn:7.2f} s {mn:5.1f} MB | RSS {hours:g} h / 1 h {mn / m1:.2f} "
+          f"(target <= 1.2, < 64 MB) | s per hour 1-10 h {a:.4f}, 10-{hours:g} h {b:.4f} "
+          f"({b / a:.2f} x; target 0.9-1.1)")
 PY
