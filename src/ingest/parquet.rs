@@ -332,4 +332,8 @@ impl BlockSource for ParquetBlocks {
         crate::catch_foreign(|| self.next_unguarded())
             .unwrap_or_else(|why| Err(gave_up(&path, &why)))
     }
+
+    fn rows_hint(&self) -> Option<usize> {
+        Some(self.n_rows)
+    }
 }

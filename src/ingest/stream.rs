@@ -59,6 +59,11 @@ pub trait BlockSource {
     fn late_pairs(&mut self) -> Vec<(String, String)> {
         Vec::new()
     }
+    /// The rows the file says it holds, if it says (a reservation hint, never trusted beyond
+    /// what its bytes could hold).
+    fn rows_hint(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// A whole-file table handed out as one block.
@@ -350,10 +355,15 @@ impl TrialStream {
     /// Reads every block into a [`Trial`]. Channel metadata found after the first row (CSV
     /// comments between data rows) applies to the whole record.
     pub fn collect(mut self) -> Result<Trial, IngestError> {
+        let hint = self.source.rows_hint().unwrap_or(0);
         let mut samples: Vec<Vec<f64>> = vec![Vec::new(); self.head.channels.len()];
         while let Some(b) = self.next_block()? {
             for (all, col) in samples.iter_mut().zip(b.columns) {
-                if all.is_empty() {
+                if b.first == 0 && hint > col.len() {
+                    // the whole record reserved once: no doubling copies
+                    all.reserve_exact(hint);
+                }
+                if all.capacity() == 0 {
                     *all = col;
                 } else {
                     all.extend_from_slice(&col);
