@@ -104,9 +104,20 @@ fn info(name: &str) -> (Option<i32>, String) {
     )
 }
 
+/// Asserts `cobble info` refuses each (file, expected text): exit 2, one line naming the file.
+fn assert_refused(cases: &[(&str, &str)]) {
+    for &(name, want) in cases {
+        let (code, err) = info(name);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
+        assert!(err.contains(name), "{name}: names the file: {err}");
+        assert!(err.contains(want), "{name}: {err}");
+    }
+}
+
 #[test]
 fn damaged_and_unsupported_tdms_are_one_line_errors_with_exit_2() {
-    for (name, want) in [
+    assert_refused(&[
         (
             "bad_truncated.tdms",
             "TDMS segment 2 (byte 59734): the segment claims 28333 bytes after its lead-in but the file has 100; truncated segment",
@@ -131,13 +142,7 @@ fn damaged_and_unsupported_tdms_are_one_line_errors_with_exit_2() {
             "raw_daqmx.tdms",
             "channel /'Cushion'/'p_aft' holds DAQmx raw data (scaler index 0x00001269); unsupported",
         ),
-    ] {
-        let (code, err) = info(name);
-        assert_eq!(code, Some(2), "{name}: {err}");
-        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
-        assert!(err.contains(name), "{name}: names the file: {err}");
-        assert!(err.contains(want), "{name}: {err}");
-    }
+    ]);
 }
 
 #[test]
@@ -192,7 +197,7 @@ fn an_mdf4_channel_group_is_chosen_by_its_acquisition_name() {
 
 #[test]
 fn damaged_and_unsupported_mdf4_are_one_line_errors_with_exit_2() {
-    for (name, want) in [
+    assert_refused(&[
         (
             "bad_mdf_truncated.mf4",
             "runs past the end of the 135296-byte file; truncated file",
@@ -219,11 +224,5 @@ fn damaged_and_unsupported_mdf4_are_one_line_errors_with_exit_2() {
             "fuzz_mdf_link_count.mf4",
             "MDF block at byte 136264: data block with 18446744073709551104 links; corrupt block header",
         ),
-    ] {
-        let (code, err) = info(name);
-        assert_eq!(code, Some(2), "{name}: {err}");
-        assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
-        assert!(err.contains(name), "{name}: names the file: {err}");
-        assert!(err.contains(want), "{name}: {err}");
-    }
+    ]);
 }

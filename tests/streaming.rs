@@ -52,15 +52,7 @@ fn a_streamed_log_gives_the_whole_file_estimate() {
     let reference = estimate(&whole, &cfg, &Pairs::All).unwrap();
 
     let mut stream = TrialStream::open(&path, &options).unwrap();
-    let ids = stream
-        .head
-        .channels
-        .iter()
-        .map(|c| ChannelId {
-            name: c.name.clone(),
-            quantity: c.quantity,
-        })
-        .collect();
+    let ids = ChannelId::of_trial(&stream.head);
     let mut welch = Welch::new(cfg.clone(), ids, &Pairs::All).unwrap();
     let mut blocks = 0;
     while let Some(b) = stream.next_block().unwrap() {

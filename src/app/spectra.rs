@@ -315,14 +315,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
             (Pairs::Some(all), out)
         }
     };
-    let ids = trial
-        .channels
-        .iter()
-        .map(|c| spectral::ChannelId {
-            name: c.name.clone(),
-            quantity: c.quantity,
-        })
-        .collect();
+    let ids = spectral::ChannelId::of_trial(&trial);
     let mut welch = spectral::Welch::new(cfg.clone(), ids, &pairs_sel)?;
     let mut acc = vec![stats::MomentsAcc::default(); columns.len()];
     while let Some(block) = stream.next_block()? {

@@ -10,10 +10,7 @@ use std::path::Path;
 
 use super::error::{IngestError, Location};
 use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
-use super::table::{
-    bad_name, is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable,
-    RowLocations,
-};
+use super::table::{bad_name, is_time_name, parse_unit, split_header, time_factor, RowLocations};
 
 /// The first line that is neither blank nor a `#` comment (the header), however many comment
 /// lines come first; `None` for a file of comments only.
@@ -60,49 +57,6 @@ fn metadata_comment(text: &str) -> Option<(String, String)> {
     (!k.is_empty() && !k.contains(' ')).then(|| (k.to_string(), v.trim().to_string()))
 }
 
-/// Reads a CSV log into a [`RawTable`].
-pub fn read(path: &Path) -> Result<RawTable, IngestError> {
-    let (head, mut blocks) = open(path)?;
-    let mut columns: Vec<RawColumn> = head
-        .heads
-        .iter()
-        .map(|(name, unit)| RawColumn {
-            name: name.clone(),
-            unit: *unit,
-            values: Vec::new(),
-        })
-        .collect();
-    let mut time = Vec::new();
-    let mut lines: Vec<u64> = Vec::new();
-    while let Some(b) = blocks.next_block()? {
-        for (c, v) in columns.iter_mut().zip(b.columns) {
-            c.values.extend(v);
-        }
-        time.extend(b.time.unwrap_or_default());
-        let n = blocks.last_lines.len();
-        lines.extend_from_slice(&blocks.last_lines[..n]);
-    }
-    let mut pairs = head.pairs;
-    pairs.extend(blocks.late_pairs());
-    let contiguous = lines.windows(2).all(|w| w[1] == w[0] + 1);
-    let rows = if contiguous {
-        RowLocations::Contiguous {
-            first: lines.first().copied().unwrap_or(1),
-        }
-    } else {
-        RowLocations::Lines(lines)
-    };
-    Ok(RawTable {
-        path: path.to_path_buf(),
-        time_base: None,
-        time: head.has_time.then_some(time),
-        rows,
-        columns,
-        pairs,
-        notes: head.notes,
-    })
-}
-
 /// A CSV log being read block by block (after its header).
 pub struct CsvBlocks {
     path: std::path::PathBuf,
@@ -115,7 +69,7 @@ pub struct CsvBlocks {
     has_time: bool,
     late: Vec<(String, String)>,
     rows_read: usize,
-    /// The lines of the rows of the last block.
+    /// The lines of the rows of the block being read.
     last_lines: Vec<u64>,
 }
 

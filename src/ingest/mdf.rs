@@ -32,7 +32,7 @@ use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use super::error::{IngestError, Location};
-use super::table::{bad_name, parse_unit, RawColumn, RawTable, RowLocations};
+use super::table::{bad_name, choose_group, parse_unit, RawColumn, RawTable, RowLocations};
 
 /// The largest block (and decompressed data block) cobble reads [bytes]; loggers write blocks
 /// of a few MiB.
@@ -158,29 +158,25 @@ impl Mdf<'_> {
 
     /// The text of a `##TX` block, or of an `##MD` block's XML (its top-level `TX`); empty for 0.
     fn text(&mut self, offset: u64) -> Result<String, IngestError> {
+        let (is_xml, s) = self.text_block(offset)?;
+        Ok(if is_xml { xml_properties(&s).0 } else { s })
+    }
+
+    /// The raw XML of an `##MD` block (or the text of a `##TX` block).
+    fn xml(&mut self, offset: u64) -> Result<String, IngestError> {
+        Ok(self.text_block(offset)?.1)
+    }
+
+    /// Whether the block at `offset` is `##MD` (XML), and its text up to the first NUL.
+    fn text_block(&mut self, offset: u64) -> Result<(bool, String), IngestError> {
         if offset == 0 {
-            return Ok(String::new());
+            return Ok((false, String::new()));
         }
         let b = self.block(offset, &[b"TX", b"MD"])?;
         let end = b.data.iter().position(|&c| c == 0).unwrap_or(b.data.len());
         let s = String::from_utf8(b.data[..end].to_vec())
             .map_err(|_| self.err(offset, "text block that is not UTF-8"))?;
-        Ok(if &b.id == b"MD" {
-            xml_properties(&s).0
-        } else {
-            s
-        })
-    }
-
-    /// The raw XML of an `##MD` block (or the text of a `##TX` block).
-    fn xml(&mut self, offset: u64) -> Result<String, IngestError> {
-        if offset == 0 {
-            return Ok(String::new());
-        }
-        let b = self.block(offset, &[b"TX", b"MD"])?;
-        let end = b.data.iter().position(|&c| c == 0).unwrap_or(b.data.len());
-        String::from_utf8(b.data[..end].to_vec())
-            .map_err(|_| self.err(offset, "text block that is not UTF-8"))
+        Ok((&b.id == b"MD", s))
     }
 
     /// Follows a chain of blocks through link `next` from `first`.
@@ -662,42 +658,8 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
         }
         channel_names.push(ch);
     }
-    let list = || {
-        names
-            .iter()
-            .map(|n| crate::text::quote_input(n))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let chosen = match group {
-        Some(g) => names
-            .iter()
-            .position(|n| n == g)
-            .ok_or_else(|| IngestError::NoSuchGroup {
-                path: path.to_path_buf(),
-                group: crate::text::quote_input(g),
-                available: list(),
-            })?,
-        None => channel_names
-            .iter()
-            .position(|ch| {
-                ch.iter()
-                    .any(|n| crate::units::default_unit_for(n).is_some())
-            })
-            .or_else(|| channel_names.iter().position(|ch| !ch.is_empty()))
-            .ok_or_else(|| IngestError::Empty {
-                path: path.to_path_buf(),
-                what: "no channels in any channel group".into(),
-            })?,
-    };
-    if groups.len() > 1 {
-        notes.push(format!(
-            "MDF channel group '{}' of {} ({}); choose another with --group",
-            names[chosen],
-            groups.len(),
-            list()
-        ));
-    }
+    let named: Vec<(String, Vec<String>)> = names.into_iter().zip(channel_names).collect();
+    let chosen = choose_group(path, &named, group, "MDF channel group", &mut notes)?;
     let g = &groups[chosen];
     let cg_flags = g.cg.u16(16);
     if cg_flags & 1 != 0 {
@@ -738,7 +700,7 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
     let mut columns: Vec<RawColumn> = Vec::new();
     let mut time_pick: Option<usize> = None;
     let mut virtual_time: Option<Conversion> = None;
-    for (c, name) in g.channels.iter().zip(&channel_names[chosen]) {
+    for (c, name) in g.channels.iter().zip(&named[chosen].1) {
         let cn_type = c.u8(0);
         let sync = c.u8(1);
         let dtype = c.u8(2);

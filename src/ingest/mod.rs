@@ -115,8 +115,14 @@ pub fn read_raw(path: &Path, group: Option<&str>) -> Result<RawTable, IngestErro
         });
     }
     match format {
-        Format::Csv => csv::read(path),
-        Format::Parquet => parquet::read(path),
+        Format::Csv => {
+            let (head, blocks) = csv::open(path)?;
+            stream::raw_table(head, blocks)
+        }
+        Format::Parquet => {
+            let (head, blocks) = parquet::open(path)?;
+            stream::raw_table(head, blocks)
+        }
         Format::Mcap => mcap::read(path),
         Format::Tdms => tdms::read(path, group),
         Format::Mdf4 => mdf::read(path, group),

@@ -13,10 +13,7 @@ use std::path::Path;
 
 use super::error::{IngestError, Location};
 use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
-use super::table::{
-    bad_name, is_time_name, parse_unit, split_header, time_factor, RawColumn, RawTable,
-    RowLocations,
-};
+use super::table::{bad_name, is_time_name, parse_unit, split_header, time_factor, RowLocations};
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> IngestError {
     IngestError::Parquet {
@@ -115,53 +112,6 @@ fn check_chunks(
     Ok(())
 }
 
-/// Reads a Parquet log into a [`RawTable`].
-///
-/// The parquet crate asserts some invariants of the encoded pages instead of returning an error
-/// (a variable-length integer over 10 bytes, found by fuzzing): a panic inside it is caught
-/// here and becomes a "corrupt Parquet" error naming the file, not an internal error. The panic
-/// hook stays quiet meanwhile ([`crate::foreign_panic_expected`]).
-pub fn read(path: &Path) -> Result<RawTable, IngestError> {
-    crate::catch_foreign(|| read_unguarded(path)).unwrap_or_else(|why| {
-        Err(IngestError::Parquet {
-            path: path.to_path_buf(),
-            detail: format!(
-                "the Parquet decoder gave up: {}",
-                crate::text::quote_input(&why)
-            ),
-        })
-    })
-}
-
-fn read_unguarded(path: &Path) -> Result<RawTable, IngestError> {
-    let (head, mut blocks) = open_unguarded(path)?;
-    let mut columns: Vec<RawColumn> = head
-        .heads
-        .iter()
-        .map(|(name, unit)| RawColumn {
-            name: name.clone(),
-            unit: *unit,
-            values: Vec::with_capacity(blocks.n_rows),
-        })
-        .collect();
-    let mut time = Vec::with_capacity(if head.has_time { blocks.n_rows } else { 0 });
-    while let Some(b) = blocks.next_block()? {
-        for (c, v) in columns.iter_mut().zip(b.columns) {
-            c.values.extend(v);
-        }
-        time.extend(b.time.unwrap_or_default());
-    }
-    Ok(RawTable {
-        path: path.to_path_buf(),
-        time_base: None,
-        time: head.has_time.then_some(time),
-        rows: RowLocations::Samples,
-        columns,
-        pairs: head.pairs,
-        notes: head.notes,
-    })
-}
-
 /// A Parquet log being read record batch by record batch.
 pub struct ParquetBlocks {
     path: std::path::PathBuf,
@@ -177,6 +127,12 @@ pub struct ParquetBlocks {
 }
 
 /// Opens a Parquet log: reads its footer, schema and metadata.
+///
+/// The parquet crate asserts some invariants of the encoded pages instead of returning an error
+/// (a variable-length integer over 10 bytes, found by fuzzing): a panic inside it, here or in
+/// [`ParquetBlocks`]'s blocks, is caught and becomes a "corrupt Parquet" error naming the file,
+/// not an internal error. The panic hook stays quiet meanwhile
+/// ([`crate::foreign_panic_expected`]).
 pub fn open(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> {
     crate::catch_foreign(|| open_unguarded(path)).unwrap_or_else(|why| Err(gave_up(path, &why)))
 }

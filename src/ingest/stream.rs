@@ -175,6 +175,55 @@ fn whole(raw: RawTable) -> (RawHead, Box<dyn BlockSource>) {
     (head, Box::new(WholeTable(Some(block))))
 }
 
+/// Reads every block of `source` into a [`RawTable`] (the inverse of [`whole`]): what
+/// [`super::read_raw`] gives for the formats read block by block.
+pub fn raw_table(head: RawHead, mut source: impl BlockSource) -> Result<RawTable, IngestError> {
+    let hint = source.rows_hint().unwrap_or(0);
+    let mut columns: Vec<super::RawColumn> = head
+        .heads
+        .iter()
+        .map(|(name, unit)| super::RawColumn {
+            name: name.clone(),
+            unit: *unit,
+            values: Vec::with_capacity(hint),
+        })
+        .collect();
+    let mut time = Vec::with_capacity(if head.has_time { hint } else { 0 });
+    let mut lines: Option<Vec<u64>> = None;
+    while let Some(b) = source.next_block()? {
+        let n = b.columns.first().map_or(0, Vec::len);
+        match b.rows {
+            RowLocations::Contiguous { first } => lines
+                .get_or_insert_with(Vec::new)
+                .extend(first..first + n as u64),
+            RowLocations::Lines(l) => lines.get_or_insert_with(Vec::new).extend(l),
+            RowLocations::Samples | RowLocations::SamplesFrom(_) => {}
+        }
+        for (c, v) in columns.iter_mut().zip(b.columns) {
+            c.values.extend(v);
+        }
+        time.extend(b.time.unwrap_or_default());
+    }
+    let rows = match lines {
+        None => RowLocations::Samples,
+        Some(l) if l.windows(2).all(|w| w[1] == w[0] + 1) => RowLocations::Contiguous {
+            first: l.first().copied().unwrap_or(1),
+        },
+        Some(l) => RowLocations::Lines(l),
+    };
+    let mut pairs = head.pairs;
+    pairs.extend(source.late_pairs());
+    Ok(RawTable {
+        path: head.path,
+        time: head.has_time.then_some(time),
+        time_base: head.time_base,
+        rows,
+        columns,
+        pairs,
+        notes: head.notes,
+    })
+}
+
 impl TrialStream {
     /// Opens the log at `path`: reads its header, metadata and first block.
     pub fn open(path: &Path, options: &IngestOptions) -> Result<TrialStream, IngestError> {

@@ -161,6 +161,55 @@ fn merge_metadata(base: &mut Metadata, over: &Metadata) {
     }
 }
 
+/// The group to read from a file with several (TDMS groups, MDF4 channel groups): `wanted` by
+/// name, else the first with a channel cobble knows by name, else the first with any channel.
+/// `groups` holds each group's name and channel names, in file order; `kind` names them in the
+/// note ("TDMS group") that lists the others when there are several.
+pub fn choose_group(
+    path: &std::path::Path,
+    groups: &[(String, Vec<String>)],
+    wanted: Option<&str>,
+    kind: &str,
+    notes: &mut Vec<String>,
+) -> Result<usize, IngestError> {
+    let list = || {
+        groups
+            .iter()
+            .map(|(n, _)| crate::text::quote_input(n))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let chosen = match wanted {
+        Some(g) => {
+            groups
+                .iter()
+                .position(|(n, _)| n == g)
+                .ok_or_else(|| IngestError::NoSuchGroup {
+                    path: path.to_path_buf(),
+                    group: crate::text::quote_input(g),
+                    available: list(),
+                })?
+        }
+        None => groups
+            .iter()
+            .position(|(_, ch)| ch.iter().any(|n| default_unit_for(n).is_some()))
+            .or_else(|| groups.iter().position(|(_, ch)| !ch.is_empty()))
+            .ok_or_else(|| IngestError::Empty {
+                path: path.to_path_buf(),
+                what: format!("no channels in any {kind}"),
+            })?,
+    };
+    if groups.len() > 1 {
+        notes.push(format!(
+            "{kind} '{}' of {} ({}); choose another with --group",
+            groups[chosen].0,
+            groups.len(),
+            list()
+        ));
+    }
+    Ok(chosen)
+}
+
 impl RawTable {
     /// Validates the table and converts it to a [`Trial`] in SI units.
     pub fn into_trial(self, options: &IngestOptions) -> Result<Trial, IngestError> {

@@ -33,7 +33,8 @@ use std::path::Path;
 
 use super::error::{IngestError, Location};
 use super::table::{
-    bad_name, is_time_name, parse_unit, time_factor, RawColumn, RawTable, RowLocations,
+    bad_name, choose_group, is_time_name, parse_unit, time_factor, RawColumn, RawTable,
+    RowLocations,
 };
 use super::timebase::TimeBase;
 
@@ -152,7 +153,6 @@ struct RawIndex {
     values: u64,
     /// Bytes per chunk (for strings the stated total).
     bytes: u64,
-    daqmx: bool,
 }
 
 /// A TDMS object: the file, a group or a channel.
@@ -489,12 +489,6 @@ fn scan(path: &Path, file: &mut BufReader<File>, len: u64) -> Result<Scan, Inges
                     h if INDEX_DAQMX.contains(&h) => {
                         // the scaler list that follows is not decoded: nothing after it in this
                         // metadata can be located, and the channel cannot be read anyway
-                        objects[id].last_index = Some(RawIndex {
-                            dtype: DataType::Other(0xFFFF_FFFF),
-                            values: 0,
-                            bytes: 0,
-                            daqmx: true,
-                        });
                         return Err(at.err(format!(
                             "channel {} holds DAQmx raw data (scaler index 0x{header:08x}); unsupported: export it from LabVIEW/DIAdem as scaled TDMS",
                             crate::text::quote_input(&opath)
@@ -536,7 +530,6 @@ fn scan(path: &Path, file: &mut BufReader<File>, len: u64) -> Result<Scan, Inges
                             dtype,
                             values,
                             bytes,
-                            daqmx: false,
                         })
                     }
                 };
@@ -633,11 +626,6 @@ fn scan(path: &Path, file: &mut BufReader<File>, len: u64) -> Result<Scan, Inges
         segments,
         notes,
     })
-}
-
-/// Whether a channel name is one cobble knows (a standard channel of the thesis's trials).
-fn known_channel(name: &str) -> bool {
-    crate::units::default_unit_for(name).is_some()
 }
 
 /// A chain of NI scales applied to raw values.
@@ -779,41 +767,17 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
         mut notes,
     } = scan(path, &mut file, len)?;
     let all = groups(&objects);
-    let names = || {
-        all.iter()
-            .map(|(n, _)| crate::text::quote_input(n))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let chosen = match group {
-        Some(g) => all
-            .iter()
-            .find(|(n, _)| n == g)
-            .ok_or_else(|| IngestError::NoSuchGroup {
-                path: path.to_path_buf(),
-                group: crate::text::quote_input(g),
-                available: names(),
-            })?,
-        None => all
-            .iter()
-            .find(|(_, ch)| {
-                ch.iter()
-                    .any(|&c| objects[c].channel.as_deref().is_some_and(known_channel))
-            })
-            .or_else(|| all.iter().find(|(_, ch)| !ch.is_empty()))
-            .ok_or_else(|| IngestError::Empty {
-                path: path.to_path_buf(),
-                what: "no channels in any group".into(),
-            })?,
-    };
-    if all.len() > 1 {
-        notes.push(format!(
-            "TDMS group '{}' of {} ({}); choose another with --group",
-            chosen.0,
-            all.len(),
-            names()
-        ));
-    }
+    let named: Vec<(String, Vec<String>)> = all
+        .iter()
+        .map(|(g, ch)| {
+            let names = ch
+                .iter()
+                .filter_map(|&c| objects[c].channel.clone())
+                .collect();
+            (g.clone(), names)
+        })
+        .collect();
+    let chosen = &all[choose_group(path, &named, group, "TDMS group", &mut notes)?];
     let root = objects.iter().find(|o| o.path == "/");
     let group_obj = objects
         .iter()

@@ -78,14 +78,7 @@ pub fn estimate(
     config: &WelchConfig,
     pairs: &Pairs,
 ) -> Result<CrossSpectra, SpectralError> {
-    let ids = trial
-        .channels
-        .iter()
-        .map(|c| ChannelId {
-            name: c.name.clone(),
-            quantity: c.quantity,
-        })
-        .collect();
+    let ids = ChannelId::of_trial(trial);
     let n = trial.n_samples();
     if n < config.nperseg {
         return Err(SpectralError::ShortTrial {

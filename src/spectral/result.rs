@@ -15,6 +15,21 @@ pub struct ChannelId {
     pub quantity: Quantity,
 }
 
+impl ChannelId {
+    /// The ids of a trial's channels, in order (its samples are not looked at: a streamed
+    /// record's head will do).
+    pub fn of_trial(trial: &crate::trial::Trial) -> Vec<ChannelId> {
+        trial
+            .channels
+            .iter()
+            .map(|c| ChannelId {
+                name: c.name.clone(),
+                quantity: c.quantity,
+            })
+            .collect()
+    }
+}
+
 /// Auto- and cross-spectra of a set of channels, one-sided, `Pxy = conj(X)·Y`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CrossSpectra {
