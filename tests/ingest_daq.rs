@@ -226,3 +226,69 @@ fn damaged_and_unsupported_mdf4_are_one_line_errors_with_exit_2() {
         ),
     ]);
 }
+
+/// Logs longer than one block (70 000 samples; a streamed reader hands out blocks of about
+/// 65 536 rows) come out in several consecutive blocks, each sample the generator's formula of
+/// its index (p_aft = (7919 k mod 2001) − 1000, p_fwd = (104729 k mod 1999) − 999, mmWc), and
+/// the whole-file read gives the same samples: TDMS segments, MDF4 deflated data blocks and
+/// MCAP chunks with two topics interleaved.
+#[test]
+fn long_logs_stream_block_by_block_with_every_sample() {
+    use cobble::ingest::stream::TrialStream;
+    let formula = |name: &str, k: i64| -> f64 {
+        let counts = match name {
+            "p_aft" => (7919 * k) % 2001 - 1000,
+            "p_fwd" => (104729 * k) % 1999 - 999,
+            other => panic!("unexpected channel {other}"),
+        };
+        counts as f64 * cobble::units::PA_PER_MMWC
+    };
+    for name in [
+        "long_segmented.tdms",
+        "long_deflate.mf4",
+        "long_sensors.mcap",
+    ] {
+        let path = data(&format!("daq/{name}"));
+        let mut stream = TrialStream::open(&path, &IngestOptions::default()).unwrap();
+        let names: Vec<String> = stream
+            .head
+            .channels
+            .iter()
+            .map(|c| c.name.clone())
+            .collect();
+        let mut sorted = names.clone();
+        sorted.sort();
+        assert_eq!(sorted, ["p_aft", "p_fwd"], "{name}");
+        let mut columns = vec![Vec::new(); names.len()];
+        let (mut blocks, mut next) = (0, 0);
+        while let Some(b) = stream.next_block().unwrap() {
+            assert_eq!(b.first, next, "{name}: blocks follow each other");
+            next += b.len();
+            blocks += 1;
+            for (all, col) in columns.iter_mut().zip(b.columns) {
+                all.extend(col);
+            }
+        }
+        assert!(blocks >= 2, "{name}: {blocks} block(s)");
+        let (head, n) = stream.finish_head().unwrap();
+        assert_eq!(n, 70_000, "{name}");
+        assert!(
+            (head.fs_hz - 100.0).abs() < 1e-6,
+            "{name}: {} Hz",
+            head.fs_hz
+        );
+        for (c, values) in names.iter().zip(&columns) {
+            for (k, &v) in values.iter().enumerate() {
+                let want = formula(c, k as i64);
+                assert!(
+                    (v - want).abs() <= 1e-12 * want.abs().max(1.0),
+                    "{name}: {c} sample {k}: {v}, expected {want}"
+                );
+            }
+        }
+        let whole = read(name).unwrap();
+        for (ch, values) in whole.channels.iter().zip(&columns) {
+            assert_eq!(&ch.samples, values, "{name}: {}", ch.name);
+        }
+    }
+}

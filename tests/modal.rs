@@ -113,7 +113,7 @@ fn the_panel_crafts_modes_are_those_of_the_model() {
 #[test]
 fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
     use cobble::report::analysis::analyse;
-    use cobble::spectral::{estimate, Pairs, WelchConfig};
+    use cobble::spectral::WelchConfig;
     let craft = Craft::load(&root().join("trials/crafts/ses35_bag.toml")).unwrap();
     let mut condition = Condition::of_craft(&craft);
     condition.sea.hs = 0.0;
@@ -132,8 +132,7 @@ fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
     let log = dir.path().join("calm.parquet");
     synthesise(&spec, &log).unwrap();
     let trial = read_trial(&log, &IngestOptions::default()).unwrap();
-    let s = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::All).unwrap();
-    let a = analyse(&trial, &s, None).unwrap();
+    let (_, a) = analyse(&trial, &WelchConfig::new(trial.fs_hz), None).unwrap();
     let f2 = a.f2.expect("f2");
     assert_eq!(f2.source, "SSI mode");
     assert!((f2.freq_hz - 5.10).abs() < 0.1, "{}", f2.freq_hz);
@@ -144,8 +143,7 @@ fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
         &IngestOptions::default(),
     )
     .unwrap();
-    let s = estimate(&bag, &WelchConfig::new(bag.fs_hz), &Pairs::All).unwrap();
-    let a = analyse(&bag, &s, Some((1.5, 2.5))).unwrap();
+    let (_, a) = analyse(&bag, &WelchConfig::new(bag.fs_hz), Some((1.5, 2.5))).unwrap();
     let f2 = a.f2.expect("f2");
     assert_eq!(f2.source, "co-spectrum peak");
     assert!((f2.se_hz - 0.5 * 100.0 / 512.0).abs() < 1e-12);

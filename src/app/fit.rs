@@ -12,7 +12,9 @@ use crate::fit::{
 };
 use crate::ingest::TrialRef;
 use crate::model::trial_condition::{Overrides, Source, Sourced, TrialCondition};
-use crate::spectral::{estimate, estimate_blocks, CrossSpectra, Pairs, WelchConfig};
+use crate::spectral::{
+    BlockWelch, ChannelId, CrossSpectra, Pairs, SpectralError, Welch, WelchConfig,
+};
 
 use super::craft_at_trial;
 use super::figures::{overlay, OverlayFigure, OverlayKind, OverlayOptions};
@@ -137,7 +139,10 @@ fn prepare(
     conditions: &Overrides,
     jackknife: bool,
 ) -> Result<Prepared, Error> {
-    let trial = tref.load(None)?;
+    // the log is read twice, block by block, and its samples are not kept: the first pass gives
+    // its length (the jackknife's blocks) and rate, the second feeds the Welch sums
+    let how = crate::ingest::ReadAs::default();
+    let (trial, n, _) = super::scan(tref.open_stream(&how)?)?;
     let (base, condition) = craft_at_trial(craft, &trial, conditions, true)?;
     let channels = trial_channels(&base, &trial)?;
     let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
@@ -171,7 +176,50 @@ fn prepare(
         .collect::<Result<_, FitError>>()?;
     let config = WelchConfig::new(trial.fs_hz);
     let which = Pairs::Some(pair_idx.clone());
-    let spectra = estimate(&trial, &config, &which)?;
+    if n < config.nperseg {
+        return Err(SpectralError::ShortTrial {
+            path: trial.source.clone(),
+            samples: n,
+            nperseg: config.nperseg,
+        }
+        .into());
+    }
+    // the delete-one data of the block jackknife (none when a block's data cannot be formed)
+    let blocks = if jackknife {
+        jackknife::n_blocks(config.n_segments(n))
+    } else {
+        0
+    };
+    let calm = condition.hs_m.value == 0.0 && condition.hs_m.source != Source::CraftDefault;
+    let sea_free = opts.frees_sea();
+    let sea_estimated =
+        opts.objective == Objective::Rtf && opts.sea == SeaMode::Estimate && !calm && !sea_free;
+    let ids = ChannelId::of_trial(&trial);
+    let mut welch = Welch::new(config.clone(), ids.clone(), &which)?;
+    let mut parts = BlockWelch::new(&trial.source, &config, ids.clone(), &which, n, blocks)?;
+    let mut autos = if sea_estimated {
+        Some(Welch::new(config.clone(), ids, &Pairs::AutoOnly)?)
+    } else {
+        None
+    };
+    let mut stream = tref.open_stream(&how)?;
+    while let Some(block) = stream.next_block()? {
+        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
+        let starts: Vec<usize> = block.gaps.iter().map(|g| g.index).collect();
+        welch.push_runs(&cols, block.first, &starts)?;
+        parts.push(&cols, block.first)?;
+        if let Some(a) = &mut autos {
+            a.push_runs(&cols, block.first, &starts)?;
+        }
+    }
+    let (_, again) = stream.finish_head()?;
+    if again != n {
+        return Err(Error::Usage(format!(
+            "{}: the log changed while it was read ({n} samples per channel, then {again})",
+            trial.source.display()
+        )));
+    }
+    let spectra = welch.finish()?;
     let measured = |s: &CrossSpectra| -> Result<Measured, FitError> {
         Ok(match opts.objective {
             Objective::Rtf => Measured::Rtf(RtfData::new(s, &pair_idx, opts.band)?),
@@ -189,15 +237,8 @@ fn prepare(
     let data = measured(&spectra)?;
     let noise = crate::fit::noise::floors(&spectra, &channels, &base, opts.band);
     let noise_psd: Vec<f64> = noise.iter().map(|n| n.used_psd).collect();
-    // the delete-one data of the block jackknife (none when a block's data cannot be formed)
-    let blocks = if jackknife {
-        jackknife::n_blocks(spectra.n_segments)
-    } else {
-        0
-    };
     let jack: Vec<Measured> = if blocks > 0 {
-        let parts = estimate_blocks(&trial, &config, &which, blocks)?;
-        jackknife::delete_one(&parts)
+        jackknife::delete_one(&parts.finish()?)
             .iter()
             .map(measured)
             .collect::<Result<_, _>>()
@@ -210,14 +251,8 @@ fn prepare(
         .name
         .clone()
         .unwrap_or_else(|| trial.source.display().to_string());
-    let calm = condition.hs_m.value == 0.0 && condition.hs_m.source != Source::CraftDefault;
-    let sea_free = opts.frees_sea();
-    let sea = if opts.objective == Objective::Rtf
-        && opts.sea == SeaMode::Estimate
-        && !calm
-        && !sea_free
-    {
-        let autos = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::AutoOnly)?;
+    let sea = if let Some(autos) = autos {
+        let autos = autos.finish()?;
         let all: Vec<usize> = (0..channels.len()).collect();
         Some(FitTrial {
             name: name.clone(),

@@ -21,14 +21,9 @@ pub fn run(trial: &TrialRef, how: &crate::ingest::ReadAs) -> Result<String, supe
             a.push(col);
         }
     }
-    let mut head = stream.head.clone();
-    let end = stream.finish()?;
-    head.fs_hz = end.time_base.fs_hz;
-    head.t0_s = end.time_base.t0_s;
-    head.gaps = end.gaps;
-    head.metadata = end.metadata;
+    let (head, n_samples) = stream.finish_head()?;
     let moments: Vec<Moments> = acc.iter().map(MomentsAcc::moments).collect();
-    Ok(describe(&head, end.n_samples, &moments))
+    Ok(describe(&head, n_samples, &moments))
 }
 
 /// The text `cobble info` prints for a trial of `n_samples` samples per channel whose channels

@@ -192,3 +192,28 @@ pub fn model_modes(
         roots: crate::model::modes::resonances(&model, &model.freeze(&lin), f_max_hz),
     })
 }
+
+/// The first pass over a log read twice (the analyses that must know the record's length, rate
+/// or moments before its first sample): every block validated and counted, nothing kept.
+/// Returns the head (channels; the whole record's rate, start, gaps and metadata; no samples),
+/// the samples per channel and each channel's moments.
+pub fn scan(
+    mut stream: crate::ingest::stream::TrialStream,
+) -> Result<
+    (
+        crate::trial::Trial,
+        usize,
+        Vec<crate::spectral::stats::Moments>,
+    ),
+    IngestError,
+> {
+    use crate::spectral::stats::MomentsAcc;
+    let mut acc = vec![MomentsAcc::default(); stream.head.channels.len()];
+    while let Some(block) = stream.next_block()? {
+        for (a, col) in acc.iter_mut().zip(&block.columns) {
+            a.push(col);
+        }
+    }
+    let (head, n) = stream.finish_head()?;
+    Ok((head, n, acc.iter().map(MomentsAcc::moments).collect()))
+}

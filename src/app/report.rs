@@ -11,15 +11,16 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::craft::Craft;
+use crate::ingest::stream::TrialStream;
 use crate::ingest::{Manifest, ManifestEntry, TrialRef};
 use crate::plot::catalogue::Kind;
 use crate::plot::chapter2::{kind_chart, TrialSpectra};
-use crate::report::analysis::{analyse, RESONANCE_BAND_HZ};
+use crate::report::analysis::{Analyser, RESONANCE_BAND_HZ};
 use crate::report::{
     html, page_name, summary, Figure, FitSummary, InputFile, LeaveOneOut, Provenance, Report,
     Settings, TrialRecord,
 };
-use crate::spectral::{estimate, Pairs, WelchConfig};
+use crate::spectral::WelchConfig;
 
 use super::fit::FitOptions;
 use super::Error;
@@ -237,19 +238,37 @@ fn fill(
         path: dir.to_path_buf(),
         detail: e.to_string(),
     })?;
-    let trial = manifest.load_trial(&entry.name, None)?;
+    // the log is read twice, block by block, and its samples are not kept (constant memory
+    // whatever its length): the first pass validates it and gives its length, rate and
+    // moments, which the analysis needs before its first sample
     let log = manifest.log_path(entry);
+    let options = manifest.options(entry, None);
+    let (trial, n, moments) = super::scan(TrialStream::open(&log, &options)?)?;
     rec.log = InputFile::of(&log).ok();
     rec.metadata = Some(trial.metadata.clone());
     rec.fs_hz = Some(trial.fs_hz);
-    rec.duration_s = Some(trial.duration_s());
-    rec.n_samples = Some(trial.n_samples());
+    rec.duration_s = Some(n as f64 / trial.fs_hz);
+    rec.n_samples = Some(n);
     let cfg = WelchConfig::new(trial.fs_hz);
-    let spectra = estimate(&trial, &cfg, &Pairs::All)?;
+    let mut analyser = Analyser::new(&trial, n, moments, &cfg)?;
+    let mut stream = TrialStream::open(&log, &options)?;
+    while let Some(block) = stream.next_block()? {
+        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
+        let starts: Vec<usize> = block.gaps.iter().map(|g| g.index).collect();
+        analyser.push(&cols, block.first, &starts)?;
+    }
+    let (_, again) = stream.finish_head()?;
+    if again != n {
+        return Err(Error::Usage(format!(
+            "{}: the log changed while it was read ({n} samples per channel, then {again})",
+            log.display()
+        )));
+    }
     rec.welch = Some(cfg);
     let craft = craft_path(manifest, entry, opts);
     let band = super::sea_band(&trial, craft.as_deref());
-    rec.analysis = Some(analyse(&trial, &spectra, band)?);
+    let (spectra, analysis) = analyser.finish(band)?;
+    rec.analysis = Some(analysis);
     if let Some(c) = &craft {
         match Craft::load(c).map_err(|e| e.to_string()).and_then(|k| {
             let (k, cond) = super::craft_at_trial(&k, &trial, &Default::default(), false)

@@ -29,10 +29,11 @@
 
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::error::{IngestError, Location};
-use super::table::{bad_name, choose_group, parse_unit, RawColumn, RawTable, RowLocations};
+use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
+use super::table::{bad_name, choose_group, parse_unit, RawColumn, RowLocations};
 
 /// The largest block (and decompressed data block) cobble reads [bytes]; loggers write blocks
 /// of a few MiB.
@@ -78,16 +79,16 @@ impl Block {
 }
 
 /// The file and how to name it in errors.
-struct Mdf<'a> {
-    path: &'a Path,
+struct Mdf {
+    path: PathBuf,
     file: BufReader<File>,
     len: u64,
 }
 
-impl Mdf<'_> {
+impl Mdf {
     fn err(&self, offset: u64, detail: impl Into<String>) -> IngestError {
         IngestError::Mdf {
-            path: self.path.to_path_buf(),
+            path: self.path.clone(),
             offset,
             detail: detail.into(),
         }
@@ -110,7 +111,7 @@ impl Mdf<'_> {
         self.file
             .seek(SeekFrom::Start(offset))
             .and_then(|_| self.file.read_exact(buf))
-            .map_err(|e| IngestError::io(self.path, e))
+            .map_err(|e| IngestError::io(&self.path, e))
     }
 
     /// The block at `offset`, which must have one of the ids `want` (`b"DG"`, …).
@@ -575,11 +576,11 @@ fn conversion(
 /// Reads an MDF4 log into a [`RawTable`]: the channels of channel group `group` (its acquisition
 /// name, or `group N`), or of the only group, or of the first with a channel cobble knows by
 /// name.
-pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
+pub fn open(path: &Path, group: Option<&str>) -> Result<(RawHead, MdfBlocks), IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let len = file.metadata().map_err(|e| IngestError::io(path, e))?.len();
     let mut m = Mdf {
-        path,
+        path: path.to_path_buf(),
         file: BufReader::with_capacity(1 << 16, file),
         len,
     };
@@ -685,8 +686,8 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
             ),
         ));
     }
-    // the record count is a claim of the file: reserve no more than its bytes could hold
-    let reserve = cycles.min(len / record_len as u64).min(1 << 24) as usize;
+    // the record count is a claim of the file: no more than its bytes could hold
+    let rows_hint = cycles.min(len / record_len as u64) as usize;
     let id_size = g.dg.data.first().copied().unwrap_or(0) as usize;
     if ![0, 1, 2, 4, 8].contains(&id_size) {
         return Err(m.err(
@@ -844,7 +845,7 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
             column: Some(columns.len()),
             layout: Some(layout),
             conversion: conv,
-            values: Vec::with_capacity(reserve),
+            values: Vec::new(),
         });
         columns.push(RawColumn {
             name: name.clone(),
@@ -853,10 +854,18 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
         });
     }
 
-    // the records
+    if columns.is_empty() {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+            what: format!(
+                "no numeric channels in group '{}'",
+                crate::text::quote_input(&g.name)
+            ),
+        });
+    }
+
+    // where the records are, and the sizes of other groups' records in an unsorted group
     let fragments = m.fragments(g.dg.link(2))?;
-    let mut pending: Vec<u8> = Vec::new();
-    let mut sample = 0usize;
     let mut other_sizes: Vec<(u64, usize)> = Vec::new();
     if id_size > 0 {
         for (h, other) in groups.iter().enumerate() {
@@ -874,13 +883,107 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
             }
         }
     }
-    let data_start = fragments.first().map_or(0, |f| f.offset);
-    for f in &fragments {
-        let bytes = m.fragment_bytes(f)?;
-        pending.extend_from_slice(&bytes);
+    let head = RawHead {
+        path: path.to_path_buf(),
+        heads: columns.iter().map(|c| (c.name.clone(), c.unit)).collect(),
+        has_time: time_pick.is_some() || virtual_time.is_some(),
+        time_base: None,
+        pairs,
+        notes,
+    };
+    let blocks = MdfBlocks {
+        data_start: fragments.first().map_or(0, |f| f.offset),
+        m,
+        group: g.name.clone(),
+        cg_offset: g.cg.offset,
+        cycles,
+        record_id,
+        record_len,
+        data_bytes,
+        id_size,
+        other_sizes,
+        picks,
+        virtual_time,
+        n_columns: columns.len(),
+        fragments,
+        next_fragment: 0,
+        fragment_pos: 0,
+        pending: Vec::new(),
+        sample: 0,
+        emitted: 0,
+        rows_hint,
+        ended: false,
+    };
+    Ok((head, blocks))
+}
+
+/// The most bytes of a plain data block read at once.
+const READ_PIECE: u64 = 1 << 20;
+
+/// The records of an MDF4 channel group read data block by data block (a plain block in
+/// pieces of 1 MiB, a deflated one whole): the values are decoded, converted and checked as
+/// they come and handed out in blocks of rows; the record count the group states is checked
+/// at the end.
+pub struct MdfBlocks {
+    m: Mdf,
+    group: String,
+    cg_offset: u64,
+    cycles: u64,
+    record_id: u64,
+    record_len: usize,
+    data_bytes: usize,
+    id_size: usize,
+    other_sizes: Vec<(u64, usize)>,
+    picks: Vec<Pick>,
+    virtual_time: Option<Conversion>,
+    n_columns: usize,
+    fragments: Vec<Fragment>,
+    next_fragment: usize,
+    /// Bytes of the current (plain) fragment read so far.
+    fragment_pos: u64,
+    /// Bytes read but not yet decoded (a record cut by a block boundary).
+    pending: Vec<u8>,
+    /// Records of the group decoded so far.
+    sample: usize,
+    emitted: usize,
+    data_start: u64,
+    rows_hint: usize,
+    ended: bool,
+}
+
+impl MdfBlocks {
+    /// Reads the next piece of data and decodes its whole records; false at the end.
+    fn read_more(&mut self) -> Result<bool, IngestError> {
+        let Some(f) = self.fragments.get(self.next_fragment) else {
+            return Ok(false);
+        };
+        if f.zip.is_some() {
+            let bytes = self.m.fragment_bytes(f)?;
+            self.pending.extend_from_slice(&bytes);
+            self.next_fragment += 1;
+        } else {
+            let piece = (f.stored - self.fragment_pos).min(READ_PIECE);
+            let start = self.pending.len();
+            self.pending.resize(start + piece as usize, 0);
+            let offset = f.offset + self.fragment_pos;
+            self.m
+                .read_at(offset, &mut self.pending[start..], "a data block")?;
+            self.fragment_pos += piece;
+            if self.fragment_pos >= f.stored {
+                self.next_fragment += 1;
+                self.fragment_pos = 0;
+            }
+        }
+        self.decode()?;
+        Ok(true)
+    }
+
+    /// Decodes the whole records in `pending`.
+    fn decode(&mut self) -> Result<(), IngestError> {
         let mut at = 0usize;
+        let id_size = self.id_size;
         loop {
-            let rest = &pending[at..];
+            let rest = &self.pending[at..];
             let (rid, body) = if id_size > 0 {
                 if rest.len() < id_size {
                     break;
@@ -891,17 +994,21 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
                 }
                 (v, id_size)
             } else {
-                (record_id, 0)
+                (self.record_id, 0)
             };
-            let size = if rid == record_id {
-                record_len
+            let size = if rid == self.record_id {
+                self.record_len
             } else {
-                match other_sizes.iter().find(|(r, _)| *r == rid) {
+                match self.other_sizes.iter().find(|(r, _)| *r == rid) {
                     Some((_, s)) => *s,
                     None => {
-                        return Err(m.err(
-                            data_start,
-                            format!("record id {rid} after {sample} records of group '{}' matches no channel group; corrupt data", crate::text::quote_input(&g.name)),
+                        return Err(self.m.err(
+                            self.data_start,
+                            format!(
+                                "record id {rid} after {} records of group '{}' matches no channel group; corrupt data",
+                                self.sample,
+                                crate::text::quote_input(&self.group)
+                            ),
                         ))
                     }
                 }
@@ -909,80 +1016,103 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
             if rest.len() < body + size {
                 break;
             }
-            if rid == record_id {
+            if rid == self.record_id {
                 let record = &rest[body..body + size];
-                for p in &mut picks {
+                for p in &mut self.picks {
                     let Some(l) = &p.layout else { continue };
                     if let Some(bit) = l.inval_bit {
-                        let byte = record[data_bytes + bit as usize / 8];
+                        let byte = record[self.data_bytes + bit as usize / 8];
                         if byte >> (bit % 8) & 1 == 1 {
                             return Err(IngestError::MissingValue {
-                                path: path.to_path_buf(),
-                                location: Location::Sample(sample),
+                                path: self.m.path.clone(),
+                                location: Location::Sample(self.sample),
                                 channel: format!("{} (marked invalid)", p.name),
                             });
                         }
                     }
-                    p.values.push(p.conversion.apply(l.read(record)));
+                    let v = p.conversion.apply(l.read(record));
+                    if !v.is_finite() {
+                        return Err(IngestError::NonFinite {
+                            path: self.m.path.clone(),
+                            location: Location::Sample(self.sample),
+                            channel: p.name.clone(),
+                            value: v,
+                        });
+                    }
+                    p.values.push(v);
                 }
-                sample += 1;
+                self.sample += 1;
             }
             at += body + size;
         }
-        pending.drain(..at);
-    }
-    if !pending.is_empty() {
-        return Err(m.err(
-            data_start,
-            format!(
-                "the data ends {} bytes into a record after {sample} records; truncated data block",
-                pending.len()
-            ),
-        ));
-    }
-    if cycles != sample as u64 {
-        return Err(m.err(
-            g.cg.offset,
-            format!(
-                "channel group '{}' says {cycles} records, the data holds {sample}; raw-data size mismatch",
-                crate::text::quote_input(&g.name)
-            ),
-        ));
+        self.pending.drain(..at);
+        Ok(())
     }
 
-    let mut time = virtual_time.map(|c| (0..sample).map(|i| c.apply(i as f64)).collect::<Vec<_>>());
-    for p in picks {
-        if let Some(i) = p.values.iter().position(|v| !v.is_finite()) {
-            return Err(IngestError::NonFinite {
-                path: path.to_path_buf(),
-                location: Location::Sample(i),
-                channel: p.name,
-                value: p.values[i],
-            });
+    /// The checks once every data block has been read.
+    fn check_end(&self) -> Result<(), IngestError> {
+        if !self.pending.is_empty() {
+            return Err(self.m.err(
+                self.data_start,
+                format!(
+                    "the data ends {} bytes into a record after {} records; truncated data block",
+                    self.pending.len(),
+                    self.sample
+                ),
+            ));
         }
-        match p.column {
-            Some(c) => columns[c].values = p.values,
-            None => time = Some(p.values),
+        if self.cycles != self.sample as u64 {
+            return Err(self.m.err(
+                self.cg_offset,
+                format!(
+                    "channel group '{}' says {} records, the data holds {}; raw-data size mismatch",
+                    crate::text::quote_input(&self.group),
+                    self.cycles,
+                    self.sample
+                ),
+            ));
         }
+        Ok(())
     }
-    if columns.is_empty() {
-        return Err(IngestError::Empty {
-            path: path.to_path_buf(),
-            what: format!(
-                "no numeric channels in group '{}'",
-                crate::text::quote_input(&g.name)
-            ),
-        });
+}
+
+impl BlockSource for MdfBlocks {
+    fn next_block(&mut self) -> Result<Option<RawBlock>, IngestError> {
+        while !self.ended && self.sample - self.emitted < BLOCK_ROWS {
+            if !self.read_more()? {
+                self.check_end()?;
+                self.ended = true;
+            }
+        }
+        let ready = (self.sample - self.emitted).min(BLOCK_ROWS);
+        if ready == 0 {
+            return Ok(None);
+        }
+        let first = self.emitted;
+        let mut columns = vec![Vec::new(); self.n_columns];
+        let mut time = self
+            .virtual_time
+            .as_ref()
+            .map(|c| (first..first + ready).map(|i| c.apply(i as f64)).collect());
+        for p in &mut self.picks {
+            let rest = p.values.split_off(ready);
+            let v = std::mem::replace(&mut p.values, rest);
+            match p.column {
+                Some(c) => columns[c] = v,
+                None => time = Some(v),
+            }
+        }
+        self.emitted += ready;
+        Ok(Some(RawBlock {
+            time,
+            columns,
+            rows: RowLocations::SamplesFrom(first),
+        }))
     }
-    Ok(RawTable {
-        path: path.to_path_buf(),
-        time,
-        time_base: None,
-        rows: RowLocations::Samples,
-        columns,
-        pairs,
-        notes,
-    })
+
+    fn rows_hint(&self) -> Option<usize> {
+        Some(self.rows_hint)
+    }
 }
 
 #[cfg(test)]

@@ -106,6 +106,16 @@ pub fn read_trial(path: &Path, options: &IngestOptions) -> Result<Trial, IngestE
 /// Reads the log at `path` into a [`RawTable`] without assembling a trial. `group` chooses the
 /// group of a file that has several (TDMS, MDF4); other formats have one and refuse a name.
 pub fn read_raw(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
+    let (head, blocks) = open_blocks(path, group)?;
+    stream::raw_table(head, blocks)
+}
+
+/// Opens the log at `path` (group `group` of a TDMS or MDF4 file) for reading block by block:
+/// its header, and the reader of its rows.
+pub fn open_blocks(
+    path: &Path,
+    group: Option<&str>,
+) -> Result<(stream::RawHead, Box<dyn stream::BlockSource>), IngestError> {
     let format = Format::of(path)?;
     if let (Some(g), Format::Csv | Format::Parquet | Format::Mcap) = (group, format) {
         return Err(IngestError::NoSuchGroup {
@@ -114,19 +124,18 @@ pub fn read_raw(path: &Path, group: Option<&str>) -> Result<RawTable, IngestErro
             available: "none (only TDMS and MDF4 files have groups)".into(),
         });
     }
-    match format {
-        Format::Csv => {
-            let (head, blocks) = csv::open(path)?;
-            stream::raw_table(head, blocks)
-        }
-        Format::Parquet => {
-            let (head, blocks) = parquet::open(path)?;
-            stream::raw_table(head, blocks)
-        }
-        Format::Mcap => mcap::read(path),
-        Format::Tdms => tdms::read(path, group),
-        Format::Mdf4 => mdf::read(path, group),
+    fn boxed<B: stream::BlockSource + 'static>(
+        (head, blocks): (stream::RawHead, B),
+    ) -> (stream::RawHead, Box<dyn stream::BlockSource>) {
+        (head, Box::new(blocks))
     }
+    Ok(match format {
+        Format::Csv => boxed(csv::open(path)?),
+        Format::Parquet => boxed(parquet::open(path)?),
+        Format::Mcap => boxed(mcap::open(path)?),
+        Format::Tdms => boxed(tdms::open(path, group)?),
+        Format::Mdf4 => boxed(mdf::open(path, group)?),
+    })
 }
 
 /// Writes `trial` to `path` in the format its extension names, atomically, so that

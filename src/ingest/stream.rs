@@ -5,18 +5,20 @@
 //! (the reference step is the median step of that block) and then hands out blocks of at most
 //! [`BLOCK_ROWS`] samples per channel, in SI units, each validated as it is read: a bad cell late
 //! in a file is the same one-line error, naming its line or sample, as in a whole-file read, and
-//! it comes before a command writes anything. CSV and Parquet are read block by block; MCAP,
-//! TDMS and MDF4 are read whole and then handed out in blocks (their readers hold the record).
+//! it comes before a command writes anything. Every format is read block by block: CSV rows,
+//! Parquet record batches, MCAP chunks (after a first pass over the records for the channels
+//! and metadata), TDMS segments and chunks, MDF4 data blocks.
 //!
-//! [`super::read_trial`] is a stream collected; `spectra` and `info` consume the blocks without
-//! keeping them.
+//! [`super::read_trial`] is a stream collected; `spectra`, `info`, `report` and `fit` consume
+//! the blocks without keeping them (`report` and `fit` read a log twice: the first pass gives
+//! the length, rate and moments their estimates need before the first sample).
 
 use std::path::{Path, PathBuf};
 
 use super::error::IngestError;
 use super::table::{check_prefilters, decide_rate, resolve, to_si, RawTable, RowLocations};
 use super::timebase::{median_step, TimeBase, TimeChecker};
-use super::{Format, IngestOptions};
+use super::IngestOptions;
 use crate::trial::{Gap, Trial};
 use crate::units::Unit;
 
@@ -63,6 +65,18 @@ pub trait BlockSource {
     /// what its bytes could hold).
     fn rows_hint(&self) -> Option<usize> {
         None
+    }
+}
+
+impl<B: BlockSource + ?Sized> BlockSource for Box<B> {
+    fn next_block(&mut self) -> Result<Option<RawBlock>, IngestError> {
+        (**self).next_block()
+    }
+    fn late_pairs(&mut self) -> Vec<(String, String)> {
+        (**self).late_pairs()
+    }
+    fn rows_hint(&self) -> Option<usize> {
+        (**self).rows_hint()
     }
 }
 
@@ -127,29 +141,8 @@ pub struct TrialStream {
     options: IngestOptions,
 }
 
-/// Opens the block reader of a log: CSV and Parquet natively, the other formats read whole.
-fn open_source(
-    path: &Path,
-    options: &IngestOptions,
-) -> Result<(RawHead, Box<dyn BlockSource>), IngestError> {
-    match Format::of(path)? {
-        Format::Csv if options.group.is_none() => {
-            let (head, src) = super::csv::open(path)?;
-            Ok((head, Box::new(src)))
-        }
-        Format::Parquet if options.group.is_none() => {
-            let (head, src) = super::parquet::open(path)?;
-            Ok((head, Box::new(src)))
-        }
-        _ => {
-            let raw = super::read_raw(path, options.group.as_deref())?;
-            Ok(whole(raw))
-        }
-    }
-}
-
 /// A whole-file table as a head and a one-block source.
-fn whole(raw: RawTable) -> (RawHead, Box<dyn BlockSource>) {
+pub fn whole(raw: RawTable) -> (RawHead, Box<dyn BlockSource>) {
     let RawTable {
         path,
         time,
@@ -227,11 +220,11 @@ pub fn raw_table(head: RawHead, mut source: impl BlockSource) -> Result<RawTable
 impl TrialStream {
     /// Opens the log at `path`: reads its header, metadata and first block.
     pub fn open(path: &Path, options: &IngestOptions) -> Result<TrialStream, IngestError> {
-        let (head, source) = open_source(path, options)?;
+        let (head, source) = super::open_blocks(path, options.group.as_deref())?;
         TrialStream::start(head, source, options)
     }
 
-    /// A stream over a table already read (the polars frames, the whole-file formats).
+    /// A stream over a table already read (the polars frames).
     pub fn from_table(raw: RawTable, options: &IngestOptions) -> Result<TrialStream, IngestError> {
         let (head, source) = whole(raw);
         TrialStream::start(head, source, options)
@@ -362,6 +355,19 @@ impl TrialStream {
             }
         }
         Ok(end)
+    }
+
+    /// [`TrialStream::finish`] applied to the head: the trial without samples, with the whole
+    /// record's rate, start, gaps and metadata, and its number of samples per channel.
+    pub fn finish_head(self) -> Result<(Trial, usize), IngestError> {
+        let mut head = self.head.clone();
+        let end = self.finish()?;
+        check_prefilters(&head.source, &head.channels, end.time_base.fs_hz)?;
+        head.fs_hz = end.time_base.fs_hz;
+        head.t0_s = end.time_base.t0_s;
+        head.gaps = end.gaps;
+        head.metadata = end.metadata;
+        Ok((head, end.n_samples))
     }
 
     /// The end of the stream, and the channels resolved again when metadata came after the

@@ -32,9 +32,9 @@ use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use super::error::{IngestError, Location};
+use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
 use super::table::{
-    bad_name, choose_group, is_time_name, parse_unit, time_factor, RawColumn, RawTable,
-    RowLocations,
+    bad_name, choose_group, is_time_name, parse_unit, time_factor, RawColumn, RowLocations,
 };
 use super::timebase::TimeBase;
 
@@ -755,9 +755,9 @@ fn groups(objects: &[Object]) -> Vec<(String, Vec<usize>)> {
     out
 }
 
-/// Reads a TDMS log into a [`RawTable`]: the channels of group `group`, or of the only group,
-/// or of the first group with a channel cobble knows by name.
-pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
+/// Opens a TDMS log for reading block by block: the first pass (lead-ins and metadata) and
+/// the choice of group and channels; the raw data is read by [`TdmsBlocks`], chunk by chunk.
+pub fn open(path: &Path, group: Option<&str>) -> Result<(RawHead, TdmsBlocks), IngestError> {
     let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
     let len = file.metadata().map_err(|e| IngestError::io(path, e))?.len();
     let mut file = BufReader::with_capacity(1 << 16, file);
@@ -799,13 +799,6 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
     }
 
     // the channels to read and how
-    struct Pick {
-        object: usize,
-        column: Option<usize>,
-        dtype: Option<DataType>,
-        scales: Vec<Scale>,
-        values: Vec<f64>,
-    }
     let mut picks: Vec<Pick> = Vec::new();
     let mut columns: Vec<RawColumn> = Vec::new();
     let mut time_pick: Option<usize> = None;
@@ -876,7 +869,8 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
                 column: None,
                 dtype,
                 scales: Vec::new(),
-                values: Vec::new(),
+                pending: Vec::new(),
+                decoded: 0,
             });
             continue;
         }
@@ -920,7 +914,8 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
             column: Some(columns.len()),
             dtype,
             scales,
-            values: Vec::new(),
+            pending: Vec::new(),
+            decoded: 0,
         });
         columns.push(RawColumn {
             name,
@@ -929,104 +924,23 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
         });
     }
 
-    // the second pass: the raw data of the picked channels
-    let mut by_object: BTreeMap<usize, usize> = BTreeMap::new();
-    for (i, p) in picks.iter().enumerate() {
-        by_object.insert(p.object, i);
-    }
-    let mut buf = Vec::new();
-    for s in &segments {
-        let at = At {
-            path,
-            segment: s.index,
-            offset: s.data_pos,
-        };
-        let chunk: u64 = s.layout.iter().map(|(_, i)| i.bytes).sum();
-        for k in 0..s.chunks {
-            let base = s.data_pos + k * chunk;
-            if s.interleaved {
-                let n = s.layout[0].1.values as usize;
-                let stride: usize = s
-                    .layout
+    // every picked channel's length from the raw-data indices (before any data is read)
+    let total = |object: usize| -> usize {
+        segments
+            .iter()
+            .map(|s| {
+                s.layout
                     .iter()
-                    .map(|(_, i)| i.dtype.size().expect("fixed") as usize)
-                    .sum();
-                buf.resize(chunk as usize, 0);
-                read_exact_at(&mut file, base, &mut buf, &at, "the raw data")?;
-                let mut off = 0usize;
-                for (o, ix) in &s.layout {
-                    let size = ix.dtype.size().expect("fixed") as usize;
-                    if let Some(&p) = by_object.get(o) {
-                        let v = &mut picks[p].values;
-                        v.reserve(n);
-                        for r in 0..n {
-                            let b = &buf[r * stride + off..r * stride + off + size];
-                            v.push(decode(ix.dtype, b, s.big_endian));
-                        }
-                    }
-                    off += size;
-                }
-            } else {
-                let mut off = base;
-                for (o, ix) in &s.layout {
-                    if let Some(&p) = by_object.get(o) {
-                        if ix.dtype != DataType::String {
-                            let size = ix.dtype.size().expect("fixed") as usize;
-                            buf.resize(ix.bytes as usize, 0);
-                            read_exact_at(&mut file, off, &mut buf, &at, "the raw data")?;
-                            let v = &mut picks[p].values;
-                            v.extend(
-                                buf.chunks_exact(size)
-                                    .map(|b| decode(ix.dtype, b, s.big_endian)),
-                            );
-                        }
-                    }
-                    off += ix.bytes;
-                }
-            }
-        }
-    }
-
-    // check and scale the values; the time column
-    let mut time = None;
-    for p in &mut picks {
-        let name = objects[p.object].channel.clone().unwrap_or_default();
-        if let Some(i) = p.values.iter().position(|v| !v.is_finite()) {
-            return Err(IngestError::NonFinite {
-                path: path.to_path_buf(),
-                location: Location::Sample(i),
-                channel: name,
-                value: p.values[i],
-            });
-        }
-        if !p.scales.is_empty() {
-            for v in &mut p.values {
-                *v = p.scales.iter().fold(*v, |x, s| s.apply(x));
-            }
-            if let Some(i) = p.values.iter().position(|v| !v.is_finite()) {
-                return Err(IngestError::NonFinite {
-                    path: path.to_path_buf(),
-                    location: Location::Sample(i),
-                    channel: format!("{name} (after its NI scaling)"),
-                    value: p.values[i],
-                });
-            }
-        }
-        match p.column {
-            Some(c) => columns[c].values = std::mem::take(&mut p.values),
-            None => {
-                let mut t = std::mem::take(&mut p.values);
-                if p.dtype == Some(DataType::Timestamp) {
-                    let t0 = t.first().copied().unwrap_or(0.0);
-                    t.iter_mut().for_each(|x| *x -= t0);
-                } else if time_scale != 1.0 {
-                    t.iter_mut().for_each(|x| *x *= time_scale);
-                }
-                time = Some(t);
-            }
-        }
-    }
-    if columns.iter().all(|c| c.values.is_empty()) {
+                    .filter(|(o, _)| *o == object)
+                    .map(|(_, i)| i.values * s.chunks)
+                    .sum::<u64>()
+            })
+            .sum::<u64>() as usize
+    };
+    let counts: Vec<usize> = picks.iter().map(|p| total(p.object)).collect();
+    let channel_name = |p: &Pick| objects[p.object].channel.clone().unwrap_or_default();
+    let reference = picks.iter().position(|p| p.column.is_some()).unwrap_or(0);
+    if counts.iter().all(|&n| n == 0) || columns.is_empty() {
         return Err(IngestError::Empty {
             path: path.to_path_buf(),
             what: format!(
@@ -1035,7 +949,15 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
             ),
         });
     }
-    let time_base = match (&time, rate) {
+    if let Some(k) = (0..picks.len()).find(|&k| counts[k] != counts[reference]) {
+        return Err(IngestError::LengthMismatch {
+            path: path.to_path_buf(),
+            channel: channel_name(&picks[k]),
+            found: counts[k],
+            expected: counts[reference],
+        });
+    }
+    let time_base = match (time_pick, rate) {
         (None, Some((inc, t0, name))) => {
             if !(inc.is_finite() && inc > 0.0) {
                 return Err(IngestError::BadMetadata {
@@ -1052,15 +974,217 @@ pub fn read(path: &Path, group: Option<&str>) -> Result<RawTable, IngestError> {
         }
         _ => None,
     };
-    Ok(RawTable {
+    let mut by_object: BTreeMap<usize, usize> = BTreeMap::new();
+    for (i, p) in picks.iter().enumerate() {
+        by_object.insert(p.object, i);
+    }
+    let names = picks.iter().map(channel_name).collect();
+    let head = RawHead {
         path: path.to_path_buf(),
-        time,
+        heads: columns.iter().map(|c| (c.name.clone(), c.unit)).collect(),
+        has_time: time_pick.is_some(),
         time_base,
-        rows: RowLocations::Samples,
-        columns,
         pairs,
         notes,
-    })
+    };
+    let blocks = TdmsBlocks {
+        path: path.to_path_buf(),
+        file,
+        segments,
+        picks,
+        names,
+        by_object,
+        time_pick,
+        time_scale,
+        time_t0: None,
+        n_columns: columns.len(),
+        next_segment: 0,
+        next_chunk: 0,
+        emitted: 0,
+        rows: counts[reference],
+        buf: Vec::new(),
+    };
+    Ok((head, blocks))
+}
+
+/// A picked channel: its object, its column (none for the time channel), type, NI scaling, and
+/// the values decoded but not yet handed out.
+struct Pick {
+    object: usize,
+    column: Option<usize>,
+    dtype: Option<DataType>,
+    scales: Vec<Scale>,
+    pending: Vec<f64>,
+    /// Values decoded so far (the sample index of the next one).
+    decoded: usize,
+}
+
+/// The raw data of a TDMS group read chunk by chunk: each chunk's values of the picked
+/// channels are decoded, checked and scaled, and handed out in blocks of aligned rows. Memory
+/// is one block plus one chunk (more only when a file writes its channels in separate
+/// segments, which the rows wait for).
+pub struct TdmsBlocks {
+    path: std::path::PathBuf,
+    file: BufReader<File>,
+    segments: Vec<Segment>,
+    picks: Vec<Pick>,
+    names: Vec<String>,
+    by_object: BTreeMap<usize, usize>,
+    time_pick: Option<usize>,
+    time_scale: f64,
+    /// The first timestamp (a timestamp time channel counts from it).
+    time_t0: Option<f64>,
+    n_columns: usize,
+    next_segment: usize,
+    next_chunk: u64,
+    emitted: usize,
+    rows: usize,
+    buf: Vec<u8>,
+}
+
+impl TdmsBlocks {
+    /// Decodes the next chunk into the picks' pending values; false when there is none.
+    fn read_chunk(&mut self) -> Result<bool, IngestError> {
+        let Some(s) = self.segments.get(self.next_segment) else {
+            return Ok(false);
+        };
+        if self.next_chunk >= s.chunks {
+            self.next_segment += 1;
+            self.next_chunk = 0;
+            return Ok(true);
+        }
+        let path = self.path.as_path();
+        let at = At {
+            path,
+            segment: s.index,
+            offset: s.data_pos,
+        };
+        let chunk: u64 = s.layout.iter().map(|(_, i)| i.bytes).sum();
+        let base = s.data_pos + self.next_chunk * chunk;
+        let start: Vec<usize> = self.picks.iter().map(|p| p.pending.len()).collect();
+        if s.interleaved {
+            let n = s.layout[0].1.values as usize;
+            let stride: usize = s
+                .layout
+                .iter()
+                .map(|(_, i)| i.dtype.size().expect("fixed") as usize)
+                .sum();
+            self.buf.resize(chunk as usize, 0);
+            read_exact_at(&mut self.file, base, &mut self.buf, &at, "the raw data")?;
+            let mut off = 0usize;
+            for (o, ix) in &s.layout {
+                let size = ix.dtype.size().expect("fixed") as usize;
+                if let Some(&p) = self.by_object.get(o) {
+                    let v = &mut self.picks[p].pending;
+                    v.reserve(n);
+                    for r in 0..n {
+                        let b = &self.buf[r * stride + off..r * stride + off + size];
+                        v.push(decode(ix.dtype, b, s.big_endian));
+                    }
+                }
+                off += size;
+            }
+        } else {
+            let mut off = base;
+            for (o, ix) in &s.layout {
+                if let Some(&p) = self.by_object.get(o) {
+                    if ix.dtype != DataType::String {
+                        let size = ix.dtype.size().expect("fixed") as usize;
+                        self.buf.resize(ix.bytes as usize, 0);
+                        read_exact_at(&mut self.file, off, &mut self.buf, &at, "the raw data")?;
+                        let big = s.big_endian;
+                        self.picks[p].pending.extend(
+                            self.buf
+                                .chunks_exact(size)
+                                .map(|b| decode(ix.dtype, b, big)),
+                        );
+                    }
+                }
+                off += ix.bytes;
+            }
+        }
+        self.next_chunk += 1;
+        // check and scale what the chunk added
+        for (k, p) in self.picks.iter_mut().enumerate() {
+            let new = &mut p.pending[start[k]..];
+            let name = &self.names[k];
+            if let Some(i) = new.iter().position(|v| !v.is_finite()) {
+                return Err(IngestError::NonFinite {
+                    path: self.path.clone(),
+                    location: Location::Sample(p.decoded + i),
+                    channel: name.clone(),
+                    value: new[i],
+                });
+            }
+            if !p.scales.is_empty() {
+                for v in new.iter_mut() {
+                    *v = p.scales.iter().fold(*v, |x, s| s.apply(x));
+                }
+                if let Some(i) = new.iter().position(|v| !v.is_finite()) {
+                    return Err(IngestError::NonFinite {
+                        path: self.path.clone(),
+                        location: Location::Sample(p.decoded + i),
+                        channel: format!("{name} (after its NI scaling)"),
+                        value: new[i],
+                    });
+                }
+            }
+            if Some(k) == self.time_pick {
+                if p.dtype == Some(DataType::Timestamp) {
+                    let t0 = *self
+                        .time_t0
+                        .get_or_insert(new.first().copied().unwrap_or(0.0));
+                    new.iter_mut().for_each(|x| *x -= t0);
+                } else if self.time_scale != 1.0 {
+                    new.iter_mut().for_each(|x| *x *= self.time_scale);
+                }
+            }
+            p.decoded += new.len();
+        }
+        Ok(true)
+    }
+}
+
+impl BlockSource for TdmsBlocks {
+    fn next_block(&mut self) -> Result<Option<RawBlock>, IngestError> {
+        loop {
+            let ready = self
+                .picks
+                .iter()
+                .map(|p| p.pending.len())
+                .min()
+                .unwrap_or(0);
+            let more = ready < BLOCK_ROWS && self.read_chunk()?;
+            if more {
+                continue;
+            }
+            if ready == 0 {
+                return Ok(None);
+            }
+            let ready = ready.min(BLOCK_ROWS);
+            let mut columns = vec![Vec::new(); self.n_columns];
+            let mut time = None;
+            for p in &mut self.picks {
+                let rest = p.pending.split_off(ready);
+                let v = std::mem::replace(&mut p.pending, rest);
+                match p.column {
+                    Some(c) => columns[c] = v,
+                    None => time = Some(v),
+                }
+            }
+            let first = self.emitted;
+            self.emitted += ready;
+            return Ok(Some(RawBlock {
+                time,
+                columns,
+                rows: RowLocations::SamplesFrom(first),
+            }));
+        }
+    }
+
+    fn rows_hint(&self) -> Option<usize> {
+        Some(self.rows)
+    }
 }
 
 #[cfg(test)]

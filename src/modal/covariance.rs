@@ -21,41 +21,14 @@ impl BlockCovariances {
     /// The sums of channels `y` (equal lengths) over `blocks` consecutive blocks of equal length
     /// (the remainder joins the last), lags 0 to `max_lag`.
     pub fn new(y: &[Vec<f64>], max_lag: usize, blocks: usize) -> BlockCovariances {
-        let l = y.len();
         let n = y.first().map_or(0, Vec::len);
-        let blocks = blocks.max(1);
-        let len = n / blocks;
-        let mut sums = Vec::with_capacity(blocks);
-        let mut counts = Vec::with_capacity(blocks);
-        for b in 0..blocks {
-            let t0 = b * len;
-            let t1 = if b + 1 == blocks { n } else { t0 + len };
-            let mut s = Vec::with_capacity(max_lag + 1);
-            let mut c = Vec::with_capacity(max_lag + 1);
-            for k in 0..=max_lag {
-                let end = t1.min(n.saturating_sub(k));
-                let mut m = vec![0.0; l * l];
-                if end > t0 {
-                    for (a, ya) in y.iter().enumerate() {
-                        let lagged = &ya[t0 + k..end + k];
-                        for (b2, yb) in y.iter().enumerate() {
-                            m[a * l + b2] =
-                                lagged.iter().zip(&yb[t0..end]).map(|(p, q)| p * q).sum();
-                        }
-                    }
-                }
-                s.push(m);
-                c.push(end.saturating_sub(t0));
-            }
-            sums.push(s);
-            counts.push(c);
+        let mut acc = CovarianceAcc::new(y.len(), max_lag, blocks, n);
+        let mut sample = vec![0.0; y.len()];
+        for t in 0..n {
+            sample.iter_mut().zip(y).for_each(|(s, c)| *s = c[t]);
+            acc.push(&sample);
         }
-        BlockCovariances {
-            n_channels: l,
-            max_lag,
-            sums,
-            counts,
-        }
+        acc.finish()
     }
 
     /// Number of blocks.
@@ -81,6 +54,76 @@ impl BlockCovariances {
                 DMatrix::from_row_slice(l, l, &m) * scale
             })
             .collect()
+    }
+}
+
+/// [`BlockCovariances`] of a record of known length `n` fed one sample vector at a time (a
+/// streamed record): the sums are the same, bit for bit, as over the whole record, and only
+/// the last `max_lag` samples are kept.
+#[derive(Debug, Clone)]
+pub struct CovarianceAcc {
+    l: usize,
+    max_lag: usize,
+    /// Samples per block; the last block takes the remainder.
+    block_len: usize,
+    blocks: usize,
+    sums: Vec<Vec<Vec<f64>>>,
+    counts: Vec<Vec<usize>>,
+    /// The last `max_lag + 1` sample vectors, `history[t % (max_lag + 1)]`.
+    history: Vec<Vec<f64>>,
+    t: usize,
+}
+
+impl CovarianceAcc {
+    /// Sums for `l` channels over `blocks` blocks of a record of `n` samples, lags 0 to
+    /// `max_lag`.
+    pub fn new(l: usize, max_lag: usize, blocks: usize, n: usize) -> CovarianceAcc {
+        let blocks = blocks.max(1);
+        CovarianceAcc {
+            l,
+            max_lag,
+            block_len: n / blocks,
+            blocks,
+            sums: vec![vec![vec![0.0; l * l]; max_lag + 1]; blocks],
+            counts: vec![vec![0; max_lag + 1]; blocks],
+            history: vec![vec![0.0; l]; max_lag + 1],
+            t: 0,
+        }
+    }
+
+    /// Adds the sample vector y(u) of the next time u: the products y(u) y(u − k)ᵀ, each in
+    /// the block of u − k.
+    pub fn push(&mut self, y: &[f64]) {
+        let u = self.t;
+        let ring = self.max_lag + 1;
+        self.history[u % ring].copy_from_slice(y);
+        let l = self.l;
+        for k in 0..=self.max_lag.min(u) {
+            let t = u - k;
+            let b = match self.block_len {
+                0 => self.blocks - 1,
+                len => (t / len).min(self.blocks - 1),
+            };
+            let past = &self.history[t % ring];
+            let m = &mut self.sums[b][k];
+            for (a, ya) in y.iter().enumerate() {
+                for (b2, yb) in past.iter().enumerate() {
+                    m[a * l + b2] += ya * yb;
+                }
+            }
+            self.counts[b][k] += 1;
+        }
+        self.t += 1;
+    }
+
+    /// The sums.
+    pub fn finish(self) -> BlockCovariances {
+        BlockCovariances {
+            n_channels: self.l,
+            max_lag: self.max_lag,
+            sums: self.sums,
+            counts: self.counts,
+        }
     }
 }
 

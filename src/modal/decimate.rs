@@ -54,6 +54,62 @@ pub fn decimate(x: &[f64], h: &[f64], q: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Outputs of [`decimate`] for a record of `n` samples and a kernel of `taps` taps.
+pub fn output_len(n: usize, taps: usize, q: usize) -> usize {
+    if n < taps {
+        0
+    } else {
+        (n - taps) / q.max(1) + 1
+    }
+}
+
+/// [`decimate`] fed block by block (a streamed record): the same outputs, bit for bit, with
+/// only the last `len(h) − 1` inputs kept between blocks.
+#[derive(Debug, Clone)]
+pub struct Decimator {
+    h: Vec<f64>,
+    q: usize,
+    /// Inputs not yet consumed; `pending[0]` is input sample `start`.
+    pending: Vec<f64>,
+    start: usize,
+    /// The input sample the next output's kernel starts at.
+    next: usize,
+}
+
+impl Decimator {
+    /// A decimator by `q` with the symmetric kernel `h`.
+    pub fn new(h: Vec<f64>, q: usize) -> Decimator {
+        Decimator {
+            h,
+            q: q.max(1),
+            pending: Vec::new(),
+            start: 0,
+            next: 0,
+        }
+    }
+
+    /// Feeds the inputs `x` (each transformed by `map` first) and appends the outputs they
+    /// complete to `out`.
+    pub fn push(&mut self, x: &[f64], map: impl Fn(f64) -> f64, out: &mut Vec<f64>) {
+        self.pending.extend(x.iter().map(|&v| map(v)));
+        let taps = self.h.len();
+        while self.next + taps <= self.start + self.pending.len() {
+            let s = self.next - self.start;
+            out.push(
+                self.pending[s..s + taps]
+                    .iter()
+                    .zip(&self.h)
+                    .map(|(a, b)| a * b)
+                    .sum(),
+            );
+            self.next += self.q;
+        }
+        let keep_from = (self.next - self.start).min(self.pending.len());
+        self.pending.drain(..keep_from);
+        self.start += keep_from;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,5 +146,23 @@ mod tests {
             assert!((v - (0.02 * t).sin()).abs() < 1e-3, "{j}: {v}");
         }
         assert_eq!(decimate(&x, &[1.0], 1), x);
+    }
+
+    #[test]
+    fn block_by_block_decimation_is_the_whole_one_bit_for_bit() {
+        let x: Vec<f64> = (0..1013)
+            .map(|k| (0.037 * k as f64).sin() + 0.1 * ((k * 7) % 5) as f64)
+            .collect();
+        let h = lowpass(3);
+        let whole = decimate(&x, &h, 3);
+        assert_eq!(whole.len(), output_len(x.len(), h.len(), 3));
+        for block in [1, 7, 60, 61, 500, 2000] {
+            let mut d = Decimator::new(h.clone(), 3);
+            let mut out = Vec::new();
+            for c in x.chunks(block) {
+                d.push(c, |v| v, &mut out);
+            }
+            assert_eq!(out, whole, "blocks of {block}");
+        }
     }
 }

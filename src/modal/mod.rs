@@ -25,9 +25,10 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use rayon::prelude::*;
 
+use crate::spectral::stats::{Moments, MomentsAcc};
 use crate::trial::Trial;
 use crate::units::Quantity;
-use covariance::BlockCovariances;
+use covariance::CovarianceAcc;
 pub use ssi::SsiError;
 pub use stabilise::{Criteria, DiagramPole};
 
@@ -194,75 +195,197 @@ fn run(
     Ok(stabilise::stabilise(&by_order, c))
 }
 
-/// Identifies the modes of `trial` from its pressure and acceleration channels.
+/// Identifies the modes of `trial` from its pressure and acceleration channels: an
+/// [`Identifier`] fed the record in blocks, as a streamed log is.
 pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
-    let picked: Vec<usize> = (0..trial.channels.len())
-        .filter(|&i| {
-            let c = &trial.channels[i];
-            matches!(c.quantity, Quantity::Pressure | Quantity::Acceleration)
+    let moments: Vec<Moments> = trial
+        .channels
+        .iter()
+        .map(|c| {
+            let mut a = MomentsAcc::default();
+            a.push(&c.samples);
+            a.moments()
         })
         .collect();
-    let q = decimate::factor(trial.fs_hz, cfg.min_rate_hz);
-    let h = decimate::lowpass(q);
-    let mut names = Vec::new();
-    let mut stds = Vec::new();
-    let mut y = Vec::new();
-    for &i in &picked {
-        let c = &trial.channels[i];
-        let m = crate::spectral::stats::moments(&c.samples);
-        if m.std <= 0.0 || m.std.is_nan() {
-            continue;
+    let n = trial.n_samples();
+    let mut id = Identifier::new(trial, n, &moments, cfg)?;
+    const CHUNK: usize = 1 << 16;
+    for start in (0..n).step_by(CHUNK) {
+        let end = (start + CHUNK).min(n);
+        let cols: Vec<&[f64]> = trial
+            .channels
+            .iter()
+            .map(|c| &c.samples[start..end])
+            .collect();
+        id.push(&cols);
+    }
+    id.finish()
+}
+
+/// An identification fed block by block in constant memory. The record's length and each
+/// channel's moments (a first pass over the log) are needed before the first sample: the
+/// channels are scaled to unit variance and the jackknife stretches are cut by sample index.
+/// Each channel is low-pass decimated as it comes and the lagged products summed per stretch;
+/// only the last kernel's worth of samples and the last lags are kept between blocks.
+pub struct Identifier {
+    head: Trial,
+    cfg: SsiConfig,
+    /// The head's channels identified from, with their mean and std (SI units).
+    picked: Vec<(usize, f64, f64)>,
+    names: Vec<String>,
+    decimators: Vec<decimate::Decimator>,
+    outputs: Vec<Vec<f64>>,
+    sample: Vec<f64>,
+    cov: CovarianceAcc,
+    q: usize,
+    rate: f64,
+    block_rows: usize,
+    max_order: usize,
+    blocks: usize,
+}
+
+impl Identifier {
+    /// Sets up the identification of a record with channels `head.channels` (samples not
+    /// needed), `n_samples` samples per channel and channel `moments` (in the head's order).
+    ///
+    /// # Errors
+    /// No pressure or acceleration channel varies, or the record is too short.
+    pub fn new(
+        head: &Trial,
+        n_samples: usize,
+        moments: &[Moments],
+        cfg: &SsiConfig,
+    ) -> Result<Identifier, ModalError> {
+        let q = decimate::factor(head.fs_hz, cfg.min_rate_hz);
+        let h = decimate::lowpass(q);
+        let picked: Vec<(usize, f64, f64)> = head
+            .channels
+            .iter()
+            .zip(moments)
+            .enumerate()
+            .filter(|(_, (c, m))| {
+                matches!(c.quantity, Quantity::Pressure | Quantity::Acceleration)
+                    && m.std > 0.0
+                    && !m.std.is_nan()
+            })
+            .map(|(i, (_, m))| (i, m.mean, m.std))
+            .collect();
+        if picked.is_empty() {
+            return Err(ModalError::NoChannels);
         }
-        let (mean, sd) = (m.mean, m.std);
-        let z: Vec<f64> = c.samples.iter().map(|v| (v - mean) / sd).collect();
-        names.push(c.name.clone());
-        stds.push(sd);
-        y.push(decimate::decimate(&z, &h, q));
-    }
-    if y.is_empty() {
-        return Err(ModalError::NoChannels);
-    }
-    let l = y.len();
-    let rate = trial.fs_hz / q as f64;
-    let dt = 1.0 / rate;
-    let block_rows = ((cfg.lag_span_s * rate).round() as usize).max(4);
-    let max_order = (cfg.max_order.min((block_rows - 1) * l) / 2 * 2).max(2);
-    let n = y[0].len();
-    // each stretch at least four times the longest lag
-    let per_block = 8 * block_rows;
-    let blocks = cfg.blocks.min(n / per_block);
-    if blocks < 4 {
-        return Err(ModalError::TooShort {
-            duration_s: trial.duration_s(),
-            needed_s: (4 * per_block + h.len()) as f64 / rate,
-        });
-    }
-    let f_max = 0.8 * rate / 2.0;
-    let band = (cfg.f_min_hz, f_max);
-    let cov = BlockCovariances::new(&y, 2 * block_rows, blocks);
-    let runs: Vec<Result<_, SsiError>> = (0..=blocks)
-        .into_par_iter()
-        .map(|k| {
-            let left_out = (k > 0).then(|| k - 1);
-            run(
-                &cov.correlations(left_out),
-                block_rows,
-                max_order,
-                dt,
-                band,
-                &cfg.criteria,
-            )
+        let l = picked.len();
+        let rate = head.fs_hz / q as f64;
+        let block_rows = ((cfg.lag_span_s * rate).round() as usize).max(4);
+        let max_order = (cfg.max_order.min((block_rows - 1) * l) / 2 * 2).max(2);
+        let n = decimate::output_len(n_samples, h.len(), q);
+        // each stretch at least four times the longest lag
+        let per_block = 8 * block_rows;
+        let blocks = cfg.blocks.min(n / per_block);
+        if blocks < 4 {
+            return Err(ModalError::TooShort {
+                duration_s: n_samples as f64 / head.fs_hz,
+                needed_s: (4 * per_block + h.len()) as f64 / rate,
+            });
+        }
+        Ok(Identifier {
+            head: Trial {
+                channels: head
+                    .channels
+                    .iter()
+                    .map(crate::trial::Channel::clone_without_samples)
+                    .collect(),
+                source: head.source.clone(),
+                metadata: head.metadata.clone(),
+                gaps: Vec::new(),
+                ..*head
+            },
+            cfg: *cfg,
+            names: picked
+                .iter()
+                .map(|&(i, _, _)| head.channels[i].name.clone())
+                .collect(),
+            decimators: vec![decimate::Decimator::new(h, q); l],
+            outputs: vec![Vec::new(); l],
+            sample: vec![0.0; l],
+            cov: CovarianceAcc::new(l, 2 * block_rows, blocks, n),
+            picked,
+            q,
+            rate,
+            block_rows,
+            max_order,
+            blocks,
         })
-        .collect();
-    let mut runs = runs.into_iter();
-    let (diagram, clusters) = runs.next().expect("the full record")?;
-    let replicates: Vec<Vec<stabilise::Cluster>> = runs
-        .map(|r| r.map(|(_, c)| c).unwrap_or_default())
-        .collect();
-    let reference = names.iter().position(|s| s == "p_aft").unwrap_or(0);
-    let fwd = names.iter().position(|s| s == "p_fwd");
-    let aft = names.iter().position(|s| s == "p_aft");
-    let modes = clusters
+    }
+
+    /// Feeds the next samples of every channel of the head (`columns[i]` of channel i, equal
+    /// lengths, SI units).
+    pub fn push(&mut self, columns: &[&[f64]]) {
+        for ((d, out), &(i, mean, sd)) in self
+            .decimators
+            .iter_mut()
+            .zip(self.outputs.iter_mut())
+            .zip(&self.picked)
+        {
+            out.clear();
+            d.push(columns[i], |v| (v - mean) / sd, out);
+        }
+        let m = self.outputs[0].len();
+        for j in 0..m {
+            for (s, out) in self.sample.iter_mut().zip(&self.outputs) {
+                *s = out[j];
+            }
+            self.cov.push(&self.sample);
+        }
+    }
+
+    /// The identification of everything fed.
+    ///
+    /// # Errors
+    /// The subspace step of the whole record failed.
+    pub fn finish(self) -> Result<ModalId, ModalError> {
+        let Identifier {
+            head: trial,
+            cfg,
+            picked,
+            names,
+            cov,
+            q,
+            rate,
+            block_rows,
+            max_order,
+            blocks,
+            ..
+        } = self;
+        let trial = &trial;
+        let cfg = &cfg;
+        let stds: Vec<f64> = picked.iter().map(|p| p.2).collect();
+        let dt = 1.0 / rate;
+        let f_max = 0.8 * rate / 2.0;
+        let band = (cfg.f_min_hz, f_max);
+        let cov = cov.finish();
+        let runs: Vec<Result<_, SsiError>> = (0..=blocks)
+            .into_par_iter()
+            .map(|k| {
+                let left_out = (k > 0).then(|| k - 1);
+                run(
+                    &cov.correlations(left_out),
+                    block_rows,
+                    max_order,
+                    dt,
+                    band,
+                    &cfg.criteria,
+                )
+            })
+            .collect();
+        let mut runs = runs.into_iter();
+        let (diagram, clusters) = runs.next().expect("the full record")?;
+        let replicates: Vec<Vec<stabilise::Cluster>> = runs
+            .map(|r| r.map(|(_, c)| c).unwrap_or_default())
+            .collect();
+        let reference = names.iter().position(|s| s == "p_aft").unwrap_or(0);
+        let fwd = names.iter().position(|s| s == "p_fwd");
+        let aft = names.iter().position(|s| s == "p_aft");
+        let modes = clusters
         .iter()
         .map(|c| {
             let (fs, zs): (Vec<f64>, Vec<f64>) = replicates
@@ -314,19 +437,20 @@ pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
             }
         })
         .collect();
-    Ok(ModalId {
-        reference: names[reference].clone(),
-        channels: names,
-        rate_hz: rate,
-        decimation: q,
-        block_rows,
-        max_order,
-        blocks,
-        f_max_hz: f_max,
-        config: *cfg,
-        modes,
-        diagram,
-    })
+        Ok(ModalId {
+            reference: names[reference].clone(),
+            channels: names,
+            rate_hz: rate,
+            decimation: q,
+            block_rows,
+            max_order,
+            blocks,
+            f_max_hz: f_max,
+            config: *cfg,
+            modes,
+            diagram,
+        })
+    }
 }
 
 /// Delete-one jackknife standard error of replicate estimates `v`: √((m−1)/m Σ(vᵢ − v̄)²).

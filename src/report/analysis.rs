@@ -6,9 +6,9 @@
 use num_complex::Complex64;
 
 use crate::comfort::{comfort_reaction, msdv, WF, WK};
-use crate::modal::{identify, IdentifiedMode, ModalId, SsiConfig};
-use crate::spectral::stats::{moments, peaks};
-use crate::spectral::{estimate, CrossSpectra, Pairs, SpectralError, WelchConfig};
+use crate::modal::{IdentifiedMode, Identifier, ModalError, ModalId, SsiConfig};
+use crate::spectral::stats::{peaks, Moments, MomentsAcc};
+use crate::spectral::{ChannelId, CrossSpectra, Pairs, SpectralError, Welch, WelchConfig};
 use crate::trial::Trial;
 use crate::units::{Quantity, PA_PER_MMWC};
 
@@ -209,25 +209,210 @@ fn argmax_refined(f: &[f64], v: &[f64], range: std::ops::Range<usize>) -> Option
     Some(f[k] + shift.clamp(-0.5, 0.5) * (f[k + 1] - f[k]))
 }
 
-/// Analyses `trial` with its spectra `s` (every pair, or at least the auto-spectra and the pairs
-/// with the reference). `sea_band_hz`, when the sea state is known, is the band of the
+/// The analysis of a record fed block by block: the second pass over a log, after a first
+/// pass gave the head (channels, the whole record's rate, metadata), the number of samples and
+/// each channel's moments. The spectra, the comfort spectra (segments sized by the record's
+/// length) and the modal identification (channels scaled by their std, stretches cut by
+/// sample index) all need those before their first sample; the samples themselves are not
+/// kept, so a log of any length is analysed in constant memory.
+pub struct Analyser {
+    head: Trial,
+    n_samples: usize,
+    moments: Vec<Moments>,
+    welch: Welch,
+    /// The accelerometers' auto-spectra for the comfort figures, and their channel indices.
+    comfort: Option<(Welch, Vec<usize>)>,
+    modal: Result<Identifier, ModalError>,
+}
+
+impl Analyser {
+    /// Sets up the analysis of a record of `n_samples` samples per channel of `head` (samples
+    /// not needed; its rate is the whole record's) with channel `moments`, the spectra
+    /// estimated with `config` over every pair.
+    ///
+    /// # Errors
+    /// The record is shorter than one segment.
+    pub fn new(
+        head: &Trial,
+        n_samples: usize,
+        moments: Vec<Moments>,
+        config: &WelchConfig,
+    ) -> Result<Analyser, SpectralError> {
+        if n_samples < config.nperseg {
+            return Err(SpectralError::ShortTrial {
+                path: head.source.clone(),
+                samples: n_samples,
+                nperseg: config.nperseg,
+            });
+        }
+        let ids = ChannelId::of_trial(head);
+        let welch = Welch::new(config.clone(), ids.clone(), &Pairs::All)?;
+        let acc: Vec<usize> = (0..head.channels.len())
+            .filter(|&i| head.channels[i].quantity == Quantity::Acceleration)
+            .collect();
+        let comfort = if acc.is_empty() {
+            None
+        } else {
+            let mut cfg = WelchConfig::new(head.fs_hz);
+            cfg.nperseg = comfort_nperseg(n_samples);
+            let sub: Vec<ChannelId> = acc.iter().map(|&i| ids[i].clone()).collect();
+            Some((Welch::new(cfg, sub, &Pairs::AutoOnly)?, acc))
+        };
+        let modal = Identifier::new(head, n_samples, &moments, &SsiConfig::default());
+        Ok(Analyser {
+            head: Trial {
+                channels: head
+                    .channels
+                    .iter()
+                    .map(crate::trial::Channel::clone_without_samples)
+                    .collect(),
+                source: head.source.clone(),
+                metadata: head.metadata.clone(),
+                gaps: head.gaps.clone(),
+                ..*head
+            },
+            n_samples,
+            moments,
+            welch,
+            comfort,
+            modal,
+        })
+    }
+
+    /// Feeds the next samples of every channel (`columns[i]` of channel i, equal lengths, SI
+    /// units), the first being sample `first` of the record; a run of the record starts at
+    /// each index of `run_starts` (its gaps).
+    ///
+    /// # Errors
+    /// As [`Welch::push`].
+    pub fn push(
+        &mut self,
+        columns: &[&[f64]],
+        first: usize,
+        run_starts: &[usize],
+    ) -> Result<(), SpectralError> {
+        self.welch.push_runs(columns, first, run_starts)?;
+        if let Some((w, acc)) = &mut self.comfort {
+            let cols: Vec<&[f64]> = acc.iter().map(|&i| columns[i]).collect();
+            w.push_runs(&cols, first, run_starts)?;
+        }
+        if let Ok(id) = &mut self.modal {
+            id.push(columns);
+        }
+        Ok(())
+    }
+
+    /// The spectra and the analysis of everything fed. `sea_band_hz`, when the sea state is
+    /// known, is the band of the encounter wave spectrum (a mode or peak inside it is flagged).
+    ///
+    /// # Errors
+    /// No segment fitted in a run of the record.
+    pub fn finish(
+        self,
+        sea_band_hz: Option<(f64, f64)>,
+    ) -> Result<(CrossSpectra, Analysis), SpectralError> {
+        let Analyser {
+            head,
+            n_samples,
+            moments,
+            welch,
+            comfort,
+            modal,
+        } = self;
+        if welch.n_segments() == 0 {
+            return Err(SpectralError::ShortTrial {
+                path: head.source.clone(),
+                samples: n_samples,
+                nperseg: welch.config().nperseg,
+            });
+        }
+        let s = welch.finish()?;
+        let comfort = match comfort {
+            Some((w, acc)) => {
+                let nperseg = w.config().nperseg;
+                let duration_s = n_samples as f64 / head.fs_hz;
+                (
+                    comfort_figures(&head, &moments, &w.finish()?, &acc, duration_s),
+                    nperseg,
+                )
+            }
+            None => (Vec::new(), 0),
+        };
+        let modal = modal.and_then(Identifier::finish);
+        let a = summarise(&head, &moments, &s, modal, comfort, sea_band_hz);
+        Ok((s, a))
+    }
+}
+
+/// Analyses the whole `trial` (its spectra estimated with `config`): an [`Analyser`] fed the
+/// record in blocks, as a streamed log is.
+///
+/// # Errors
+/// As [`Analyser::new`] and [`Analyser::finish`].
+pub fn analyse(
+    trial: &Trial,
+    config: &WelchConfig,
+    sea_band_hz: Option<(f64, f64)>,
+) -> Result<(CrossSpectra, Analysis), SpectralError> {
+    let moments: Vec<Moments> = trial
+        .channels
+        .iter()
+        .map(|c| {
+            let mut a = MomentsAcc::default();
+            a.push(&c.samples);
+            a.moments()
+        })
+        .collect();
+    let n = trial.n_samples();
+    let mut an = Analyser::new(trial, n, moments, config)?;
+    let starts: Vec<usize> = trial.gaps.iter().map(|g| g.index).collect();
+    const CHUNK: usize = 1 << 16;
+    for start in (0..n).step_by(CHUNK) {
+        let end = (start + CHUNK).min(n);
+        let cols: Vec<&[f64]> = trial
+            .channels
+            .iter()
+            .map(|c| &c.samples[start..end])
+            .collect();
+        an.push(&cols, start, &starts)?;
+    }
+    an.finish(sea_band_hz)
+}
+
+/// The segment length of the comfort spectra: up to 8192 samples (82 s at 100 Hz: Wf weights
+/// 0.08–0.63 Hz, which 512-sample segments resolve in three bins only), halved down to 256
+/// until two segments fit the record.
+fn comfort_nperseg(n: usize) -> usize {
+    let mut nperseg = 8192;
+    while nperseg > 256 && nperseg > n / 2 {
+        nperseg /= 2;
+    }
+    nperseg.min(n.max(1))
+}
+
+/// The analysis of `trial` (its channels; samples not used) with channel `moments`, spectra `s`
+/// (every pair, or at least the auto-spectra and the pairs with the reference), the modal
+/// identification and the comfort figures. `sea_band_hz`, when the sea state is known, is the band of the
 /// encounter wave spectrum (a mode or peak inside it is flagged).
 ///
 /// f1 and f2 come from the identified modes when the record shows them (f1: the mode in
 /// 0.5–4 Hz with the cushion ends in phase and the most stable poles; f2: the lowest mode in
 /// 3–9 Hz with the ends in antiphase), each with its jackknife error and no note against it;
 /// otherwise from the co-spectrum peaks with half a bin width as error and the coherence there.
-pub fn analyse(
+fn summarise(
     trial: &Trial,
+    moments: &[Moments],
     s: &CrossSpectra,
+    modal: Result<ModalId, ModalError>,
+    comfort: (Vec<Comfort>, usize),
     sea_band_hz: Option<(f64, f64)>,
-) -> Result<Analysis, SpectralError> {
+) -> Analysis {
     let reference = reference_channel(trial);
     let f = &s.freqs_hz;
     let band = band_indices(f, RESONANCE_BAND_HZ.0, RESONANCE_BAND_HZ.1);
     let mut channels = Vec::new();
     for (i, c) in trial.channels.iter().enumerate() {
-        let m = moments(&c.samples);
+        let m = moments[i];
         let p = s.auto(i);
         let coh = reference
             .filter(|&r| r != i)
@@ -291,7 +476,7 @@ pub fn analyse(
         }
         (None, None) => [None, None],
     };
-    let (mut modal, modal_note) = match identify(trial, &SsiConfig::default()) {
+    let (mut modal, modal_note) = match modal {
         Ok(m) => (Some(m), None),
         Err(e) => (None, Some(e.to_string())),
     };
@@ -354,8 +539,8 @@ pub fn analyse(
         }),
         _ => None,
     };
-    let (comfort, comfort_nperseg) = comfort(trial)?;
-    Ok(Analysis {
+    let (comfort, comfort_nperseg) = comfort;
+    Analysis {
         reference: reference.map(|r| trial.channels[r].name.clone()),
         channels,
         f1,
@@ -365,38 +550,20 @@ pub fn analyse(
         fore_aft_phase_deg,
         comfort,
         comfort_nperseg,
-    })
+    }
 }
 
-/// ISO 2631-1 figures of the vertical accelerometers, from auto-spectra with segments of up to
-/// 8192 samples (82 s at 100 Hz: Wf weights 0.08–0.63 Hz, which 512-sample segments resolve in
-/// three bins only).
-fn comfort(trial: &Trial) -> Result<(Vec<Comfort>, usize), SpectralError> {
+/// ISO 2631-1 figures of the accelerometers `acc` (channel indices of `trial`) from their
+/// auto-spectra `s` (in the order of `acc`) over a record of `duration_s`.
+fn comfort_figures(
+    trial: &Trial,
+    moments: &[Moments],
+    s: &CrossSpectra,
+    acc: &[usize],
+    duration_s: f64,
+) -> Vec<Comfort> {
     let st = stations(trial);
-    let acc: Vec<usize> = (0..trial.channels.len())
-        .filter(|&i| trial.channels[i].quantity == Quantity::Acceleration)
-        .collect();
-    if acc.is_empty() {
-        return Ok((Vec::new(), 0));
-    }
-    let n = trial.n_samples();
-    let mut nperseg = 8192;
-    while nperseg > 256 && nperseg > n / 2 {
-        nperseg /= 2;
-    }
-    let mut cfg = WelchConfig::new(trial.fs_hz);
-    cfg.nperseg = nperseg.min(n.max(1));
-    let sub = trial
-        .select(
-            &acc.iter()
-                .map(|&i| trial.channels[i].name.clone())
-                .collect::<Vec<_>>(),
-        )
-        .expect("names from the trial");
-    let s = estimate(&sub, &cfg, &Pairs::AutoOnly)?;
-    let t = trial.duration_s();
-    let out = acc
-        .iter()
+    acc.iter()
         .enumerate()
         .map(|(j, &i)| {
             let p = s.auto(j);
@@ -408,15 +575,14 @@ fn comfort(trial: &Trial) -> Result<(Vec<Comfort>, usize), SpectralError> {
                     .iter()
                     .find(|&&(_, k)| k == i)
                     .map(|&(n, _)| n.to_string()),
-                a_rms: moments(&trial.channels[i].samples).std,
+                a_rms: moments[i].std,
                 a_wk,
                 reaction: comfort_reaction(a_wk).to_string(),
                 a_wf,
-                msdv: msdv(a_wf, t),
+                msdv: msdv(a_wf, duration_s),
             }
         })
-        .collect();
-    Ok((out, cfg.nperseg))
+        .collect()
 }
 
 /// p0 in mmWc for display.

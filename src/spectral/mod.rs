@@ -122,25 +122,85 @@ pub fn estimate_blocks(
     n_blocks: usize,
 ) -> Result<Vec<CrossSpectra>, SpectralError> {
     let n = trial.n_samples();
-    let len = n / n_blocks.max(1);
-    (0..n_blocks)
-        .map(|b| {
-            let part = Trial {
-                channels: trial
-                    .channels
-                    .iter()
-                    .map(|c| crate::trial::Channel {
-                        samples: c.samples[b * len..(b + 1) * len].to_vec(),
-                        ..c.clone_without_samples()
-                    })
-                    .collect(),
-                source: trial.source.clone(),
-                fs_hz: trial.fs_hz,
-                t0_s: trial.t0_s + (b * len) as f64 / trial.fs_hz,
-                metadata: trial.metadata.clone(),
-                gaps: Vec::new(),
+    let ids = ChannelId::of_trial(trial);
+    let mut w = BlockWelch::new(&trial.source, config, ids, pairs, n, n_blocks)?;
+    const CHUNK: usize = 1 << 16;
+    for start in (0..n).step_by(CHUNK) {
+        let end = (start + CHUNK).min(n);
+        let chunk: Vec<&[f64]> = trial
+            .channels
+            .iter()
+            .map(|c| &c.samples[start..end])
+            .collect();
+        w.push(&chunk, start)?;
+    }
+    w.finish()
+}
+
+/// [`estimate_blocks`] fed block by block (a streamed record of known length): sample t goes
+/// to the Welch sums of time block ⌊t / len⌋, len = n / n_blocks; the samples after the last
+/// whole block are left out, as there.
+pub struct BlockWelch {
+    parts: Vec<Welch>,
+    len: usize,
+}
+
+impl BlockWelch {
+    /// The blocks of a record of `n` samples per channel of `ids` from `path`.
+    ///
+    /// # Errors
+    /// A block shorter than one segment, or a bad configuration.
+    pub fn new(
+        path: &std::path::Path,
+        config: &WelchConfig,
+        ids: Vec<ChannelId>,
+        pairs: &Pairs,
+        n: usize,
+        n_blocks: usize,
+    ) -> Result<BlockWelch, SpectralError> {
+        let len = n / n_blocks.max(1);
+        if n_blocks > 0 && len < config.nperseg {
+            return Err(SpectralError::ShortTrial {
+                path: path.to_path_buf(),
+                samples: len,
+                nperseg: config.nperseg,
+            });
+        }
+        let parts = (0..n_blocks)
+            .map(|_| Welch::new(config.clone(), ids.clone(), pairs))
+            .collect::<Result<_, _>>()?;
+        Ok(BlockWelch { parts, len })
+    }
+
+    /// Feeds `chunk` (one slice per channel) whose first sample is sample `first`.
+    ///
+    /// # Errors
+    /// As [`Welch::push`].
+    pub fn push(&mut self, chunk: &[&[f64]], first: usize) -> Result<(), SpectralError> {
+        if self.parts.is_empty() {
+            return Ok(());
+        }
+        let n = chunk.first().map_or(0, |c| c.len());
+        let mut at = 0;
+        while at < n {
+            let t = first + at;
+            let b = t / self.len;
+            let Some(w) = self.parts.get_mut(b) else {
+                break;
             };
-            estimate(&part, config, pairs)
-        })
-        .collect()
+            let end = ((b + 1) * self.len - first).min(n);
+            let part: Vec<&[f64]> = chunk.iter().map(|c| &c[at..end]).collect();
+            w.push(&part)?;
+            at = end;
+        }
+        Ok(())
+    }
+
+    /// The blocks' estimates.
+    ///
+    /// # Errors
+    /// As [`Welch::finish`].
+    pub fn finish(self) -> Result<Vec<CrossSpectra>, SpectralError> {
+        self.parts.into_iter().map(Welch::finish).collect()
+    }
 }

@@ -278,6 +278,11 @@ impl Welch {
         }
     }
 
+    /// The settings.
+    pub fn config(&self) -> &WelchConfig {
+        &self.config
+    }
+
     /// Segments processed so far.
     pub fn n_segments(&self) -> usize {
         self.n_segments
