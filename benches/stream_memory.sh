@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Constant memory whatever the log's length: times `cobble spectra` and `cobble info` on 7-channel
+# Constant memory whatever the log's length: times `cobble spectra`, `cobble info` and
+# `cobble report` (a one-entry manifest; the report reads the log twice) on 7-channel
 # Parquet logs of 1 h, 10 h and HOURS h (100 Hz, zstd, row groups of 2^20 rows as vs_scipy.sh
 # writes them) and prints wall time, peak RSS, the RSS ratio (target: within 1.2 x of the 1 h
 # run and below 64 MB) and the marginal time per hour from 1 to 10 h and from 10 to HOURS h
@@ -43,13 +44,17 @@ measure() { # label, command... -> "wall rss_kb"
 }
 for h in 1 10 "$hours"; do make_log "$h" >/dev/null; done
 results=()
-for cmd in spectra info; do
+for cmd in spectra info report; do
   for h in 1 10 "$hours"; do
     log="$work/trial_${h}h.parquet"
     if [ "$cmd" = spectra ]; then
       r=$(measure "${cmd}_$h" target/release/cobble spectra "$log" --out "$work/spectra_$h.csv")
-    else
+    elif [ "$cmd" = info ]; then
       r=$(measure "${cmd}_$h" target/release/cobble info "$log")
+    else
+      printf '[[trial]]\nname = "trial_%sh"\npath = "trial_%sh.parquet"\n' "$h" "$h" >"$work/trials_$h.toml"
+      rm -rf "$work/report_$h"
+      r=$(measure "${cmd}_$h" target/release/cobble report "$work/trials_$h.toml" --out "$work/report_$h")
     fi
     results+=("$cmd $h $r")
   done
@@ -59,7 +64,7 @@ import sys
 hours = float(sys.argv[1])
 rows = [r.split() for r in sys.argv[2:]]
 by = {(c, float(h)): (float(w), float(k) / 1024) for c, h, w, k in rows}
-for cmd in ["spectra", "info"]:
+for cmd in ["spectra", "info", "report"]:
     (w1, m1), (w10, m10), (wn, mn) = by[(cmd, 1.0)], by[(cmd, 10.0)], by[(cmd, hours)]
     a, b = (w10 - w1) / 9, (wn - w10) / (hours - 10)
     print(f"{cmd:8s} 1 h {w1:6.2f} s {m1:5.1f} MB | 10 h {w10:6.2f} s {m10:5.1f} MB | "

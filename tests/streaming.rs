@@ -133,3 +133,88 @@ fn channel_metadata_below_the_data_applies_when_read_whole_and_is_refused_when_s
     );
     assert!(e.contains("above the header row"), "{e}");
 }
+
+/// `cobble report` reads a long log twice, block by block (the first pass gives the length,
+/// rate and moments), and its analysis (channel moments, peaks, the SSI modes, f1/f2, comfort)
+/// is the one of the whole record analysed in memory, value for value.
+#[test]
+fn a_streamed_report_gives_the_whole_record_analysis() {
+    use cobble::report::analysis::analyse;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("long.csv");
+    long_csv(&path, 2 * BLOCK_ROWS + 12_345, None, None);
+    let manifest = dir.path().join("trials.toml");
+    std::fs::write(
+        &manifest,
+        "[[trial]]\nname = \"long\"\npath = \"long.csv\"\n",
+    )
+    .unwrap();
+    let out = dir.path().join("report");
+    let status = Command::new(env!("CARGO_BIN_EXE_cobble"))
+        .args([
+            "report",
+            manifest.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let record = &json["trials"][0];
+    assert_eq!(record["n_samples"], 2 * BLOCK_ROWS + 12_345);
+
+    let whole = read_trial(&path, &IngestOptions::default()).unwrap();
+    let (_, analysis) = analyse(&whole, &WelchConfig::new(whole.fs_hz), None).unwrap();
+    let expected = serde_json::to_value(&analysis).unwrap();
+    assert!(
+        analysis.modal.is_some(),
+        "the record is long enough to identify: {:?}",
+        analysis.modal_note
+    );
+    assert!(!analysis.comfort.is_empty(), "acc_cg has comfort figures");
+    // bit for bit (serde_json reads floats back exactly: its float_roundtrip feature)
+    let mut diffs = Vec::new();
+    diff(&record["analysis"], &expected, "", &mut diffs);
+    assert!(
+        diffs.is_empty(),
+        "{} differences: {:?}",
+        diffs.len(),
+        &diffs[..diffs.len().min(8)]
+    );
+}
+
+/// The paths where `a` and `b` differ.
+fn diff(a: &serde_json::Value, b: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+    match (a, b) {
+        (serde_json::Value::Number(x), serde_json::Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            if x != y {
+                out.push(format!("{at}: {x} vs {y}"));
+            }
+        }
+        (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+            if x.len() != y.len() {
+                out.push(format!("{at}: {} vs {} keys", x.len(), y.len()));
+            }
+            for (k, v) in x {
+                diff(v, &y[k], &format!("{at}.{k}"), out);
+            }
+        }
+        (serde_json::Value::Array(x), serde_json::Value::Array(y)) => {
+            if x.len() != y.len() {
+                out.push(format!("{at}: {} vs {} elements", x.len(), y.len()));
+            }
+            for (i, (v, w)) in x.iter().zip(y).enumerate() {
+                diff(v, w, &format!("{at}[{i}]"), out);
+            }
+        }
+        _ if a != b => out.push(format!("{at}: {a} vs {b}")),
+        _ => {}
+    }
+}

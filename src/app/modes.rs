@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use super::simulate::ConditionArgs;
 use super::Error;
 use crate::ingest::TrialRef;
-use crate::modal::{identify, ModalId, SsiConfig};
+use crate::modal::{Identifier, ModalId, SsiConfig};
 use crate::model::trial_condition::Overrides;
 use crate::report::analysis::sea_band_note;
 use crate::report::ModelModes;
@@ -47,14 +47,26 @@ pub fn measured(opts: &MeasuredOptions) -> Result<MeasuredOutcome, Error> {
         inputs.extend(opts.craft.iter().cloned());
         crate::output::check_file(d, &["png", "svg"], &inputs)?;
     }
-    let trial = opts.trial.load(None)?;
+    // the log is read twice, block by block (constant memory): the first pass gives the
+    // length and the moments the identification scales by, the second feeds it
+    let how = crate::ingest::ReadAs::default();
+    let (trial, n, moments) = super::scan(opts.trial.open_stream(&how)?)?;
     let name = trial
         .metadata
         .name
         .clone()
         .unwrap_or_else(|| opts.trial.to_string());
-    let mut identified = identify(&trial, &SsiConfig::default())
-        .map_err(|e| Error::Usage(format!("{}: {e}", trial.source.display())))?;
+    let refused =
+        |e: crate::modal::ModalError| Error::Usage(format!("{}: {e}", trial.source.display()));
+    let mut identifier =
+        Identifier::new(&trial, n, &moments, &SsiConfig::default()).map_err(refused)?;
+    let mut stream = opts.trial.open_stream(&how)?;
+    while let Some(block) = stream.next_block()? {
+        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
+        identifier.push(&cols);
+    }
+    stream.finish()?;
+    let mut identified = identifier.finish().map_err(refused)?;
     let craft = opts
         .craft
         .as_deref()
