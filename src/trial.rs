@@ -282,6 +282,21 @@ impl Trial {
         starts.windows(2).map(|w| w[0]..w[1]).collect()
     }
 
+    /// The record in blocks of at most `len` samples, as a streamed log hands them out: each
+    /// block's first sample index and one slice per channel.
+    pub fn blocks(&self, len: usize) -> impl Iterator<Item = (usize, Vec<&[f64]>)> + '_ {
+        let n = self.n_samples();
+        (0..n).step_by(len.max(1)).map(move |start| {
+            let end = (start + len.max(1)).min(n);
+            let cols = self
+                .channels
+                .iter()
+                .map(|c| &c.samples[start..end])
+                .collect();
+            (start, cols)
+        })
+    }
+
     /// Number of samples per channel (0 for a trial without channels).
     pub fn n_samples(&self) -> usize {
         self.channels.first().map_or(0, |c| c.samples.len())

@@ -201,22 +201,10 @@ pub fn identify(trial: &Trial, cfg: &SsiConfig) -> Result<ModalId, ModalError> {
     let moments: Vec<Moments> = trial
         .channels
         .iter()
-        .map(|c| {
-            let mut a = MomentsAcc::default();
-            a.push(&c.samples);
-            a.moments()
-        })
+        .map(|c| MomentsAcc::of(&c.samples))
         .collect();
-    let n = trial.n_samples();
-    let mut id = Identifier::new(trial, n, &moments, cfg)?;
-    const CHUNK: usize = 1 << 16;
-    for start in (0..n).step_by(CHUNK) {
-        let end = (start + CHUNK).min(n);
-        let cols: Vec<&[f64]> = trial
-            .channels
-            .iter()
-            .map(|c| &c.samples[start..end])
-            .collect();
+    let mut id = Identifier::new(trial, trial.n_samples(), &moments, cfg)?;
+    for (_, cols) in trial.blocks(crate::ingest::stream::BLOCK_ROWS) {
         id.push(&cols);
     }
     id.finish()

@@ -357,23 +357,11 @@ pub fn analyse(
     let moments: Vec<Moments> = trial
         .channels
         .iter()
-        .map(|c| {
-            let mut a = MomentsAcc::default();
-            a.push(&c.samples);
-            a.moments()
-        })
+        .map(|c| MomentsAcc::of(&c.samples))
         .collect();
-    let n = trial.n_samples();
-    let mut an = Analyser::new(trial, n, moments, config)?;
+    let mut an = Analyser::new(trial, trial.n_samples(), moments, config)?;
     let starts: Vec<usize> = trial.gaps.iter().map(|g| g.index).collect();
-    const CHUNK: usize = 1 << 16;
-    for start in (0..n).step_by(CHUNK) {
-        let end = (start + CHUNK).min(n);
-        let cols: Vec<&[f64]> = trial
-            .channels
-            .iter()
-            .map(|c| &c.samples[start..end])
-            .collect();
+    for (start, cols) in trial.blocks(crate::ingest::stream::BLOCK_ROWS) {
         an.push(&cols, start, &starts)?;
     }
     an.finish(sea_band_hz)

@@ -30,6 +30,7 @@ pub use result::{ChannelId, CrossSpectra};
 pub use welch::{median_bias, pair_list, Pairs, Welch};
 pub use window::{bin_offsets, spectral_weights, Window};
 
+use crate::ingest::stream::BLOCK_ROWS;
 use crate::trial::Trial;
 
 /// Errors of the spectral engine.
@@ -88,19 +89,10 @@ pub fn estimate(
         });
     }
     let mut w = Welch::new(config.clone(), ids, pairs)?;
-    const CHUNK: usize = 1 << 16;
     // a record split at its gaps: segments inside each run only
     let run_starts: Vec<usize> = trial.gaps.iter().map(|g| g.index).collect();
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        let chunk: Vec<&[f64]> = trial
-            .channels
-            .iter()
-            .map(|c| &c.samples[start..end])
-            .collect();
+    for (start, chunk) in trial.blocks(BLOCK_ROWS) {
         w.push_runs(&chunk, start, &run_starts)?;
-        start = end;
     }
     if w.n_segments() == 0 {
         return Err(SpectralError::ShortTrial {
@@ -124,14 +116,7 @@ pub fn estimate_blocks(
     let n = trial.n_samples();
     let ids = ChannelId::of_trial(trial);
     let mut w = BlockWelch::new(&trial.source, config, ids, pairs, n, n_blocks)?;
-    const CHUNK: usize = 1 << 16;
-    for start in (0..n).step_by(CHUNK) {
-        let end = (start + CHUNK).min(n);
-        let chunk: Vec<&[f64]> = trial
-            .channels
-            .iter()
-            .map(|c| &c.samples[start..end])
-            .collect();
+    for (start, chunk) in trial.blocks(BLOCK_ROWS) {
         w.push(&chunk, start)?;
     }
     w.finish()

@@ -44,6 +44,14 @@ pub struct MomentsAcc {
 }
 
 impl MomentsAcc {
+    /// The moments of `x` accumulated as a stream would (the same numbers, bit for bit, as
+    /// `x` pushed block by block).
+    pub fn of(x: &[f64]) -> Moments {
+        let mut a = MomentsAcc::default();
+        a.push(x);
+        a.moments()
+    }
+
     /// Adds the samples `x`.
     pub fn push(&mut self, x: &[f64]) {
         if x.is_empty() {
