@@ -282,6 +282,21 @@ impl Trial {
         starts.windows(2).map(|w| w[0]..w[1]).collect()
     }
 
+    /// The trial without its samples (its head: channels, rate, start, metadata, gaps).
+    pub fn clone_without_samples(&self) -> Trial {
+        Trial {
+            channels: self
+                .channels
+                .iter()
+                .map(Channel::clone_without_samples)
+                .collect(),
+            source: self.source.clone(),
+            metadata: self.metadata.clone(),
+            gaps: self.gaps.clone(),
+            ..*self
+        }
+    }
+
     /// The record in blocks of at most `len` samples, as a streamed log hands them out: each
     /// block's first sample index and one slice per channel.
     pub fn blocks(&self, len: usize) -> impl Iterator<Item = (usize, Vec<&[f64]>)> + '_ {

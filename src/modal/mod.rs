@@ -276,17 +276,7 @@ impl Identifier {
             });
         }
         Ok(Identifier {
-            head: Trial {
-                channels: head
-                    .channels
-                    .iter()
-                    .map(crate::trial::Channel::clone_without_samples)
-                    .collect(),
-                source: head.source.clone(),
-                metadata: head.metadata.clone(),
-                gaps: Vec::new(),
-                ..*head
-            },
+            head: head.clone_without_samples(),
             cfg: *cfg,
             names: picked
                 .iter()

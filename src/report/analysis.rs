@@ -260,17 +260,7 @@ impl Analyser {
         };
         let modal = Identifier::new(head, n_samples, &moments, &SsiConfig::default());
         Ok(Analyser {
-            head: Trial {
-                channels: head
-                    .channels
-                    .iter()
-                    .map(crate::trial::Channel::clone_without_samples)
-                    .collect(),
-                source: head.source.clone(),
-                metadata: head.metadata.clone(),
-                gaps: head.gaps.clone(),
-                ..*head
-            },
+            head: head.clone_without_samples(),
             n_samples,
             moments,
             welch,
