@@ -31,6 +31,18 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// The SI unit the quantity is stored in.
+    pub fn si_unit(self) -> Unit {
+        match self {
+            Quantity::Pressure => Unit::Pa,
+            Quantity::Acceleration => Unit::MPerS2,
+            Quantity::Length => Unit::M,
+            Quantity::Angle => Unit::Rad,
+            Quantity::Time => Unit::S,
+            Quantity::Dimensionless => Unit::One,
+        }
+    }
+
     /// The SI symbol the quantity is stored in, ASCII only so that it survives CSV tools.
     pub fn si_symbol(self) -> &'static str {
         match self {

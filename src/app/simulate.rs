@@ -125,6 +125,45 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
     };
     crate::output::check_file(&opts.out, extensions, &inputs)?;
     let craft = super::synth::apply_sets(&Craft::load(&opts.craft)?, &opts.set)?;
+    let (model, lin, out) = simulate(&craft, opts)?;
+    let rows = match out {
+        Simulated::Rao(rows) => {
+            write_rao(&opts.out, &rows)?;
+            return Ok((lin, rows.len()));
+        }
+        Simulated::Spectra(rows) => rows,
+    };
+    let meta = vec![
+        ("craft".to_string(), opts.craft.display().to_string()),
+        (
+            "speed_kn".into(),
+            (model.k.encounter.u_mps / MPS_PER_KNOT).to_string(),
+        ),
+        ("hs_m".into(), model.k.sea.hs.to_string()),
+        ("tp_s".into(), model.k.sea.tp.to_string()),
+        ("cobble".into(), env!("CARGO_PKG_VERSION").into()),
+    ];
+    crate::table::write(&opts.out, &rows, &meta)?;
+    Ok((lin, rows.len()))
+}
+
+/// What a simulation gives: the transfer functions (`--rao`) or the spectra of every channel
+/// pair.
+#[derive(Debug, Clone)]
+pub enum Simulated {
+    /// Transfer functions per channel and frequency.
+    Rao(Vec<RaoRow>),
+    /// Auto- and cross-spectra per channel pair and frequency (tidy, as `cobble spectra`).
+    Spectra(Vec<SpectraRow>),
+}
+
+/// The model of `craft` (its parameters already set) at the condition, channels and grid of
+/// `opts` (its `craft` path names the file in errors; `out` and `set` are not used): the
+/// converged model, its linearisation and the rows `cobble simulate` writes.
+pub fn simulate(
+    craft: &Craft,
+    opts: &SimulateOptions,
+) -> Result<(Model, Linearisation, Simulated), Error> {
     let (channels, f) = match (opts.like_nperseg, &opts.channels_from) {
         (Some(nperseg), Some(t)) => {
             let trial = t.load(None)?;
@@ -136,7 +175,7 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
                 .into_iter()
                 .filter(|&x| x > 0.0 && x <= opts.grid.1 * (1.0 + 1e-12))
                 .collect();
-            (trial_channels(&craft, &trial)?, f)
+            (trial_channels(craft, &trial)?, f)
         }
         (Some(_), None) => {
             return Err(Error::Usage(
@@ -144,11 +183,11 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
             ))
         }
         (None, t) => (
-            model_channels(&craft, t.as_ref())?,
+            model_channels(craft, t.as_ref())?,
             grid(opts.grid.0, opts.grid.1, opts.grid.2)?,
         ),
     };
-    let (model, lin) = converge(&craft, &opts.condition).map_err(|e| e.in_craft(&opts.craft))?;
+    let (model, lin) = converge(craft, &opts.condition).map_err(|e| e.in_craft(&opts.craft))?;
     let rao = model.rao(&lin, &f)?;
     let h: Vec<_> = channels
         .iter()
@@ -172,8 +211,7 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
                 })
             })
             .collect();
-        write_rao(&opts.out, &rows)?;
-        return Ok((lin, rows.len()));
+        return Ok((model, lin, Simulated::Rao(rows)));
     }
     let n = channels.len();
     let pairs = crate::spectral::pair_list(n, &crate::spectral::Pairs::All);
@@ -193,18 +231,7 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
             rows.push(SpectraRow::new(&cx.name, &cy.name, f[i], *v, coh, &unit));
         }
     }
-    let meta = vec![
-        ("craft".to_string(), opts.craft.display().to_string()),
-        (
-            "speed_kn".into(),
-            (model.k.encounter.u_mps / MPS_PER_KNOT).to_string(),
-        ),
-        ("hs_m".into(), model.k.sea.hs.to_string()),
-        ("tp_s".into(), model.k.sea.tp.to_string()),
-        ("cobble".into(), env!("CARGO_PKG_VERSION").into()),
-    ];
-    crate::table::write(&opts.out, &rows, &meta)?;
-    Ok((lin, rows.len()))
+    Ok((model, lin, Simulated::Spectra(rows)))
 }
 
 /// One row of `--rao` output.
@@ -326,6 +353,19 @@ pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
     s
 }
 
+/// The linear roots of `craft` at its condition with the overrides `cond`, up to `fmax_hz`
+/// (damped), with the sidehull coefficients frozen (MODEL.md §14), and the converged model
+/// with its linearisation.
+pub fn roots(
+    craft: &Craft,
+    cond: &ConditionArgs,
+    fmax_hz: f64,
+) -> Result<(Model, Linearisation, Vec<Root>), Error> {
+    let (model, lin) = converge(craft, cond)?;
+    let roots = resonances(&model, &model.freeze(&lin), fmax_hz);
+    Ok((model, lin, roots))
+}
+
 /// What `cobble modes` prints.
 pub fn modes(
     craft_path: &std::path::Path,
@@ -333,8 +373,7 @@ pub fn modes(
     fmax_hz: f64,
 ) -> Result<(String, Vec<Root>), Error> {
     let craft = Craft::load(craft_path)?;
-    let (model, lin) = converge(&craft, cond).map_err(|e| e.in_craft(craft_path))?;
-    let roots = resonances(&model, &model.freeze(&lin), fmax_hz);
+    let (model, lin, roots) = roots(&craft, cond, fmax_hz).map_err(|e| e.in_craft(craft_path))?;
     let mut s = String::new();
     let _ = writeln!(
         s,

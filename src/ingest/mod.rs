@@ -180,15 +180,7 @@ pub fn write_trial(
 
 /// Every channel in its SI unit.
 pub fn si_units(c: &crate::trial::Channel) -> crate::units::Unit {
-    use crate::units::{Quantity, Unit};
-    match c.quantity {
-        Quantity::Pressure => Unit::Pa,
-        Quantity::Acceleration => Unit::MPerS2,
-        Quantity::Length => Unit::M,
-        Quantity::Angle => Unit::Rad,
-        Quantity::Time => Unit::S,
-        Quantity::Dimensionless => Unit::One,
-    }
+    c.quantity.si_unit()
 }
 
 /// Pressures in mmWc, as the thesis plots them; everything else SI.
