@@ -176,10 +176,15 @@ def _settings(n: int, fs, window, nperseg, noverlap, nfft, detrend, scaling, ave
         warnings.warn(f"nperseg = {nperseg} is greater than input length  = {n}, using "
                       f"nperseg = {n}", stacklevel=3)
         nperseg = n
-    return dict(fs=float(fs), window=_window_name(window), nperseg=int(nperseg),
+    return float(fs), _estimator(window, nperseg, noverlap, nfft, detrend, scaling, average)
+
+
+def _estimator(window, nperseg, noverlap, nfft, detrend, scaling, average) -> dict:
+    """The estimator as the native module takes it."""
+    return dict(window=_window_name(window), nperseg=int(nperseg),
                 noverlap=None if noverlap is None else int(noverlap),
                 nfft=None if nfft is None else int(nfft), detrend=_detrend_name(detrend),
-                scaling=scaling, average=average)
+                scaling=str(scaling), average=str(average))
 
 
 def _real(x, what: str) -> np.ndarray:
@@ -190,11 +195,26 @@ def _real(x, what: str) -> np.ndarray:
 
 
 def _estimate(rows: np.ndarray, pairs, settings) -> tuple:
-    s = settings
-    f, values, _ = _cobble.welch_pairs(np.ascontiguousarray(rows), s["fs"], s["window"],
-                                       s["nperseg"], s["noverlap"], s["nfft"], s["detrend"],
-                                       s["scaling"], s["average"], pairs)
+    fs, estimator = settings
+    f, values, _ = _cobble.welch_pairs(np.ascontiguousarray(rows), fs, estimator, pairs)
     return f, values
+
+
+def _pair_rows(x, y, axis):
+    """x and y (real) as two stacks of rows of equal length, broadcast against each other, and
+    the broadcast shape without the sample axis."""
+    x, y = _real(x, "x"), _real(y, "y")
+    xm, ym = np.moveaxis(x, axis, -1), np.moveaxis(y, axis, -1)
+    if xm.shape[-1] != ym.shape[-1]:
+        raise InputError(f"x and y have {xm.shape[-1]} and {ym.shape[-1]} samples along axis "
+                         f"{axis}; give equal lengths")
+    n = xm.shape[-1]
+    shape = np.broadcast_shapes(xm.shape[:-1], ym.shape[:-1])
+    if x.size == 0 or y.size == 0:
+        return None, None, shape, n
+    xr = np.broadcast_to(xm, shape + (n,)).reshape(-1, n)
+    yr = np.broadcast_to(ym, shape + (n,)).reshape(-1, n)
+    return xr, yr, shape, n
 
 
 def _empty(shape_before, axis, complex_=False):
@@ -226,19 +246,11 @@ def csd(x, y, fs=1.0, window="hann", nperseg=None, noverlap=None, nfft=None,
     """scipy.signal.csd: ``(f, Pxy)``, Pxy = conj(X)·Y averaged over segments; ``x`` and
     ``y`` broadcast against each other except along ``axis``, where their lengths must be
     equal."""
-    x, y = _real(x, "x"), _real(y, "y")
-    xm, ym = np.moveaxis(x, axis, -1), np.moveaxis(y, axis, -1)
-    if xm.shape[-1] != ym.shape[-1]:
-        raise InputError(f"x and y have {xm.shape[-1]} and {ym.shape[-1]} samples along axis "
-                         f"{axis}; give equal lengths")
-    n = xm.shape[-1]
-    shape = np.broadcast_shapes(xm.shape[:-1], ym.shape[:-1])
-    if x.size == 0 or y.size == 0:
+    xr, yr, shape, n = _pair_rows(x, y, axis)
+    if xr is None:
         return _empty(shape, axis, complex_=True)
     s = _settings(n, fs, window, nperseg, noverlap, nfft, detrend, scaling, average,
                   return_onesided)
-    xr = np.broadcast_to(xm, shape + (n,)).reshape(-1, n)
-    yr = np.broadcast_to(ym, shape + (n,)).reshape(-1, n)
     k = xr.shape[0]
     f, v = _estimate(np.vstack([xr, yr]), [(i, k + i) for i in range(k)], s)
     return f, np.moveaxis(v.reshape(shape + (f.size,)), -1, axis)
@@ -247,18 +259,10 @@ def csd(x, y, fs=1.0, window="hann", nperseg=None, noverlap=None, nfft=None,
 def coherence(x, y, fs=1.0, window="hann", nperseg=None, noverlap=None, nfft=None,
               detrend="constant", axis=-1):
     """scipy.signal.coherence: ``(f, Cxy)``, Cxy = |Pxy|² / (Pxx Pyy)."""
-    x, y = _real(x, "x"), _real(y, "y")
-    xm, ym = np.moveaxis(x, axis, -1), np.moveaxis(y, axis, -1)
-    if xm.shape[-1] != ym.shape[-1]:
-        raise InputError(f"x and y have {xm.shape[-1]} and {ym.shape[-1]} samples along axis "
-                         f"{axis}; give equal lengths")
-    n = xm.shape[-1]
-    shape = np.broadcast_shapes(xm.shape[:-1], ym.shape[:-1])
-    if x.size == 0 or y.size == 0:
+    xr, yr, shape, n = _pair_rows(x, y, axis)
+    if xr is None:
         return _empty(shape, axis)
     s = _settings(n, fs, window, nperseg, noverlap, nfft, detrend, "density", "mean", True)
-    xr = np.broadcast_to(xm, shape + (n,)).reshape(-1, n)
-    yr = np.broadcast_to(ym, shape + (n,)).reshape(-1, n)
     k = xr.shape[0]
     pairs = [(i, i) for i in range(2 * k)] + [(i, k + i) for i in range(k)]
     f, v = _estimate(np.vstack([xr, yr]), pairs, s)
@@ -282,26 +286,27 @@ def spectral_matrix(trial_or_array, fs: Optional[float] = None,
     standard names such as ``p_aft`` and ``acc_cg`` give the units)."""
     import pandas as pd
 
-    d = _detrend_name(detrend)
-    w = _window_name(window)
+    est = _estimator(window, nperseg, noverlap, nfft, detrend, scaling, average)
     if isinstance(trial_or_array, Trial) and trial_or_array._reference is not None:
-        text = _cobble.spectral_table(trial_or_array._reference, w, int(nperseg), noverlap,
-                                      nfft, d, scaling, average, fs)
+        text = _cobble.spectral_table(trial_or_array._reference, est, fs)
     elif isinstance(trial_or_array, Trial):
         t = trial_or_array
-        text = _cobble.spectral_table_arrays(t.names, np.ascontiguousarray(t.samples), t.fs, w,
-                                             int(nperseg), noverlap, nfft, d, scaling, average)
+        text = _cobble.spectral_table_arrays(t.names, np.ascontiguousarray(t.samples), t.fs, est)
     elif isinstance(trial_or_array, (str, bytes)) or hasattr(trial_or_array, "__fspath__"):
-        text = _cobble.spectral_table(str(trial_or_array), w, int(nperseg), noverlap, nfft, d,
-                                      scaling, average, fs)
+        text = _cobble.spectral_table(str(trial_or_array), est, fs)
     else:
         x = np.atleast_2d(_real(trial_or_array, "array"))
         if fs is None:
             raise InputError("spectral_matrix of an array: give fs (the sample rate, Hz)")
         labels = list(names) if names is not None else [f"x{i}" for i in range(x.shape[0])]
-        text = _cobble.spectral_table_arrays(labels, np.ascontiguousarray(x), float(fs), w,
-                                             int(nperseg), noverlap, nfft, d, scaling, average)
+        text = _cobble.spectral_table_arrays(labels, np.ascontiguousarray(x), float(fs), est)
     return pd.DataFrame(json.loads(text))
+
+
+def _conditions(speed_kn, hs, tp) -> dict:
+    """The condition overrides as the native module takes them (None: the craft file's)."""
+    as_float = lambda v: None if v is None else float(v)  # noqa: E731
+    return {"speed_kn": as_float(speed_kn), "hs": as_float(hs), "tp": as_float(tp)}
 
 
 class Craft:
@@ -343,8 +348,8 @@ class Craft:
         pxy_re, pxy_im, pxy_abs, pxy_deg, coherence, unit)."""
         import pandas as pd
 
-        text = _cobble.craft_simulate(self.toml, self._source(), speed_kn, hs, tp, float(fmin),
-                                      float(fmax), float(df), False)
+        text = _cobble.craft_simulate(self.toml, self._source(), _conditions(speed_kn, hs, tp),
+                                      (float(fmin), float(fmax), float(df)), False)
         return pd.DataFrame(json.loads(text)).dropna(axis=1, how="all")
 
     def rao(self, speed_kn: Optional[float] = None, hs: Optional[float] = None,
@@ -354,8 +359,8 @@ class Craft:
         --rao``): a DataFrame (channel, freq_hz, re, im, abs, deg, unit)."""
         import pandas as pd
 
-        text = _cobble.craft_simulate(self.toml, self._source(), speed_kn, hs, tp, float(fmin),
-                                      float(fmax), float(df), True)
+        text = _cobble.craft_simulate(self.toml, self._source(), _conditions(speed_kn, hs, tp),
+                                      (float(fmin), float(fmax), float(df)), True)
         return pd.DataFrame(json.loads(text))
 
     def modes(self, speed_kn: Optional[float] = None, hs: Optional[float] = None,
@@ -364,8 +369,8 @@ class Craft:
         f_d_hz, f_n_hz, zeta, the dominant degree of freedom and its energy share)."""
         import pandas as pd
 
-        rows = json.loads(_cobble.craft_modes(self.toml, self._source(), speed_kn, hs, tp,
-                                              float(fmax)))
+        rows = json.loads(_cobble.craft_modes(self.toml, self._source(),
+                                              _conditions(speed_kn, hs, tp), float(fmax)))
         for r in rows:
             r["second"], r["second_share"] = r.pop("second")
         return pd.DataFrame(rows)

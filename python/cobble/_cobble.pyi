@@ -1,5 +1,5 @@
 """Type stubs of the native module (python/src/lib.rs); the public API is `cobble`."""
-from typing import Optional
+from typing import Optional, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -9,33 +9,37 @@ __version__: str
 class InputError(Exception): ...
 class InternalError(Exception): ...
 
+class _Estimator(TypedDict):
+    window: str
+    nperseg: int
+    noverlap: Optional[int]
+    nfft: Optional[int]
+    detrend: str
+    scaling: str
+    average: str
+
 def welch_pairs(
-    x: npt.NDArray[np.float64], fs: float, window: str, nperseg: int,
-    noverlap: Optional[int], nfft: Optional[int], detrend: str, scaling: str, average: str,
-    pairs: list[tuple[int, int]],
+    x: npt.NDArray[np.float64], fs: float, estimator: _Estimator, pairs: list[tuple[int, int]],
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.complex128], int]: ...
 def read_trial(
     reference: str, fs: Optional[float] = None, group: Optional[str] = None,
     gaps: Optional[str] = None,
 ) -> tuple[str, npt.NDArray[np.float64]]: ...
-def spectral_table(
-    reference: str, window: str, nperseg: int, noverlap: Optional[int], nfft: Optional[int],
-    detrend: str, scaling: str, average: str, fs: Optional[float] = None,
-) -> str: ...
+def spectral_table(reference: str, estimator: _Estimator, fs: Optional[float] = None) -> str: ...
 def spectral_table_arrays(
-    names: list[str], x: npt.NDArray[np.float64], fs: float, window: str, nperseg: int,
-    noverlap: Optional[int], nfft: Optional[int], detrend: str, scaling: str, average: str,
+    names: list[str], x: npt.NDArray[np.float64], fs: float, estimator: _Estimator,
 ) -> str: ...
 def craft_load(path: str) -> str: ...
 def craft_with_values(toml: str, values: list[tuple[str, float]]) -> str: ...
+class _Conditions(TypedDict):
+    speed_kn: Optional[float]
+    hs: Optional[float]
+    tp: Optional[float]
+
 def craft_simulate(
-    toml: str, source: str, speed_kn: Optional[float], hs: Optional[float],
-    tp: Optional[float], fmin: float, fmax: float, df: float, rao: bool,
+    toml: str, source: str, conditions: _Conditions, grid: tuple[float, float, float], rao: bool,
 ) -> str: ...
-def craft_modes(
-    toml: str, source: str, speed_kn: Optional[float], hs: Optional[float],
-    tp: Optional[float], fmax: float,
-) -> str: ...
+def craft_modes(toml: str, source: str, conditions: _Conditions, fmax: float) -> str: ...
 def fit(
     trials: list[str], craft: str, out: str, free: list[str], objective: str,
     band: tuple[float, float], starts: int, speed_kn: Optional[float], hs: Optional[float],

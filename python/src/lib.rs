@@ -44,59 +44,68 @@ fn bad(what: &str, e: impl std::fmt::Display) -> PyErr {
     InputError::new_err(format!("{what}: {e}"))
 }
 
-/// The Welch settings from scipy's argument values (already defaulted by the Python layer).
-#[allow(clippy::too_many_arguments)]
-fn config(
-    fs: f64,
-    window: &str,
+/// The estimator as scipy's arguments, defaulted by the Python layer (a dict with these keys).
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct Estimator {
+    window: String,
     nperseg: usize,
     noverlap: Option<usize>,
     nfft: Option<usize>,
-    detrend: &str,
-    scaling: &str,
-    average: &str,
-) -> PyResult<WelchConfig> {
-    let cfg = WelchConfig {
-        fs_hz: fs,
-        window: window.parse().map_err(|e| bad("window", e))?,
-        nperseg,
-        noverlap,
-        nfft,
-        detrend: detrend.parse().map_err(|e| bad("detrend", e))?,
-        scaling: scaling.parse().map_err(|e| bad("scaling", e))?,
-        average: average.parse().map_err(|e| bad("average", e))?,
-    };
-    cfg.validate().map_err(py_err)?;
-    Ok(cfg)
+    detrend: String,
+    scaling: String,
+    average: String,
+}
+
+impl Estimator {
+    /// The Welch settings at `fs` [Hz], checked.
+    fn config(&self, fs: f64) -> PyResult<WelchConfig> {
+        let cfg = WelchConfig {
+            fs_hz: fs,
+            window: self.window.parse().map_err(|e| bad("window", e))?,
+            nperseg: self.nperseg,
+            noverlap: self.noverlap,
+            nfft: self.nfft,
+            detrend: self.detrend.parse().map_err(|e| bad("detrend", e))?,
+            scaling: self.scaling.parse().map_err(|e| bad("scaling", e))?,
+            average: self.average.parse().map_err(|e| bad("average", e))?,
+        };
+        cfg.validate().map_err(py_err)?;
+        Ok(cfg)
+    }
 }
 
 /// Welch estimates of the rows of `x` (shape (signals, samples)) for the row pairs `pairs`
 /// (a, b): conj(X_a)·X_b averaged over segments, as scipy.signal.csd. Returns the frequencies
 /// [Hz], the estimates (pairs × bins) and the number of segments.
 #[pyfunction]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-#[pyo3(signature = (x, fs, window, nperseg, noverlap, nfft, detrend, scaling, average, pairs))]
+#[allow(clippy::type_complexity)]
 fn welch_pairs<'py>(
     py: Python<'py>,
     x: PyReadonlyArray2<'py, f64>,
     fs: f64,
-    window: &str,
-    nperseg: usize,
-    noverlap: Option<usize>,
-    nfft: Option<usize>,
-    detrend: &str,
-    scaling: &str,
-    average: &str,
+    estimator: Estimator,
     pairs: Vec<(usize, usize)>,
 ) -> PyResult<(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<Complex64>>,
     usize,
 )> {
-    let cfg = config(
-        fs, window, nperseg, noverlap, nfft, detrend, scaling, average,
-    )?;
-    let rows: Vec<Vec<f64>> = x.as_array().outer_iter().map(|r| r.to_vec()).collect();
+    let cfg = estimator.config(fs)?;
+    let a = x.as_array();
+    // the rows of a C-contiguous array are read in place (no copy); others are copied once
+    let copied: Vec<Vec<f64>> = if a.is_standard_layout() {
+        Vec::new()
+    } else {
+        a.outer_iter().map(|r| r.to_vec()).collect()
+    };
+    let rows: Vec<&[f64]> = match a.as_slice() {
+        Some(flat) => {
+            let n = a.ncols();
+            (0..a.nrows()).map(|i| &flat[i * n..(i + 1) * n]).collect()
+        }
+        None => copied.iter().map(Vec::as_slice).collect(),
+    };
     if let Some(&(a, b)) = pairs
         .iter()
         .find(|p| p.0 >= rows.len() || p.1 >= rows.len())
@@ -107,7 +116,7 @@ fn welch_pairs<'py>(
         ));
     }
     let (freqs, values, segments) = py
-        .detach(move || {
+        .detach(|| {
             let ids = (0..rows.len())
                 .map(|i| ChannelId {
                     name: format!("x{i}"),
@@ -115,8 +124,7 @@ fn welch_pairs<'py>(
                 })
                 .collect();
             let mut w = Welch::new(cfg, ids, &Pairs::Some(pairs.clone()))?;
-            let slices: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
-            w.push(&slices)?;
+            w.push(&rows)?;
             let s = w.finish()?;
             // the estimate holds the auto-spectra too: hand out the pairs asked for, in order
             let values = pairs
@@ -204,56 +212,30 @@ fn table_json(trial: &cobble::trial::Trial, cfg: &WelchConfig) -> Result<String,
 /// with degrees of freedom, the χ² interval of the auto-spectra, the unwrapped phase and the
 /// coherence significance) as JSON text of rows; the estimator as [`welch_pairs`].
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (reference, window, nperseg, noverlap, nfft, detrend, scaling, average, fs=None))]
+#[pyo3(signature = (reference, estimator, fs=None))]
 fn spectral_table(
     py: Python<'_>,
     reference: &str,
-    window: &str,
-    nperseg: usize,
-    noverlap: Option<usize>,
-    nfft: Option<usize>,
-    detrend: &str,
-    scaling: &str,
-    average: &str,
+    estimator: Estimator,
     fs: Option<f64>,
 ) -> PyResult<String> {
     let tref = cobble::ingest::TrialRef::parse(reference);
     let trial = py.detach(|| tref.load(fs)).map_err(py_err)?;
-    let cfg = config(
-        trial.fs_hz,
-        window,
-        nperseg,
-        noverlap,
-        nfft,
-        detrend,
-        scaling,
-        average,
-    )?;
+    let cfg = estimator.config(trial.fs_hz)?;
     py.detach(move || table_json(&trial, &cfg)).map_err(py_err)
 }
 
 /// [`spectral_table`] of the rows of `x` (channels × samples, SI units) named `names` at
 /// `fs` [Hz]: each channel's quantity from its name as for a log (`p_*` Pa, `acc_*` m/s², …).
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (names, x, fs, window, nperseg, noverlap, nfft, detrend, scaling, average))]
 fn spectral_table_arrays(
     py: Python<'_>,
     names: Vec<String>,
     x: PyReadonlyArray2<'_, f64>,
     fs: f64,
-    window: &str,
-    nperseg: usize,
-    noverlap: Option<usize>,
-    nfft: Option<usize>,
-    detrend: &str,
-    scaling: &str,
-    average: &str,
+    estimator: Estimator,
 ) -> PyResult<String> {
-    let cfg = config(
-        fs, window, nperseg, noverlap, nfft, detrend, scaling, average,
-    )?;
+    let cfg = estimator.config(fs)?;
     let rows = x.as_array();
     if names.len() != rows.nrows() {
         return Err(bad(
@@ -317,35 +299,36 @@ fn craft_of(toml: &str, source: &str) -> Result<cobble::craft::Craft, Error> {
     )?)
 }
 
-/// The condition overrides of the craft file's own.
-fn condition(
+/// The condition overrides of the craft file's own (a dict `speed_kn`, `hs`, `tp`; `None`
+/// keeps the craft file's value).
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct Conditions {
     speed_kn: Option<f64>,
     hs: Option<f64>,
     tp: Option<f64>,
-) -> cobble::app::simulate::ConditionArgs {
-    cobble::app::simulate::ConditionArgs {
-        speed_kn,
-        hs,
-        tp,
-        spectrum: None,
+}
+
+impl Conditions {
+    fn args(&self) -> cobble::app::simulate::ConditionArgs {
+        cobble::app::simulate::ConditionArgs {
+            speed_kn: self.speed_kn,
+            hs: self.hs,
+            tp: self.tp,
+            spectrum: None,
+        }
     }
 }
 
 /// The model's spectra (every pair of the craft's sensors) or transfer functions (`rao`) on
 /// the grid fmin…fmax step df [Hz], as `cobble simulate` writes them: JSON text of rows.
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (toml, source, speed_kn, hs, tp, fmin, fmax, df, rao))]
 fn craft_simulate(
     py: Python<'_>,
     toml: String,
     source: String,
-    speed_kn: Option<f64>,
-    hs: Option<f64>,
-    tp: Option<f64>,
-    fmin: f64,
-    fmax: f64,
-    df: f64,
+    conditions: Conditions,
+    grid: (f64, f64, f64),
     rao: bool,
 ) -> PyResult<String> {
     py.detach(move || {
@@ -353,8 +336,8 @@ fn craft_simulate(
         let opts = cobble::app::simulate::SimulateOptions {
             craft: PathBuf::from(&source),
             channels_from: None,
-            condition: condition(speed_kn, hs, tp),
-            grid: (fmin, fmax, df),
+            condition: conditions.args(),
+            grid,
             like_nperseg: None,
             rao,
             set: Vec::new(),
@@ -373,21 +356,17 @@ fn craft_simulate(
 /// The craft's linear roots up to `fmax` [Hz] (damped), as `cobble modes` lists them: JSON text
 /// of rows.
 #[pyfunction]
-#[pyo3(signature = (toml, source, speed_kn, hs, tp, fmax))]
 fn craft_modes(
     py: Python<'_>,
     toml: String,
     source: String,
-    speed_kn: Option<f64>,
-    hs: Option<f64>,
-    tp: Option<f64>,
+    conditions: Conditions,
     fmax: f64,
 ) -> PyResult<String> {
     py.detach(move || {
         let craft = craft_of(&toml, &source)?;
-        let (_, _, roots) =
-            cobble::app::simulate::roots(&craft, &condition(speed_kn, hs, tp), fmax)
-                .map_err(|e| e.in_craft(std::path::Path::new(&source)))?;
+        let (_, _, roots) = cobble::app::simulate::roots(&craft, &conditions.args(), fmax)
+            .map_err(|e| e.in_craft(std::path::Path::new(&source)))?;
         serde_json::to_string(&roots).map_err(|e| Error::Internal(e.to_string()))
     })
     .map_err(py_err)

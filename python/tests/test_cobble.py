@@ -225,3 +225,14 @@ def test_a_fit_and_a_report_from_python(tmp_path):
     assert (tmp_path / "report" / "index.html").exists()
     with pytest.raises(cobble.InputError):
         cobble.fit(os.path.join(DATA, "daq", "bad_tag.tdms"), BAG, tmp_path / "fit3")
+
+
+def test_a_trial_converts_to_polars_with_time_and_si_columns():
+    pl = pytest.importorskip("polars")
+    t = cobble.read_trial(MANIFEST + "#cal_bag_03")
+    df = t.to_polars()
+    assert isinstance(df, pl.DataFrame)
+    assert df.columns == ["time_s"] + t.names
+    assert df.height == len(t)
+    np.testing.assert_array_equal(df["p_aft"].to_numpy(), t.samples[t.names.index("p_aft")])
+    np.testing.assert_allclose(df["time_s"].to_numpy(), t.time)
