@@ -683,7 +683,7 @@ fn resonances_section(
     match (&a.modal, &a.modal_note) {
         (Some(m), _) => {
             if m.modes.is_empty() {
-                s.push_str("<p>The identification found no mode that stays through the model orders: in waves the response follows the encounter spectrum rather than the craft's modes, and a two-minute record rarely shows the heavily damped ones (ζ ≈ 0.25).</p>");
+                s.push_str("<p>The identification found no mode that stays through the model orders: in waves the response follows the encounter spectrum rather than the craft's modes, and a record of a few minutes rarely shows the heavily damped ones (ζ ≈ 0.25); broadband noise without a resonance has no mode to find.</p>");
             } else {
                 let rows: Vec<Vec<String>> = m
                     .modes
