@@ -35,6 +35,18 @@ pub struct Column {
 }
 
 impl Column {
+    /// The column with only the rows `rows` (in that order).
+    pub fn rows(&self, rows: &[usize]) -> Column {
+        let values = match &self.values {
+            Values::Text(v) => Values::Text(rows.iter().map(|&i| v[i].clone()).collect()),
+            Values::Number(v) => Values::Number(rows.iter().map(|&i| v[i]).collect()),
+        };
+        Column {
+            values,
+            ..self.clone()
+        }
+    }
+
     pub fn in_group(mut self, group: &str) -> Column {
         self.group = group.into();
         self

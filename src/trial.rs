@@ -208,7 +208,7 @@ impl SealType {
 }
 
 /// What was logged about the trial besides the samples. All optional: a log need not say.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Metadata {
     /// Trial name (manifest entry or file stem).
     pub name: Option<String>,
@@ -246,7 +246,7 @@ impl Metadata {
 
 /// A gap in a record: samples missing between two contiguous runs (a DAQ restart). Only a trial
 /// read with `--gaps split` has any; its samples are the runs one after the other.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gap {
     /// Index of the first sample after the gap.
     pub index: usize,

@@ -2,12 +2,10 @@
 //! figures against an independent evaluation of the ISO 2631-1 weighting, failures that do not
 //! stop the batch, and the folder that is replaced only when the new report is complete.
 
+mod common;
+
 use assert_cmd::Command;
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn cobble() -> Command {
     Command::cargo_bin("cobble").unwrap()
@@ -26,31 +24,7 @@ fn report(manifest: &Path, out: &Path, extra: &[&str]) -> assert_cmd::assert::As
 
 /// A manifest of bundled trials (absolute paths) plus extra entries.
 fn manifest(dir: &Path, names: &[&str], extra: &str) -> PathBuf {
-    let bundled = std::fs::read_to_string(root().join("trials/trials.toml")).unwrap();
-    let table: toml::Table = toml::from_str(&bundled).unwrap();
-    let mut text = String::from("[defaults]\nprefilter = { order = 4, cutoff_hz = 40.0 }\n");
-    for t in table["trial"].as_array().unwrap() {
-        let mut t = t.as_table().unwrap().clone();
-        if !names.contains(&t["name"].as_str().unwrap()) {
-            continue;
-        }
-        for key in ["path", "craft_file"] {
-            if let Some(p) = t.get(key).and_then(|v| v.as_str()) {
-                let abs = root().join("trials").join(p);
-                t.insert(key.into(), toml::Value::String(abs.display().to_string()));
-            }
-        }
-        text.push_str("\n[[trial]]\n");
-        text.push_str(
-            &toml::to_string(&t)
-                .unwrap()
-                .replace("[truth]", "[trial.truth]"),
-        );
-    }
-    text.push_str(extra);
-    let p = dir.join("trials.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    common::bundled_manifest(dir, names, extra)
 }
 
 /// Every `src="…"` and `href="…"` of a page that points at a local file.

@@ -9,6 +9,8 @@ The Rust library does every computation; this package converts to and from numpy
 - ``spectral_matrix`` gives the tidy table of every channel pair, with the ``cobble spectra``
   columns and the confidence intervals, as a pandas DataFrame.
 - ``Craft.load(path)`` and ``craft.with_values({...})`` read and change a craft file.
+- ``report``, ``merge_reports``: batch reports, whole or in parts; ``cobble.dask.analyse``
+  runs one over a Dask cluster.
 
 Errors: what the CLI refuses with exit 2 raises :class:`InputError` with the same one-line
 message; anything else :class:`InternalError`.
@@ -41,6 +43,8 @@ __all__ = [
     "FitResult",
     "fit",
     "report",
+    "merge_reports",
+    "manifest_trials",
 ]
 
 
@@ -446,10 +450,50 @@ def fit(trials, craft, out, free: Optional[Sequence[str]] = None, objective: str
     return FitResult(json.loads(text), fitted, str(out))
 
 
-def report(manifest, out, fit: bool = False, jobs: int = 0) -> dict:
+def report(
+    manifest,
+    out,
+    fit: bool = False,
+    jobs: int = 0,
+    *,
+    craft=None,
+    free: Optional[Sequence[str]] = None,
+    shard: Optional[str] = None,
+    trials: Optional[Sequence[int]] = None,
+) -> dict:
     """``cobble report``: every trial of the manifest analysed into the folder ``out``
-    (index.html, summary.csv/parquet, report.json, pages); ``fit`` calibrates each trial with a
-    craft file. Returns ``trials``, ``failed`` and ``unreliable`` (lists of (name, reason)); a
-    failed trial does not stop the batch."""
-    trials, failed, unreliable = _cobble.report(str(manifest), str(out), bool(fit), int(jobs))
-    return {"trials": trials, "failed": failed, "unreliable": unreliable, "out": str(out)}
+    (index.html, summary.csv/parquet, the ``summary/`` dataset partitioned by craft,
+    report.json, pages); ``fit`` calibrates each trial with a craft file (``craft`` for every
+    trial and ``free`` as the CLI's ``--craft`` and ``--free``). ``shard="K/N"`` or ``trials``
+    (0-based manifest indices) make a partial report of those trials only, to be joined by
+    :func:`merge_reports`. Returns ``trials``, ``failed`` and ``unreliable`` (lists of (name,
+    reason)); a failed trial does not stop the batch."""
+    n, failed, unreliable = _cobble.report(
+        str(manifest),
+        str(out),
+        bool(fit),
+        int(jobs),
+        None if craft is None else str(craft),
+        None if free is None else [str(f) for f in free],
+        None if shard is None else str(shard),
+        None if trials is None else [int(i) for i in trials],
+    )
+    return {"trials": n, "failed": failed, "unreliable": unreliable, "out": str(out)}
+
+
+def merge_reports(parts: Sequence, out, jobs: int = 0, lost: Sequence = ()) -> dict:
+    """``cobble report --merge``: one report in ``out`` from the partial reports in the
+    folders ``parts`` (made by :func:`report` with ``shard`` or ``trials``), equal to the report
+    of the whole manifest. Every trial must be in exactly one part, except those in ``lost``
+    ((manifest index, reason) pairs: trials whose task failed), which are recorded as failed.
+    Returns what :func:`report` returns."""
+    n, failed, unreliable = _cobble.merge_reports(
+        [str(p) for p in parts], str(out), int(jobs), [(int(i), str(w)) for i, w in lost]
+    )
+    return {"trials": n, "failed": failed, "unreliable": unreliable, "out": str(out)}
+
+
+def manifest_trials(manifest) -> list:
+    """The names of the manifest's trials in order (the manifest validated as ``report``
+    does; a bad manifest raises :class:`InputError`)."""
+    return _cobble.manifest_trials(str(manifest))

@@ -427,33 +427,90 @@ fn fit(
     .map_err(py_err)
 }
 
-/// `cobble report` of `manifest` into `out` (`fit`: calibrate every trial with a craft file).
-/// Returns the number of trials, the failed ones and the unreliable fits (name, reason).
+/// `cobble report` of `manifest` into `out` (`fit`: calibrate every trial with a craft file;
+/// `craft`, `free`: as `--craft`, `--free`). `shard` (`"K/N"`) or `trials` (manifest indices)
+/// make a partial report of those trials, for [`merge_reports`]. Returns the number of trials,
+/// the failed ones and the unreliable fits (name, reason).
 #[pyfunction]
-#[pyo3(signature = (manifest, out, fit, jobs))]
+#[pyo3(signature = (manifest, out, fit, jobs, craft=None, free=None, shard=None, trials=None))]
+#[allow(clippy::too_many_arguments)]
 fn report(
     py: Python<'_>,
     manifest: PathBuf,
     out: PathBuf,
     fit: bool,
     jobs: usize,
+    craft: Option<PathBuf>,
+    free: Option<Vec<String>>,
+    shard: Option<String>,
+    trials: Option<Vec<usize>>,
 ) -> PyResult<ReportSummary> {
+    use cobble::app::report::Share;
+    let share = match (shard, trials) {
+        (Some(_), Some(_)) => {
+            return Err(bad("report", "give shard or trials, not both"));
+        }
+        (Some(s), None) => Share::Shard(s.parse().map_err(|e| bad("shard", e))?),
+        (None, Some(t)) => Share::Trials(t),
+        (None, None) => Share::All,
+    };
     let opts = cobble::app::report::ReportOptions {
         command: format!(
-            "cobble.report({:?}, {:?})",
+            "cobble.report({:?}, {:?}{})",
             manifest.display().to_string(),
-            out.display().to_string()
+            out.display().to_string(),
+            match &share {
+                Share::All => String::new(),
+                Share::Shard(s) => format!(", shard={:?}", s.to_string()),
+                Share::Trials(t) => format!(", trials={t:?}"),
+            }
         ),
         manifest,
         out,
-        craft: None,
+        craft,
         fit,
-        free: None,
+        free,
         jobs,
+        share,
     };
     py.detach(move || cobble::app::report::run(&opts))
         .map(|o| (o.trials, o.failed, o.unreliable))
         .map_err(py_err)
+}
+
+/// `cobble report --merge`: one report in `out` from the partial reports `parts`; `lost`
+/// (manifest index, why) are trials no part holds because their task failed, recorded as
+/// failed trials.
+#[pyfunction]
+#[pyo3(signature = (parts, out, jobs, lost))]
+fn merge_reports(
+    py: Python<'_>,
+    parts: Vec<PathBuf>,
+    out: PathBuf,
+    jobs: usize,
+    lost: Vec<(usize, String)>,
+) -> PyResult<ReportSummary> {
+    let opts = cobble::app::report::merge::MergeOptions {
+        command: format!(
+            "cobble.merge_reports({} parts, {:?})",
+            parts.len(),
+            out.display().to_string()
+        ),
+        parts,
+        out,
+        jobs,
+        lost,
+    };
+    py.detach(move || cobble::app::report::merge::merge(&opts))
+        .map(|o| (o.trials, o.failed, o.unreliable))
+        .map_err(py_err)
+}
+
+/// The names of the manifest's trials, in order (the manifest validated as `report` does).
+#[pyfunction]
+fn manifest_trials(manifest: PathBuf) -> PyResult<Vec<String>> {
+    let m = cobble::ingest::Manifest::load(&manifest).map_err(py_err)?;
+    Ok(m.trials.into_iter().map(|e| e.name).collect())
 }
 
 /// What [`report`] returns: trials, failures and unreliable fits.
@@ -475,5 +532,7 @@ fn _cobble(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(craft_modes, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(report, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_reports, m)?)?;
+    m.add_function(wrap_pyfunction!(manifest_trials, m)?)?;
     Ok(())
 }

@@ -268,8 +268,8 @@ pub struct SynthArgs {
 #[derive(Debug, Args)]
 pub struct ReportArgs {
     /// Trial manifest (trials.toml).
-    #[arg(value_name = "MANIFEST.toml")]
-    pub manifest: PathBuf,
+    #[arg(value_name = "MANIFEST.toml", required_unless_present = "merge")]
+    pub manifest: Option<PathBuf>,
     /// Report folder (replaced as a whole; must be absent, empty or an earlier report).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -285,6 +285,13 @@ pub struct ReportArgs {
     /// Trials processed in parallel (0: one per core; never more than the trials).
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
+    /// A partial report of share K of N (trial i of the manifest is in share i mod N + 1),
+    /// for array jobs; join the N parts with --merge.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    pub shard: Option<cobble::app::report::Shard>,
+    /// Merge the partial reports (made by --shard) in these folders into one report.
+    #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["manifest", "craft", "fit"])]
+    pub merge: Option<Vec<PathBuf>>,
 }
 
 #[derive(Debug, Args)]

@@ -341,15 +341,32 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
 /// `cobble report`: exit 3 when trials failed.
 pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let o = app::report::run(&app::report::ReportOptions {
-        manifest: a.manifest,
-        out: a.out,
-        craft: a.craft,
-        fit: a.fit,
-        free: a.free,
-        jobs: a.jobs,
-        command,
-    })?;
+    let o = match (a.merge, a.manifest) {
+        (Some(parts), _) => app::report::merge::merge(&app::report::merge::MergeOptions {
+            parts,
+            out: a.out,
+            jobs: a.jobs,
+            command,
+            lost: Vec::new(),
+        })?,
+        (None, Some(manifest)) => app::report::run(&app::report::ReportOptions {
+            manifest,
+            out: a.out,
+            craft: a.craft,
+            fit: a.fit,
+            free: a.free,
+            jobs: a.jobs,
+            command,
+            share: a
+                .shard
+                .map_or(app::report::Share::All, app::report::Share::Shard),
+        })?,
+        (None, None) => {
+            return Err(Error::Usage(
+                "report needs a MANIFEST.toml, or --merge DIR…".into(),
+            ))
+        }
+    };
     eprintln!(
         "report of {} trials in {}",
         o.trials,

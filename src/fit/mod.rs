@@ -39,7 +39,7 @@ use crate::model::{Condition, Model};
 
 /// A free parameter: a craft key path, its bounds, and for per-trial parameters of a joint fit
 /// (`sea.*`) the trial it belongs to.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FreeParam {
     /// Key path, e.g. `bag.dvc_dpc`.
     pub path: String,
@@ -104,7 +104,7 @@ pub fn default_bounds(path: &str, v: f64) -> Result<(f64, f64), FitError> {
 }
 
 /// One fitted parameter.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
     /// Key path.
     pub path: String,
@@ -129,7 +129,7 @@ pub struct Estimate {
 }
 
 /// The outcome of a fit.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FitResult {
     /// Parameters.
     pub parameters: Vec<Estimate>,

@@ -19,7 +19,7 @@ use crate::craft::{set_number, Craft};
 pub const GROSS_MISFIT_CHI2: f64 = 3.0;
 
 /// One reason a fit cannot be trusted.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Concern {
     /// χ²/dof above the threshold.
@@ -131,6 +131,20 @@ impl serde::Serialize for Verdict {
         st.serialize_field("reasons", &self.reasons())?;
         st.serialize_field("concerns", &self.concerns)?;
         st.end()
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Verdict {
+    /// Reads what [`Verdict`]'s `Serialize` writes: the concerns; `ok`, `summary` and `reasons`
+    /// follow from them.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Verdict, D::Error> {
+        #[derive(serde::Deserialize)]
+        struct Stored {
+            concerns: Vec<Concern>,
+        }
+        Stored::deserialize(d).map(|s| Verdict {
+            concerns: s.concerns,
+        })
     }
 }
 

@@ -37,7 +37,7 @@ pub use stabilise::{Criteria, DiagramPole};
 pub const UNDAMPED_ZETA: f64 = 0.005;
 
 /// The settings of an identification.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct SsiConfig {
     /// The record is decimated to the lowest rate at or above this [Hz].
     pub min_rate_hz: f64,
@@ -69,7 +69,7 @@ impl Default for SsiConfig {
 }
 
 /// One channel's part of a mode shape.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ShapeComponent {
     /// Channel name.
     pub channel: String,
@@ -80,7 +80,7 @@ pub struct ShapeComponent {
 }
 
 /// A mode the record shows.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct IdentifiedMode {
     /// Undamped natural frequency [Hz] (median over the stable poles).
     pub f_n_hz: f64,
@@ -124,7 +124,7 @@ impl IdentifiedMode {
 }
 
 /// The identification of one trial.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ModalId {
     /// The channels identified from.
     pub channels: Vec<String>,

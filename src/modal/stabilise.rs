@@ -8,7 +8,7 @@ use num_complex::Complex64;
 use super::ssi::{mac, Pole};
 
 /// When a pole counts as stable, and when a cluster of stable poles counts as a mode.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Criteria {
     /// Largest relative change of frequency from the previous order [-].
     pub df_rel: f64,
@@ -39,7 +39,7 @@ impl Default for Criteria {
 }
 
 /// A pole of the diagram with its order and whether it is stable.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DiagramPole {
     /// Model order.
     pub order: usize,

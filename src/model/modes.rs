@@ -22,7 +22,7 @@ use super::system::{Frozen, Model};
 pub const F_REF_HZ: f64 = 3.0;
 
 /// One resonance.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Root {
     /// The eigenvalue s [1/s].
     pub re: f64,

@@ -9,7 +9,7 @@ use crate::craft::{set_number, Craft};
 use crate::trial::Metadata;
 
 /// Where a condition's value came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Source {
     /// Given on the command line (or by the caller).
@@ -34,7 +34,7 @@ impl fmt::Display for Source {
 }
 
 /// A condition's value and its source.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sourced {
     /// The value (kn, m or s, by the field that holds it).
     pub value: f64,
@@ -72,7 +72,7 @@ pub struct Overrides {
 }
 
 /// The condition of a trial with the source of each value.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialCondition {
     /// Speed [kn].
     pub speed_kn: Sourced,

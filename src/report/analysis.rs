@@ -23,7 +23,7 @@ pub const HEAVE_BAND_HZ: (f64, f64) = (0.5, 4.0);
 pub const ACOUSTIC_BAND_HZ: (f64, f64) = (3.0, 9.0);
 
 /// A spectral peak of one channel and the coherence with the reference channel there.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PeakAt {
     /// Frequency [Hz].
     pub freq_hz: f64,
@@ -34,7 +34,7 @@ pub struct PeakAt {
 }
 
 /// A resonance frequency and where it came from.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Resonance {
     /// Frequency [Hz]: an identified mode's undamped natural frequency, else a spectral peak.
     pub freq_hz: f64,
@@ -76,7 +76,7 @@ pub fn sea_band_note(band: (f64, f64)) -> String {
 }
 
 /// One channel's row of the channel table.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ChannelStats {
     /// Channel name.
     pub name: String,
@@ -99,7 +99,7 @@ pub struct ChannelStats {
 }
 
 /// ISO 2631-1 figures of one vertical accelerometer.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Comfort {
     /// Channel.
     pub channel: String,
@@ -118,7 +118,7 @@ pub struct Comfort {
 }
 
 /// Everything the report computes from one trial's samples.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Analysis {
     /// Reference channel of coherences and phases (`p_aft` when present).
     pub reference: Option<String>,

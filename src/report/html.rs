@@ -123,6 +123,23 @@ jobs {}, fit {}{}",
             .map(|c| format!(", craft <code>{}</code>", esc(c)))
             .unwrap_or_default()
     );
+    if let Some(share) = &p.settings.share {
+        let _ = write!(
+            s,
+            "<br>a partial report: {} of the manifest (join the parts with <code>cobble report --merge</code>)",
+            esc(share)
+        );
+    }
+    for m in &p.merged_from {
+        let _ = write!(
+            s,
+            "<br>merged from <code>{}</code>: {}, {} trials, made by <code>{}</code>",
+            esc(&m.folder),
+            esc(&m.share),
+            m.trials,
+            esc(&m.command)
+        );
+    }
     for (k, v) in extra {
         let _ = write!(s, "<br>{}: <code>{}</code>", esc(k), esc(v));
     }
@@ -516,6 +533,9 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
                 .map_or_else(String::new, |c| format!(" Condition: {}.", esc(&c.to_string()))),
             verdict_html(&fit.verdict)
         );
+        if fit.leave_one_out.is_none() && p.settings.share.is_some() {
+            s.push_str("<p>Leave-one-out: made when the parts of this report are merged (it needs the other trials' fits).</p>");
+        }
         if let Some(l) = &fit.leave_one_out {
             let values = l
                 .values

@@ -21,7 +21,7 @@ use crate::trial::Metadata;
 pub use analysis::Analysis;
 
 /// An input file as the provenance records it.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct InputFile {
     /// The path as given (resolved against the manifest's folder).
     pub path: String,
@@ -56,7 +56,7 @@ impl InputFile {
 }
 
 /// A figure of a trial page.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Figure {
     /// File name, relative to the trial's page.
     pub file: String,
@@ -66,7 +66,7 @@ pub struct Figure {
 
 /// The model's resonances (`cobble modes`) of a craft at a trial's condition, beside the
 /// measured modes.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ModelModes {
     /// Which craft: `craft file` or `fitted craft`, with the condition and its sources.
     pub source: String,
@@ -75,7 +75,7 @@ pub struct ModelModes {
 }
 
 /// The calibration of one trial, as the report shows it.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FitSummary {
     /// Objective (`rtf`).
     pub objective: String,
@@ -101,7 +101,7 @@ pub struct FitSummary {
 /// A leave-one-out prediction: the trial's data against the model of the craft with the
 /// parameters pooled from the other trials' fits (inverse-variance weighted by their
 /// misfit-aware standard errors), nothing fitted to this trial but its sea.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct LeaveOneOut {
     /// χ²/dof of this trial's residuals at the pooled parameters (none: the prediction
     /// failed, see `error`).
@@ -118,7 +118,7 @@ pub struct LeaveOneOut {
 }
 
 /// Everything a report holds about one trial. A failed trial keeps its name and the reason.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct TrialRecord {
     /// Manifest entry name.
     pub name: String,
@@ -160,6 +160,30 @@ pub struct TrialRecord {
 }
 
 impl TrialRecord {
+    /// The record of the trial `name` (page folder `page`) before anything is known of it.
+    pub fn new(name: &str, page: &str) -> TrialRecord {
+        TrialRecord {
+            name: name.to_string(),
+            page: page.to_string(),
+            log: None,
+            craft_file: None,
+            metadata: None,
+            fs_hz: None,
+            duration_s: None,
+            n_samples: None,
+            welch: None,
+            analysis: None,
+            model_modes: Vec::new(),
+            model_modes_note: None,
+            figures: Vec::new(),
+            fit: None,
+            fit_note: None,
+            overlays: Vec::new(),
+            error: None,
+            elapsed_s: 0.0,
+        }
+    }
+
     /// `failed`, `fit unreliable: reasons` (a calibration whose verdict is not `ok`), or `ok`.
     pub fn status(&self) -> String {
         match (&self.error, &self.fit) {
@@ -171,7 +195,7 @@ impl TrialRecord {
 }
 
 /// The settings of a report run, recorded in `report.json` and on every page.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Settings {
     /// The command line that made the report.
     pub command: String,
@@ -189,10 +213,40 @@ pub struct Settings {
     pub resonance_band_hz: (f64, f64),
     /// Fit band [Hz].
     pub fit_band_hz: (f64, f64),
+    /// The share of the manifest this report holds (`shard 2/3`, `trials t4, t9`), when it
+    /// is a part of a report (`report --shard`); none for a whole or merged report.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub share: Option<String>,
+}
+
+impl Settings {
+    /// The settings that decide a report's numbers: all but the command, the job count and
+    /// the share. Parts made with equal settings may be merged.
+    pub fn same_analysis(&self, other: &Settings) -> bool {
+        self.fit == other.fit
+            && self.free == other.free
+            && self.craft == other.craft
+            && self.nperseg == other.nperseg
+            && self.resonance_band_hz == other.resonance_band_hz
+            && self.fit_band_hz == other.fit_band_hz
+    }
+}
+
+/// A part of a merged report, as its provenance records it.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct MergedPart {
+    /// The part's folder, as given to `--merge`.
+    pub folder: String,
+    /// Its share of the manifest.
+    pub share: String,
+    /// The command that made it.
+    pub command: String,
+    /// Trials in it.
+    pub trials: usize,
 }
 
 /// Where a report came from.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Provenance {
     /// cobble's version.
     pub cobble_version: String,
@@ -204,6 +258,9 @@ pub struct Provenance {
     pub settings: Settings,
     /// When the report was made [s since 1970, UTC].
     pub created_unix_s: u64,
+    /// The parts a merged report was made from (`report --merge`); empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub merged_from: Vec<MergedPart>,
 }
 
 impl Provenance {
@@ -218,12 +275,13 @@ impl Provenance {
             created_unix_s: std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_secs()),
+            merged_from: Vec::new(),
         }
     }
 }
 
 /// The whole report as `report.json` holds it.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Report {
     /// Provenance.
     pub provenance: Provenance,
@@ -232,11 +290,13 @@ pub struct Report {
 }
 
 /// Names at the top of a report folder that a trial's folder may not take.
-const RESERVED_PAGES: [&str; 6] = [
+const RESERVED_PAGES: [&str; 8] = [
     "index.html",
     "report.json",
     "summary.csv",
     "summary.parquet",
+    "summary",
+    "part.cbor",
     "con",
     "nul",
 ];

@@ -5,6 +5,63 @@ use super::TrialRecord;
 use crate::columns::{number, text};
 pub use crate::columns::{to_batch, write_csv, write_parquet, Column, Values};
 
+/// The folder of the rows whose craft is not known, as Hive names it.
+pub const NO_CRAFT_PARTITION: &str = "__HIVE_DEFAULT_PARTITION__";
+
+/// The summary split by craft for a Hive-partitioned dataset (`summary/craft=<name>/`, the
+/// layout DuckDB, Spark, polars and pyarrow read as one table with `craft` restored from the
+/// folder names): each partition's folder name and its rows without the `craft` column, in
+/// order of first appearance. A craft name is percent-encoded (RFC 3986 unreserved characters
+/// kept), so any name makes one safe folder and reads back unchanged.
+pub fn by_craft(cols: &[Column]) -> Vec<(String, Vec<Column>)> {
+    let Some(craft) = cols.iter().find(|c| c.name == "craft") else {
+        return Vec::new();
+    };
+    let Values::Text(names) = &craft.values else {
+        return Vec::new();
+    };
+    let mut parts: Vec<(Option<&str>, Vec<usize>)> = Vec::new();
+    for (i, n) in names.iter().enumerate() {
+        let n = n.as_deref().filter(|s| !s.is_empty());
+        match parts.iter_mut().find(|p| p.0 == n) {
+            Some(p) => p.1.push(i),
+            None => parts.push((n, vec![i])),
+        }
+    }
+    parts
+        .into_iter()
+        .map(|(name, rows)| {
+            let dir = format!(
+                "craft={}",
+                name.map_or_else(|| NO_CRAFT_PARTITION.to_string(), percent_encode)
+            );
+            let cols = cols
+                .iter()
+                .filter(|c| c.name != "craft")
+                .map(|c| c.rows(&rows))
+                .collect();
+            (dir, cols)
+        })
+        .collect()
+}
+
+/// `text` with every byte outside RFC 3986's unreserved set (`A–Z a–z 0–9 - . _ ~`) as `%XX`.
+fn percent_encode(text: &str) -> String {
+    let mut s = String::with_capacity(text.len());
+    for b in text.bytes() {
+        if b.is_ascii_alphanumeric() || matches!(b, b'-' | b'.' | b'_' | b'~') {
+            s.push(b as char);
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    if s == "." || s == ".." {
+        // a dot name would not make a folder of its own
+        s = s.replace('.', "%2E");
+    }
+    s
+}
+
 /// The summary columns of `records`. Fitted parameters add three columns each (value and the
 /// 95 % interval); the union over trials, in first-seen order.
 pub fn columns(records: &[TrialRecord]) -> Vec<Column> {

@@ -3,7 +3,7 @@
 use super::{Detrend, SpectralError, Window};
 
 /// One-sided scaling of the estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Scaling {
     /// Power spectral density [unit²/Hz]: 1/(fs Σw²).
@@ -13,7 +13,7 @@ pub enum Scaling {
 }
 
 /// How segment estimates are averaged.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Average {
     /// Arithmetic mean (scipy's default).
@@ -44,7 +44,7 @@ pub const MAX_NFFT: usize = 1 << 20;
 pub const MAX_PAIR_BINS: usize = 1 << 25;
 
 /// Welch settings. `noverlap` and `nfft` default as scipy (`nperseg / 2`, `nperseg`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WelchConfig {
     /// Sample rate [Hz].
     pub fs_hz: f64,

@@ -1,7 +1,7 @@
 //! Per-segment detrending, as scipy.signal.detrend (`type='constant'` / `'linear'`).
 
 /// What to remove from each segment before windowing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Detrend {
     /// Nothing.

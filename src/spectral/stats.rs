@@ -1,7 +1,7 @@
 //! Per-channel statistics: moments of the samples and the peaks of the auto-spectrum.
 
 /// Moments of one channel's samples (SI units).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Moments {
     /// Mean.
     pub mean: f64,
@@ -93,7 +93,7 @@ impl MomentsAcc {
 }
 
 /// A peak of an auto-spectrum.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Peak {
     /// Frequency [Hz], refined by a parabola through the peak bin and its neighbours.
     pub freq_hz: f64,

@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 
 /// A window family.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Window {
     /// Hann (raised cosine), scipy's default.
     Hann,

@@ -142,3 +142,33 @@ pub fn assert_same(a: &cobble::trial::Trial, b: &cobble::trial::Trial, what: &st
         "{what}"
     );
 }
+
+/// A manifest `dir/trials.toml` of the bundled trials `names` (in the bundled manifest's order,
+/// paths made absolute) followed by the text `extra` (more `[[trial]]` entries).
+pub fn bundled_manifest(dir: &std::path::Path, names: &[&str], extra: &str) -> PathBuf {
+    let bundled = std::fs::read_to_string(repo("trials/trials.toml")).unwrap();
+    let table: toml::Table = toml::from_str(&bundled).unwrap();
+    let mut text = String::from("[defaults]\nprefilter = { order = 4, cutoff_hz = 40.0 }\n");
+    for t in table["trial"].as_array().unwrap() {
+        let mut t = t.as_table().unwrap().clone();
+        if !names.contains(&t["name"].as_str().unwrap()) {
+            continue;
+        }
+        for key in ["path", "craft_file"] {
+            if let Some(p) = t.get(key).and_then(|v| v.as_str()) {
+                let abs = repo("trials").join(p);
+                t.insert(key.into(), toml::Value::String(abs.display().to_string()));
+            }
+        }
+        text.push_str("\n[[trial]]\n");
+        text.push_str(
+            &toml::to_string(&t)
+                .unwrap()
+                .replace("[truth]", "[trial.truth]"),
+        );
+    }
+    text.push_str(extra);
+    let p = dir.join("trials.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}

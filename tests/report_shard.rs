@@ -1,0 +1,328 @@
+//! `cobble report --shard K/N` and `--merge` (issue 15): the parts of a report merged give the
+//! report of the whole manifest (the same summary bytes, the same records, the leave-one-out
+//! column of a calibrated report), the summary's Parquet dataset partitioned by craft, and the
+//! parts that cannot make one report refused with what is wrong.
+
+mod common;
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn cobble() -> Command {
+    Command::cargo_bin("cobble").unwrap()
+}
+
+/// `cobble report ARGS…`, asserted to exit with `code`; its stderr.
+fn report(args: &[&str], code: i32) -> String {
+    let a = cobble().arg("report").args(args).assert().code(code);
+    String::from_utf8_lossy(&a.get_output().stderr).to_string()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The trials of `report.json` without their wall times (which differ from run to run).
+fn records(dir: &Path) -> serde_json::Value {
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    for t in r["trials"].as_array_mut().unwrap() {
+        t.as_object_mut().unwrap().remove("elapsed_s");
+    }
+    r["trials"].take()
+}
+
+/// Every file under `dir` (relative paths), sorted.
+fn files(dir: &Path) -> Vec<String> {
+    fn walk(root: &Path, d: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().display().to_string());
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// The `trial` column of a Parquet file.
+fn trial_column(path: &Path) -> Vec<String> {
+    use arrow_array::{Array, StringArray};
+    let f = std::fs::File::open(path).unwrap();
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut out = Vec::new();
+    for batch in reader {
+        let batch = batch.unwrap();
+        assert!(
+            batch.schema().field_with_name("craft").is_err(),
+            "{}: the partition column is in the folder name, not the file",
+            path.display()
+        );
+        let col = batch.column_by_name("trial").unwrap();
+        let col = col.as_any().downcast_ref::<StringArray>().unwrap();
+        out.extend((0..col.len()).map(|i| col.value(i).to_string()));
+    }
+    out
+}
+
+/// A manifest of four bundled trials of three crafts plus a log that cannot be read.
+fn mixed_manifest(dir: &Path) -> PathBuf {
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "time,p_aft\n0.00,1\n0.01,x\n").unwrap();
+    let extra = format!(
+        "\n[[trial]]\nname = \"broken\"\npath = \"{}\"\n",
+        bad.display()
+    );
+    common::bundled_manifest(
+        dir,
+        &["bag_45kn", "bag_0kn_calm", "panel_45kn", "demo_two_mode"],
+        &extra,
+    )
+}
+
+#[test]
+fn three_shards_merged_are_the_whole_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = mixed_manifest(dir.path());
+    let whole = dir.path().join("whole");
+    let err = report(&[s(&m), "--out", s(&whole)], 3);
+    assert!(err.contains("1 of 5 trials failed: broken"), "{err}");
+    let part = |k: usize| dir.path().join(format!("part{k}"));
+    for k in 1..=3 {
+        let share = format!("{k}/3");
+        // the failed trial (index 4) is in share 2: that part exits as a failing report does
+        let code = if k == 2 { 3 } else { 0 };
+        report(&[s(&m), "--out", s(&part(k)), "--shard", &share], code);
+        let names: Vec<String> = records(&part(k))
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t["name"].as_str().unwrap().to_string())
+            .collect();
+        // round robin: trial i is in share i mod 3 + 1
+        let all = [
+            "demo_two_mode",
+            "bag_45kn",
+            "bag_0kn_calm",
+            "panel_45kn",
+            "broken",
+        ];
+        let expect: Vec<&str> = (0..5).filter(|i| i % 3 == k - 1).map(|i| all[i]).collect();
+        assert_eq!(names, expect, "share {k}");
+        let index = std::fs::read_to_string(part(k).join("index.html")).unwrap();
+        assert!(
+            index.contains(&format!("a partial report: shard {k}/3")),
+            "share {k}"
+        );
+    }
+    // the parts in any order
+    let merged = dir.path().join("merged");
+    let err = report(
+        &[
+            "--merge",
+            s(&part(3)),
+            s(&part(1)),
+            s(&part(2)),
+            "--out",
+            s(&merged),
+        ],
+        3,
+    );
+    assert!(err.contains("1 of 5 trials failed: broken"), "{err}");
+    assert_eq!(
+        std::fs::read(merged.join("summary.csv")).unwrap(),
+        std::fs::read(whole.join("summary.csv")).unwrap(),
+        "the merged summary is the whole report's, byte for byte"
+    );
+    assert_eq!(records(&merged), records(&whole));
+    // the same files: pages, figures, summaries (the part files stay in the parts)
+    let mut merged_files = files(&merged);
+    merged_files.retain(|f| !f.ends_with(".cobble-report"));
+    let mut whole_files = files(&whole);
+    whole_files.retain(|f| !f.ends_with(".cobble-report"));
+    assert_eq!(merged_files, whole_files);
+    for f in &whole_files {
+        if f.ends_with(".svg") {
+            assert_eq!(
+                std::fs::read(merged.join(f)).unwrap(),
+                std::fs::read(whole.join(f)).unwrap(),
+                "{f}"
+            );
+        }
+    }
+    let index = std::fs::read_to_string(merged.join("index.html")).unwrap();
+    assert!(
+        index.contains("merged from"),
+        "the provenance names the parts"
+    );
+    assert_eq!(index.matches("<tr class=\"failed\"").count(), 1);
+
+    // the dataset partitioned by craft holds every row of the summary once, each in its
+    // craft's folder; the trial without a craft in Hive's default partition
+    let summary = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
+    let mut rdr = csv::Reader::from_reader(summary.as_bytes());
+    let heads: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    let craft_col = heads.iter().position(|h| h == "craft").unwrap();
+    let mut expect: Vec<(String, String)> = rdr
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let craft = if r[craft_col].is_empty() {
+                "__HIVE_DEFAULT_PARTITION__".to_string()
+            } else {
+                r[craft_col].to_string()
+            };
+            (craft, r[0].to_string())
+        })
+        .collect();
+    let mut got = Vec::new();
+    for e in std::fs::read_dir(merged.join("summary")).unwrap() {
+        let folder = e.unwrap().path();
+        let name = folder.file_name().unwrap().to_str().unwrap().to_string();
+        let craft = name.strip_prefix("craft=").unwrap().to_string();
+        for t in trial_column(&folder.join("part-0.parquet")) {
+            got.push((craft.clone(), t));
+        }
+    }
+    expect.sort();
+    got.sort();
+    assert_eq!(got, expect);
+    assert!(got.iter().any(|g| g.0 == "ses35_bag") && got.iter().any(|g| g.0 == "demo"));
+}
+
+#[test]
+fn parts_that_do_not_make_one_report_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = mixed_manifest(dir.path());
+    let part = |k: usize| dir.path().join(format!("part{k}"));
+    for k in 1..=2 {
+        let code = if k == 1 { 3 } else { 0 };
+        report(
+            &[s(&m), "--out", s(&part(k)), "--shard", &format!("{k}/2")],
+            code,
+        );
+    }
+    let out = dir.path().join("merged");
+    // a share left out: the missing trials named
+    let err = report(&["--merge", s(&part(1)), "--out", s(&out)], 2);
+    assert!(
+        err.contains("2 of the manifest's 5 trials are in no part: bag_45kn, panel_45kn"),
+        "{err}"
+    );
+    // a share given twice
+    let err = report(
+        &[
+            "--merge",
+            s(&part(1)),
+            s(&part(2)),
+            s(&part(1)),
+            "--out",
+            s(&out),
+        ],
+        2,
+    );
+    assert!(
+        err.contains("trial 'demo_two_mode' is in two parts"),
+        "{err}"
+    );
+    // a part of another manifest
+    let other_dir = dir.path().join("other");
+    std::fs::create_dir_all(&other_dir).unwrap();
+    let other = common::bundled_manifest(&other_dir, &["bag_45kn", "panel_45kn"], "");
+    let foreign = dir.path().join("foreign");
+    report(&[s(&other), "--out", s(&foreign), "--shard", "2/2"], 0);
+    let err = report(&["--merge", s(&part(1)), s(&foreign), "--out", s(&out)], 2);
+    assert!(
+        err.contains("are not parts of one report: their manifests differ"),
+        "{err}"
+    );
+    // a whole report is not a part
+    let whole = dir.path().join("whole");
+    report(&[s(&other), "--out", s(&whole)], 0);
+    let err = report(&["--merge", s(&whole), "--out", s(&out)], 2);
+    assert!(
+        err.contains("not a part of a report (no part.cbor"),
+        "{err}"
+    );
+    // a damaged part file
+    let broken = dir.path().join("broken_part");
+    report(&[s(&m), "--out", s(&broken), "--shard", "2/2"], 0);
+    std::fs::write(broken.join("part.cbor"), b"\xa1\x00").unwrap();
+    let err = report(&["--merge", s(&part(1)), s(&broken), "--out", s(&out)], 2);
+    assert!(err.contains("part.cbor: not a readable part file"), "{err}");
+    // the merged report may not replace a part
+    let err = report(
+        &["--merge", s(&part(1)), s(&part(2)), "--out", s(&part(2))],
+        2,
+    );
+    assert!(err.contains("cannot replace one of its parts"), "{err}");
+    assert!(part(2).join("part.cbor").is_file());
+    // nothing was written by the refused merges
+    assert!(!out.exists());
+    // shards that do not exist, and --merge with a manifest
+    for bad in ["0/2", "3/2", "2", "x/y"] {
+        let err = report(&[s(&m), "--out", s(&out), "--shard", bad], 2);
+        assert!(err.contains("expected K/N"), "{bad}: {err}");
+    }
+    report(&[s(&m), "--merge", s(&part(1)), "--out", s(&out)], 2);
+    // and the good merge still works
+    report(&["--merge", s(&part(2)), s(&part(1)), "--out", s(&out)], 3);
+    assert!(out.join("index.html").is_file());
+}
+
+#[test]
+fn calibrated_shards_merge_with_the_leave_one_out_of_the_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = common::bundled_manifest(dir.path(), &["cal_bag_01", "cal_bag_02", "cal_bag_03"], "");
+    let whole = dir.path().join("whole");
+    report(&[s(&m), "--fit", "--out", s(&whole)], 0);
+    let part = |k: usize| dir.path().join(format!("part{k}"));
+    for k in 1..=2 {
+        report(
+            &[
+                s(&m),
+                "--fit",
+                "--out",
+                s(&part(k)),
+                "--shard",
+                &format!("{k}/2"),
+            ],
+            0,
+        );
+    }
+    // a part cannot pool the other trials' fits: its pages say the column comes with the merge
+    let page = std::fs::read_to_string(part(1).join("cal_bag_01/index.html")).unwrap();
+    assert!(page.contains("made when the parts of this report are merged"));
+    let merged = dir.path().join("merged");
+    report(
+        &["--merge", s(&part(1)), s(&part(2)), "--out", s(&merged)],
+        0,
+    );
+    let summary = std::fs::read_to_string(merged.join("summary.csv")).unwrap();
+    assert!(summary
+        .lines()
+        .next()
+        .unwrap()
+        .contains("fit:loo_chi2_per_dof"));
+    assert_eq!(
+        summary,
+        std::fs::read_to_string(whole.join("summary.csv")).unwrap()
+    );
+    let (a, b) = (records(&merged), records(&whole));
+    assert_eq!(a, b);
+    for t in a.as_array().unwrap() {
+        let loo = &t["fit"]["leave_one_out"];
+        assert_eq!(loo["pooled_from"].as_array().unwrap().len(), 2, "{loo}");
+        assert!(loo["chi2_per_dof"].as_f64().unwrap() > 0.0);
+    }
+    let page = std::fs::read_to_string(merged.join("cal_bag_01/index.html")).unwrap();
+    assert!(page.contains("Leave-one-out: χ²/dof"));
+}
