@@ -48,7 +48,7 @@ def fit(
 def report(
     manifest: str, out: str, fit: bool, jobs: int, craft: Optional[str] = None,
     free: Optional[list[str]] = None, shard: Optional[str] = None,
-    trials: Optional[list[int]] = None,
+    trials: Optional[list[int]] = None, quiet: bool = False,
 ) -> tuple[int, list[tuple[str, str]], list[tuple[str, str]]]: ...
 def merge_reports(
     parts: list[str], out: str, jobs: int, lost: list[tuple[int, str]],

@@ -34,7 +34,7 @@ def _part(manifest: str, indices: list, folder: str, fit: bool, craft, free) -> 
     """One task, on a worker: the partial report of the trials ``indices`` in ``folder``."""
     from cobble import _cobble as worker_cobble
 
-    worker_cobble.report(manifest, folder, fit, 1, craft, free, None, list(indices))
+    worker_cobble.report(manifest, folder, fit, 1, craft, free, None, list(indices), True)
     return folder
 
 

@@ -429,10 +429,11 @@ fn fit(
 
 /// `cobble report` of `manifest` into `out` (`fit`: calibrate every trial with a craft file;
 /// `craft`, `free`: as `--craft`, `--free`). `shard` (`"K/N"`) or `trials` (manifest indices)
-/// make a partial report of those trials, for [`merge_reports`]. Returns the number of trials,
+/// make a partial report of those trials, for [`merge_reports`]; `quiet`: no progress lines on
+/// stderr. Returns the number of trials,
 /// the failed ones and the unreliable fits (name, reason).
 #[pyfunction]
-#[pyo3(signature = (manifest, out, fit, jobs, craft=None, free=None, shard=None, trials=None))]
+#[pyo3(signature = (manifest, out, fit, jobs, craft=None, free=None, shard=None, trials=None, quiet=false))]
 #[allow(clippy::too_many_arguments)]
 fn report(
     py: Python<'_>,
@@ -444,6 +445,7 @@ fn report(
     free: Option<Vec<String>>,
     shard: Option<String>,
     trials: Option<Vec<usize>>,
+    quiet: bool,
 ) -> PyResult<ReportSummary> {
     use cobble::app::report::Share;
     let share = match (shard, trials) {
@@ -472,6 +474,7 @@ fn report(
         free,
         jobs,
         share,
+        quiet,
     };
     py.detach(move || cobble::app::report::run(&opts))
         .map(|o| (o.trials, o.failed, o.unreliable))

@@ -360,6 +360,7 @@ pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
             share: a
                 .shard
                 .map_or(app::report::Share::All, app::report::Share::Shard),
+            quiet: false,
         })?,
         (None, None) => {
             return Err(Error::Usage(

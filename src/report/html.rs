@@ -275,7 +275,7 @@ which, and what limits it. The phase is that of S(p_aft, p_fwd) over ±0.25 Hz a
         }
         s.push_str("</ul>\n");
     }
-    s.push_str("<p>Machine-readable: <a href=\"summary.csv\">summary.csv</a>, <a href=\"summary.parquet\">summary.parquet</a>, <a href=\"report.json\">report.json</a>.</p>\n");
+    s.push_str("<p>Machine-readable: <a href=\"summary.csv\">summary.csv</a>, <a href=\"summary.parquet\">summary.parquet</a>, <a href=\"report.json\">report.json</a>; the folder <code>summary/</code> holds the summary as a Parquet dataset partitioned by craft (Hive layout).</p>\n");
     s.push_str(&provenance_card(&report.provenance, &[]));
     let _ = write!(s, "<script>\n{SORT_JS}\n</script>\n</body></html>\n");
     s

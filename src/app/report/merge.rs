@@ -133,6 +133,7 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
             jobs: settings.jobs,
             command: opts.command.clone(),
             share: Share::All,
+            quiet: true,
         };
         pool(settings.jobs)?.install(|| loo::leave_one_out(&manifest, &mut trials, &ropts));
     }

@@ -49,6 +49,8 @@ pub struct ReportOptions {
     pub command: String,
     /// The trials to process: all, or a share for a partial report.
     pub share: Share,
+    /// No progress on stderr (a task of a larger batch, whose driver shows the progress).
+    pub quiet: bool,
 }
 
 /// How a report run went.
@@ -100,7 +102,7 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
     };
     let names: Vec<&str> = manifest.trials.iter().map(|e| e.name.as_str()).collect();
     let pages = unique_pages(&names);
-    let progress = Progress::new(picked.len());
+    let progress = Progress::new(picked.len(), opts.quiet);
     let pool = pool(jobs)?;
     let mut trials: Vec<TrialRecord> = pool.install(|| {
         picked

@@ -5,16 +5,17 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::report::TrialRecord;
 
-/// A progress bar on a terminal, plain lines otherwise.
+/// A progress bar on a terminal, plain lines otherwise, or nothing when `quiet`.
 pub(super) struct Progress {
     bar: Option<indicatif::ProgressBar>,
     done: AtomicUsize,
     total: usize,
+    quiet: bool,
 }
 
 impl Progress {
-    pub(super) fn new(total: usize) -> Progress {
-        let bar = std::io::stderr().is_terminal().then(|| {
+    pub(super) fn new(total: usize, quiet: bool) -> Progress {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let b = indicatif::ProgressBar::new(total as u64);
             if let Ok(style) = indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} trials, {elapsed} elapsed, ETA {eta} {msg}",
@@ -27,11 +28,15 @@ impl Progress {
             bar,
             done: AtomicUsize::new(0),
             total,
+            quiet,
         }
     }
 
     pub(super) fn done(&self, r: &TrialRecord) {
         let k = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        if self.quiet {
+            return;
+        }
         match &self.bar {
             Some(b) => {
                 b.set_message(r.name.clone());
