@@ -195,30 +195,18 @@ fn prepare(
     let sea_estimated =
         opts.objective == Objective::Rtf && opts.sea == SeaMode::Estimate && !calm && !sea_free;
     let ids = ChannelId::of_trial(&trial);
-    let mut welch = Welch::new(config.clone(), ids.clone(), &which)?;
-    let mut parts = BlockWelch::new(&trial.source, &config, ids.clone(), &which, n, blocks)?;
-    let mut autos = if sea_estimated {
-        Some(Welch::new(config.clone(), ids, &Pairs::AutoOnly)?)
-    } else {
-        None
-    };
-    let mut stream = tref.open_stream(&how)?;
-    while let Some(block) = stream.next_block()? {
-        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
-        let starts: Vec<usize> = block.gaps.iter().map(|g| g.index).collect();
-        welch.push_runs(&cols, block.first, &starts)?;
-        parts.push(&cols, block.first)?;
-        if let Some(a) = &mut autos {
-            a.push_runs(&cols, block.first, &starts)?;
-        }
+    // the sea estimate fits every channel's auto-spectrum: the main sums carry them too
+    let mut summed = pair_idx.clone();
+    if sea_estimated {
+        summed.extend((0..channels.len()).map(|i| (i, i)));
     }
-    let (_, again) = stream.finish_head()?;
-    if again != n {
-        return Err(Error::Usage(format!(
-            "{}: the log changed while it was read ({n} samples per channel, then {again})",
-            trial.source.display()
-        )));
-    }
+    let mut welch = Welch::new(config.clone(), ids.clone(), &Pairs::Some(summed))?;
+    let mut parts = BlockWelch::new(&trial.source, &config, ids, &which, n, blocks)?;
+    super::second_pass(tref.open_stream(&how)?, n, |cols, first, starts| {
+        welch.push_runs(cols, first, starts)?;
+        parts.push(cols, first)?;
+        Ok(())
+    })?;
     let spectra = welch.finish()?;
     let measured = |s: &CrossSpectra| -> Result<Measured, FitError> {
         Ok(match opts.objective {
@@ -251,12 +239,11 @@ fn prepare(
         .name
         .clone()
         .unwrap_or_else(|| trial.source.display().to_string());
-    let sea = if let Some(autos) = autos {
-        let autos = autos.finish()?;
+    let sea = if sea_estimated {
         let all: Vec<usize> = (0..channels.len()).collect();
         Some(FitTrial {
             name: name.clone(),
-            data: Measured::Psd(PsdData::new(&autos, &all, opts.band)?),
+            data: Measured::Psd(PsdData::new(&spectra, &all, opts.band)?),
             channels: channels.clone(),
             base: base.clone(),
             fs_hz: trial.fs_hz,

@@ -217,3 +217,28 @@ pub fn scan(
     let (head, n) = stream.finish_head()?;
     Ok((head, n, acc.iter().map(MomentsAcc::moments).collect()))
 }
+
+/// The second pass over a log whose first pass ([`scan`]) counted `n` samples per channel:
+/// each block to `each` (its columns, the index of its first sample in the record, the record
+/// indices of the gaps it starts), then an error if the log now has another length (it changed
+/// while it was read).
+pub fn second_pass(
+    mut stream: crate::ingest::stream::TrialStream,
+    n: usize,
+    mut each: impl FnMut(&[&[f64]], usize, &[usize]) -> Result<(), Error>,
+) -> Result<(), Error> {
+    while let Some(block) = stream.next_block()? {
+        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
+        let starts: Vec<usize> = block.gaps.iter().map(|g| g.index).collect();
+        each(&cols, block.first, &starts)?;
+    }
+    let source = stream.head.source.clone();
+    let (_, again) = stream.finish_head()?;
+    if again != n {
+        return Err(Error::Usage(format!(
+            "{}: the log changed while it was read ({n} samples per channel, then {again})",
+            source.display()
+        )));
+    }
+    Ok(())
+}

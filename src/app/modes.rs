@@ -60,12 +60,10 @@ pub fn measured(opts: &MeasuredOptions) -> Result<MeasuredOutcome, Error> {
         |e: crate::modal::ModalError| Error::Usage(format!("{}: {e}", trial.source.display()));
     let mut identifier =
         Identifier::new(&trial, n, &moments, &SsiConfig::default()).map_err(refused)?;
-    let mut stream = opts.trial.open_stream(&how)?;
-    while let Some(block) = stream.next_block()? {
-        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
-        identifier.push(&cols);
-    }
-    stream.finish()?;
+    super::second_pass(opts.trial.open_stream(&how)?, n, |cols, _, _| {
+        identifier.push(cols);
+        Ok(())
+    })?;
     let mut identified = identifier.finish().map_err(refused)?;
     let craft = opts
         .craft

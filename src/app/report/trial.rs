@@ -58,19 +58,9 @@ fn fill(
     rec.n_samples = Some(n);
     let cfg = WelchConfig::new(trial.fs_hz);
     let mut analyser = Analyser::new(&trial, n, moments, &cfg)?;
-    let mut stream = TrialStream::open(&log, &options)?;
-    while let Some(block) = stream.next_block()? {
-        let cols: Vec<&[f64]> = block.columns.iter().map(Vec::as_slice).collect();
-        let starts: Vec<usize> = block.gaps.iter().map(|g| g.index).collect();
-        analyser.push(&cols, block.first, &starts)?;
-    }
-    let (_, again) = stream.finish_head()?;
-    if again != n {
-        return Err(Error::Usage(format!(
-            "{}: the log changed while it was read ({n} samples per channel, then {again})",
-            log.display()
-        )));
-    }
+    crate::app::second_pass(TrialStream::open(&log, &options)?, n, |cols, first, starts| {
+        Ok(analyser.push(cols, first, starts)?)
+    })?;
     rec.welch = Some(cfg);
     let craft = craft_path(manifest, entry, opts);
     let band = crate::app::sea_band(&trial, craft.as_deref());
