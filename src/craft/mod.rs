@@ -10,8 +10,10 @@
 mod check;
 pub mod fan_curve;
 mod paths;
+mod setter;
 
 pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};
+pub use setter::{is_typed, set_in_place};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -9,7 +9,7 @@ use num_complex::Complex64;
 
 use super::data::{BinGrid, Measured};
 use super::FreeParam;
-use crate::craft::set_number;
+use crate::craft::set_in_place;
 use crate::craft::Craft;
 use crate::model::spectra::ModelChannel;
 use crate::model::{Condition, Frozen, Model, ModelError};
@@ -266,16 +266,17 @@ pub fn craft_of(
     t: usize,
     p: &[f64],
 ) -> Result<Craft, String> {
+    // in place (no TOML round trip): this runs at every residual evaluation
     let mut c = trial.base.clone();
     for (f, &v) in free.iter().zip(p) {
         if f.trial.is_none_or(|k| k == t) {
-            c = set_number(&c, &f.path, v)?;
+            set_in_place(&mut c, &f.path, v)?;
         }
     }
     if let Some(map) = &trial.sea_map {
         let [hs, tp] = map.at(p);
-        c = set_number(&c, "sea.hs", hs)?;
-        c = set_number(&c, "sea.tp", tp)?;
+        set_in_place(&mut c, "sea.hs", hs)?;
+        set_in_place(&mut c, "sea.tp", tp)?;
     }
     Ok(c)
 }

@@ -58,9 +58,11 @@ fn fill(
     rec.n_samples = Some(n);
     let cfg = WelchConfig::new(trial.fs_hz);
     let mut analyser = Analyser::new(&trial, n, moments, &cfg)?;
-    crate::app::second_pass(TrialStream::open(&log, &options)?, n, |cols, first, starts| {
-        Ok(analyser.push(cols, first, starts)?)
-    })?;
+    crate::app::second_pass(
+        TrialStream::open(&log, &options)?,
+        n,
+        |cols, first, starts| Ok(analyser.push(cols, first, starts)?),
+    )?;
     rec.welch = Some(cfg);
     let craft = craft_path(manifest, entry, opts);
     let band = crate::app::sea_band(&trial, craft.as_deref());
