@@ -133,9 +133,10 @@ fn structured_solve_equals_dense_lu_for_every_vent() {
 
 /// σ_min/σ_max of the assembled P(s) (sidehull coefficients frozen at F_REF_HZ).
 fn conditioning(m: &Model, fz: &cobble::model::Frozen, s: C) -> f64 {
-    let hy = m
-        .hulls
-        .coeffs(2.0 * std::f64::consts::PI * F_REF_HZ, m.k.encounter.u_mps);
+    let hy = m.hulls.coeffs(
+        2.0 * std::f64::consts::PI * F_REF_HZ,
+        m.consts.encounter.u_mps,
+    );
     let n = m.n_unknowns();
     let mut sol = Solver::new(n);
     m.assemble(fz, s, &hy, None, &mut sol);
@@ -179,9 +180,10 @@ fn shift_and_invert_roots_equal_the_companion_roots_for_an_ideal_pressure_vent()
     let m = Model::new(&c, &cond(&c));
     let lin = m.linearise(&c.solver, None).unwrap();
     let fz = m.freeze(&lin);
-    let hy = m
-        .hulls
-        .coeffs(2.0 * std::f64::consts::PI * F_REF_HZ, m.k.encounter.u_mps);
+    let hy = m.hulls.coeffs(
+        2.0 * std::f64::consts::PI * F_REF_HZ,
+        m.consts.encounter.u_mps,
+    );
     let (mm, cc, kk) = polynomial(&m, &fz, &hy);
     let mut a = companion(&mm, &cc, &kk, m.i_bag());
     cobble::model::modes::balance(&mut a);

@@ -65,18 +65,22 @@ fn nearest(v: &[f64], x: f64) -> f64 {
 fn bow_source_peaks(m: &Model, lin: &Linearisation, grid: &[f64]) -> Vec<f64> {
     let fz = m.freeze(lin);
     let mut sol = Solver::new(m.n_unknowns());
-    let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, m.k.encounter.u_mps);
+    let hy = m
+        .hulls
+        .coeffs(2.0 * PI * F_REF_HZ, m.consts.encounter.u_mps);
     let resp: Vec<f64> = grid
         .iter()
         .map(|&f| {
             let s = C::new(0.0, 2.0 * PI * f);
             m.assemble(&fz, s, &hy, None, &mut sol);
-            for j in 0..=m.k.n_modes {
-                sol.b[2 + j] = s * m.k.r(j, m.k.l / 2.0);
+            for j in 0..=m.consts.n_modes {
+                sol.b[2 + j] = s * m.consts.r(j, m.consts.l / 2.0);
             }
             sol.solve().unwrap();
             m.output(
-                &Output::Pressure { x: m.k.l / 2.0 },
+                &Output::Pressure {
+                    x: m.consts.l / 2.0,
+                },
                 &sol.b,
                 &m.wave(f),
                 false,
@@ -105,9 +109,9 @@ fn r18_1_follow_the_wave_invariance() {
         let mut last = f64::INFINITY;
         for k in [3e-4f64, 3e-5, 3e-6] {
             let w0 = (9.81 * k).sqrt();
-            let we = m2.k.encounter.omega_e(w0);
+            let we = m2.consts.encounter.omega_e(w0);
             let wave = cobble::model::Wave { k, w0, we };
-            let hy = m2.hulls.coeffs(we, m2.k.encounter.u_mps);
+            let hy = m2.hulls.coeffs(we, m2.consts.encounter.u_mps);
             m2.assemble(
                 &fz,
                 C::new(0.0, we),
@@ -116,7 +120,7 @@ fn r18_1_follow_the_wave_invariance() {
                 &mut sol,
             );
             let mut x = vec![C::new(0.0, 0.0); n];
-            x[0] = C::new(1.0, -k * m2.k.x_c);
+            x[0] = C::new(1.0, -k * m2.consts.x_c);
             x[1] = C::new(0.0, -k);
             let mut worst: f64 = 0.0;
             for r in 2..n {
@@ -131,7 +135,7 @@ fn r18_1_follow_the_wave_invariance() {
                     worst = worst.max((ax - f).norm() / scale);
                 }
             }
-            let kl2 = (k * m2.k.l).powi(2);
+            let kl2 = (k * m2.consts.l).powi(2);
             assert!(
                 worst < 5.0 * kl2,
                 "{name} k={k}: residual {worst:e} vs (kL)² {kl2:e}"
@@ -159,7 +163,7 @@ fn r18_2_rigid_lossless_modes() {
     let grid: Vec<f64> = (1..=10_000).map(|i| i as f64 * df).collect();
     let peaks = bow_source_peaks(&m, &lossless(), &grid);
     for j in 1..=3 {
-        let want = j as f64 * m.k.c / (2.0 * m.k.l);
+        let want = j as f64 * m.consts.c / (2.0 * m.consts.l);
         let got = nearest(&peaks, want);
         assert!((got - want).abs() <= df, "mode {j}: peak {got} vs {want}");
     }
@@ -179,14 +183,17 @@ fn r18_3_parity() {
         let mut sol = Solver::new(m.n_unknowns());
         let f = 4.3;
         let s = C::new(0.0, 2.0 * PI * f);
-        let hy = m.hulls.coeffs(2.0 * PI * f, m.k.encounter.u_mps);
+        let hy = m.hulls.coeffs(2.0 * PI * f, m.consts.encounter.u_mps);
         m.assemble(&fz, s, &hy, None, &mut sol);
         sol.b[drive] = C::new(1e6, 0.0);
         sol.solve().unwrap();
         let mu = |j: usize| sol.b[2 + j].norm();
-        let big = (1..=m.k.n_modes).map(mu).fold(0.0, f64::max).max(mu(0));
+        let big = (1..=m.consts.n_modes)
+            .map(mu)
+            .fold(0.0, f64::max)
+            .max(mu(0));
         assert!(big > 0.0);
-        for j in 1..=m.k.n_modes {
+        for j in 1..=m.consts.n_modes {
             let responds = mu(j) > 1e-10 * big;
             if odd_only {
                 assert_eq!(
@@ -209,7 +216,7 @@ fn r18_4_bag_oracle() {
     let base = craft("ses35_bag");
     let c_air = {
         let m = Model::new(&base, &Condition::of_craft(&base));
-        m.k.v0 / (1.4 * (101325.0 + m.k.p0))
+        m.consts.v0 / (1.4 * (101325.0 + m.consts.p0))
     };
     let eps = 0.25;
     let mut mode1 = Vec::new();
@@ -265,7 +272,7 @@ fn r18_4_bag_oracle() {
 fn r18_5_pitch_coupling() {
     let c = with(&craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
     let m = Model::new(&c, &Condition::of_craft(&c));
-    let k = &m.k;
+    let k = &m.consts;
     let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, k.encounter.u_mps);
     let kappa = 2.0 * k.rho0 * k.b * k.b * k.p0 / k.k1 * (2.0 * k.l * k.l / (PI * PI)).powi(2);
     assert!((kappa / 1.25e9 - 1.0).abs() < 0.01, "κ = {kappa:e}");
@@ -281,7 +288,7 @@ fn r18_5_pitch_coupling() {
 fn r18_7_k3_identity() {
     let (c, m, lin) = converged("ses35_panel");
     let fz = m.freeze(&lin);
-    let k = &m.k;
+    let k = &m.consts;
     let want = k.rho0 * (c.fans[0].q0 / 2.0 - k.p0 * c.fans[0].dq_dp);
     assert!(
         (fz.g[0] - want).abs() < 1e-10 * want,
@@ -355,7 +362,7 @@ fn r18_11_row_scaling_independence() {
         let reference = ws.sol.b.clone();
         for (row, scale) in [(0, 1e6), (1, 1e-6), (2, 1e6), (5, 1e-6), (n - 1, 1e6)] {
             let w = m.wave(f);
-            let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
+            let hy = m.hulls.coeffs(w.we, m.consts.encounter.u_mps);
             let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
             m.assemble(&fz, C::new(0.0, w.we), &hy, Some((w, f3, f5)), &mut sol);
             for cc in 0..n {
@@ -392,7 +399,8 @@ fn structured_solve_equals_dense_lu() {
         }
         let c = with(&c, &changes);
         let m = Model::new(&c, &Condition::of_craft(&c));
-        let lin = cobble::model::mean_flow::close(&m.k, c.mean_flow.closure, [0.05, 0.06]).unwrap();
+        let lin =
+            cobble::model::mean_flow::close(&m.consts, c.mean_flow.closure, [0.05, 0.06]).unwrap();
         let fz = m.freeze(&lin);
         common::assert_structured_equals_dense(
             &m,
@@ -411,7 +419,7 @@ fn structured_solve_equals_dense_lu() {
     let fz = m.freeze(&lin);
     let mut ws = m.workspace();
     let w = m.wave(5.0);
-    let hy = m.hulls.coeffs(w.we, m.k.encounter.u_mps);
+    let hy = m.hulls.coeffs(w.we, m.consts.encounter.u_mps);
     m.assemble(&fz, C::new(0.0, w.we), &hy, None, &mut ws.sol);
     assert!(!cobble::model::structured::solve(
         &m,

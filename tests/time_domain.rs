@@ -40,7 +40,7 @@ fn rest_is_an_equilibrium_of_the_nonlinear_equations() {
         let w = vec![0.0; plant.n_drive(0)];
         let flows = plant.derivative(&y, &w, &mut dy);
         // the mean-flow balance of MODEL.md §9.1 holds in the nonlinear leakage and fan laws
-        let inflow = model.k.fan_mass_flow();
+        let inflow = model.consts.fan_mass_flow();
         let out = flows.leak[0] + flows.leak[1];
         assert!(
             (inflow - out).abs() < 1e-9 * inflow,
@@ -121,7 +121,7 @@ fn a_released_mode_rings_at_the_linear_root() {
         let fz = model.freeze(&lin);
         let hy = model
             .hulls
-            .coeffs(2.0 * PI * F_REF_HZ, model.k.encounter.u_mps);
+            .coeffs(2.0 * PI * F_REF_HZ, model.consts.encounter.u_mps);
         let roots = eigenvalues(&model, &fz, F_REF_HZ);
         // the heave–uniform root (lowest oscillatory) and acoustic mode 1 (near 5–6 Hz)
         let mut osc: Vec<C> = roots
@@ -407,7 +407,7 @@ fn step_halving_converges_through_the_leakage_kink() {
                 open += 1;
             }
             if n % per_ms == 0 {
-                rec.push((it.state()[HEAVE], plant.k.p0 * it.state()[MU]));
+                rec.push((it.state()[HEAVE], plant.consts.p0 * it.state()[MU]));
             }
             it.step(&mut drive).unwrap();
         }

@@ -137,10 +137,10 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
         ("craft".to_string(), opts.craft.display().to_string()),
         (
             "speed_kn".into(),
-            (model.k.encounter.u_mps / MPS_PER_KNOT).to_string(),
+            (model.consts.encounter.u_mps / MPS_PER_KNOT).to_string(),
         ),
-        ("hs_m".into(), model.k.sea.hs.to_string()),
-        ("tp_s".into(), model.k.sea.tp.to_string()),
+        ("hs_m".into(), model.consts.sea.hs.to_string()),
+        ("tp_s".into(), model.consts.sea.tp.to_string()),
         ("cobble".into(), env!("CARGO_PKG_VERSION").into()),
     ];
     crate::table::write(&opts.out, &rows, &meta)?;
@@ -289,14 +289,14 @@ pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
             lin.z_m[e],
             lin.n_r[e],
             lin.a_bar[e],
-            model.k.b * lin.n_r[e] * lin.sigma[e]
+            model.consts.b * lin.n_r[e] * lin.sigma[e]
         );
     }
-    let xi = mean_flow::modal_damping(&model.k, lin);
+    let xi = mean_flow::modal_damping(&model.consts, lin);
     let _ = writeln!(
         s,
         "  K3 = {:.2} kg/s; modal damping xi_1..3 = {:.3}, {:.3}, {:.3}",
-        mean_flow::k3(&model.k, lin),
+        mean_flow::k3(&model.consts, lin),
         xi[0],
         xi.get(1).copied().unwrap_or(f64::NAN),
         xi.get(2).copied().unwrap_or(f64::NAN)
@@ -308,7 +308,7 @@ pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
             lin.imbalance_kg_s
         );
     }
-    if let Some(r) = &model.k.rcs {
+    if let Some(r) = &model.consts.rcs {
         let loc = match r.location {
             crate::craft::VentLocation::Cushion => format!("cushion at x = {} m", r.x),
             crate::craft::VentLocation::Bag => "bag".to_string(),
@@ -341,7 +341,7 @@ pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
             lin.vent.mean_area
         );
     }
-    if let Some(b) = &model.k.bag {
+    if let Some(b) = &model.consts.bag {
         let _ = writeln!(
             s,
             "  bag: K_s = {:.1} kPa/m, K_b = {:.1} kPa/m, beta_inf = {:.3}",
@@ -379,9 +379,9 @@ pub fn modes(
         s,
         "{}: {:.1} kn, Hs {} m, Tp {} s; sidehull coefficients frozen at {F_REF_HZ} Hz (MODEL.md §14)",
         craft.name,
-        model.k.encounter.u_mps / MPS_PER_KNOT,
-        model.k.sea.hs,
-        model.k.sea.tp
+        model.consts.encounter.u_mps / MPS_PER_KNOT,
+        model.consts.sea.hs,
+        model.consts.sea.tp
     );
     let _ = writeln!(
         s,

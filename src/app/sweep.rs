@@ -377,11 +377,11 @@ pub fn columns(axes: &[Axis], points: &[SweepPoint]) -> Vec<Column> {
         ),
         (
             "vent_n_sat".into(),
-            Box::new(|e| e.model.k.rcs.as_ref().map(|_| e.lin.vent.n_sat)),
+            Box::new(|e| e.model.consts.rcs.as_ref().map(|_| e.lin.vent.n_sat)),
         ),
         (
             "vent_mean_area_m2".into(),
-            Box::new(|e| e.model.k.rcs.as_ref().map(|_| e.lin.vent.mean_area)),
+            Box::new(|e| e.model.consts.rcs.as_ref().map(|_| e.lin.vent.mean_area)),
         ),
         (
             "max_re_root_per_s".into(),

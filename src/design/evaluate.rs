@@ -119,7 +119,7 @@ pub fn evaluate(
     let rao = model.rao_frozen(&fz, &grid)?;
     let s_wave: Vec<f64> = grid
         .iter()
-        .map(|&f| model.k.encounter.s_fe(&model.k.sea, f))
+        .map(|&f| model.consts.encounter.s_fe(&model.consts.sea, f))
         .collect();
     let channels = map_channels(craft, &craft_channels(craft))?;
     let sensors = channels
@@ -149,7 +149,7 @@ pub fn evaluate(
             }
         })
         .collect();
-    let k = &model.k;
+    let k = &model.consts;
     let vent_flow_m3s = k.rcs.as_ref().map_or(0.0, |r| r.k2 * lin.vent.mean_area);
     let fan_flow_m3s: f64 = k.fans.iter().map(|f| f.1).sum();
     Ok(Evaluation {

@@ -23,8 +23,8 @@ pub type Excitation = (Input, Box<dyn Fn(f64) -> f64 + Sync + Send>);
 /// seal whose `[synth] flutter_area_rms` is non-zero.
 pub fn excitations(model: &Model, set: &crate::craft::SynthSettings) -> Vec<Excitation> {
     let mut inputs: Vec<Excitation> = Vec::new();
-    if model.k.sea.hs > 0.0 {
-        let (enc, sea) = (model.k.encounter, model.k.sea);
+    if model.consts.sea.hs > 0.0 {
+        let (enc, sea) = (model.consts.encounter, model.consts.sea);
         inputs.push((Input::Wave, Box::new(move |f| enc.s_fe(&sea, f))));
     }
     for e in [AP, FP] {

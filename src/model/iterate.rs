@@ -73,7 +73,7 @@ impl Model {
     /// # Errors
     /// [`ModelError::MeanFlow`] if the closure has no solution.
     pub fn linearisation_at(&self, sigma: [f64; 2]) -> Result<Linearisation, ModelError> {
-        close(&self.k, self.k.closure, sigma)
+        close(&self.consts, self.consts.closure, sigma)
     }
 
     /// Converges the describing functions for the model's sea state. `start` warm-starts σ.
@@ -86,7 +86,7 @@ impl Model {
         settings: &Settings,
         start: Option<&Linearisation>,
     ) -> Result<Linearisation, ModelError> {
-        let k = &self.k;
+        let k = &self.consts;
         let hs = k.sea.hs;
         if hs == 0.0 {
             // Calm water: no wave-induced relative motion; the σ → 0 limits hold.

@@ -96,7 +96,7 @@ impl Model {
     /// The model of `craft` at `cond`.
     pub fn new(craft: &Craft, cond: &Condition) -> Model {
         Model {
-            k: Consts::new(craft, cond),
+            consts: Consts::new(craft, cond),
             hulls: hydro::Hulls::new(craft),
             hydro_frozen_hz: None,
         }

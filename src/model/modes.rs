@@ -140,7 +140,7 @@ pub fn vent_polynomial(
     hy: &Coeffs,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
     use crate::craft::{RcsSignal, VentLocation};
-    let k = &model.k;
+    let k = &model.consts;
     let r = k.rcs.as_ref().filter(|_| fz.vent_gain != 0.0)?;
     let mut open = fz.clone();
     open.rcs.iter_mut().for_each(|v| *v = 0.0);
@@ -309,13 +309,13 @@ pub fn balance(a: &mut DMatrix<f64>) {
 pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> {
     let hy = model.hulls.coeffs(
         2.0 * std::f64::consts::PI * f_ref_hz,
-        model.k.encounter.u_mps,
+        model.consts.encounter.u_mps,
     );
     if let Some((m, c, k)) = vent_polynomial(model, fz, &hy) {
         // Rounding leaves the infinite eigenvalues of the singular B as huge finite ones: keep
         // only those within 10⁴ × the fastest physical time scale (the highest acoustic mode,
         // the louvre, 10 Hz).
-        let kk = &model.k;
+        let kk = &model.consts;
         let fastest = [
             kk.omega_j.last().copied().unwrap_or(0.0),
             kk.rcs.as_ref().and_then(|r| r.omega_a).unwrap_or(0.0),
@@ -359,7 +359,7 @@ fn shape_into(model: &Model, fz: &Frozen, hy: &Coeffs, s: Complex64, sol: &mut S
 pub fn mode_shape(model: &Model, fz: &Frozen, s: Complex64) -> Option<Vec<Complex64>> {
     let hy = model.hulls.coeffs(
         2.0 * std::f64::consts::PI * F_REF_HZ,
-        model.k.encounter.u_mps,
+        model.consts.encounter.u_mps,
     );
     let mut sol = Solver::new(model.n_unknowns());
     shape_into(model, fz, &hy, s, &mut sol).then(|| sol.b.clone())
@@ -386,9 +386,9 @@ pub fn resonances_of(model: &Model, fz: &Frozen, eig: &[Complex64], f_max_hz: f6
     let two_pi = 2.0 * std::f64::consts::PI;
     let hy = model
         .hulls
-        .coeffs(two_pi * F_REF_HZ, model.k.encounter.u_mps);
+        .coeffs(two_pi * F_REF_HZ, model.consts.encounter.u_mps);
     let n = model.n_unknowns();
-    let k = &model.k;
+    let k = &model.consts;
     let mut sol = Solver::new(n);
     let mut roots: Vec<Root> = eig
         .iter()

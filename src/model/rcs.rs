@@ -189,7 +189,7 @@ impl super::Model {
     /// m/s² per metre of wave); zeros without a vent.
     pub fn vent_signal(&self, rao: &super::Rao) -> Vec<C> {
         use super::Output;
-        let Some(r) = &self.k.rcs else {
+        let Some(r) = &self.consts.rcs else {
             return vec![C::new(0.0, 0.0); rao.f_hz.len()];
         };
         match r.signal {
@@ -207,7 +207,7 @@ impl super::Model {
     /// The commanded vent area g L(iω) ŷ per unit of the input on the grid of `rao` [m²/m]: what
     /// the louvre is asked to open, before its saturation.
     pub fn vent_command(&self, rao: &super::Rao) -> Vec<C> {
-        let Some(r) = &self.k.rcs else {
+        let Some(r) = &self.consts.rcs else {
             return vec![C::new(0.0, 0.0); rao.f_hz.len()];
         };
         self.vent_signal(rao)
@@ -223,7 +223,7 @@ impl super::Model {
             .vent_command(rao)
             .iter()
             .zip(&rao.f_hz)
-            .map(|(h, &f)| h.norm_sqr() * self.k.encounter.s_fe(&self.k.sea, f))
+            .map(|(h, &f)| h.norm_sqr() * self.consts.encounter.s_fe(&self.consts.sea, f))
             .collect();
         super::response::trapezoid(&rao.f_hz, &y)
     }

@@ -76,7 +76,7 @@ impl Model {
                 C::new(0.0, 0.0)
             }
         };
-        let k = &self.k;
+        let k = &self.consts;
         let motion = |xp: f64| x[0] - (xp + k.x_c) * x[1];
         match *out {
             Output::Pressure { x: xp } => {
@@ -145,7 +145,7 @@ impl Model {
         let s: Vec<f64> = rao
             .f_hz
             .iter()
-            .map(|&f| self.k.encounter.s_fe(&self.k.sea, f))
+            .map(|&f| self.consts.encounter.s_fe(&self.consts.sea, f))
             .collect();
         let mut out = [0.0; 2];
         for e in [AP, FP] {

@@ -41,7 +41,7 @@ impl Model {
         let w_hydro = self
             .hydro_frozen_hz
             .map_or(wave.we, |f| 2.0 * std::f64::consts::PI * f);
-        let hy = self.hulls.coeffs(w_hydro, self.k.encounter.u_mps);
+        let hy = self.hulls.coeffs(w_hydro, self.consts.encounter.u_mps);
         let s = C::new(0.0, wave.we);
         match input {
             Input::Wave => {
@@ -52,7 +52,7 @@ impl Model {
                 // An outflow ρ_a K2,e ΔA at the seal is +r_j(x_e) ṁ in every M_j (LHS); on the
                 // right-hand side, in row form (× s): −s r_j(x_e) ρ_a K2,e per m² of area.
                 self.assemble(fz, s, &hy, None, &mut ws.sol);
-                let k = &self.k;
+                let k = &self.consts;
                 for j in 0..=k.n_modes {
                     ws.sol.b[MU0 + j] = -s * (k.r(j, k.x_seal[e]) * k.rho_a * k.k2[e]);
                 }

@@ -33,7 +33,10 @@ impl Model {
             .iter()
             .zip(hx.iter().zip(hy))
             .map(|(&f, (a, b))| {
-                a.conj() * b * self.k.encounter.s_fe(&self.k.sea, f) * cross_gain(fx, fy, f)
+                a.conj()
+                    * b
+                    * self.consts.encounter.s_fe(&self.consts.sea, f)
+                    * cross_gain(fx, fy, f)
             })
             .collect()
     }

@@ -44,7 +44,7 @@ pub struct Scratch {
 impl Scratch {
     /// Buffers for `model`.
     pub fn new(model: &Model) -> Scratch {
-        let m = model.k.n_modes + 1;
+        let m = model.consts.n_modes + 1;
         Scratch {
             d: vec![ZERO; m],
             x: vec![ZERO; m * (MAX_Y + 1)],
@@ -58,7 +58,7 @@ impl Scratch {
 /// Solves the system already assembled in `sol` (at s, linearisation `fz`) by structure.
 /// Returns `false`, with `sol` left as assembled, when the dense solve must be used instead.
 pub fn solve(model: &Model, fz: &Frozen, s: C, sol: &mut Solver, sc: &mut Scratch) -> bool {
-    let k = &model.k;
+    let k = &model.consts;
     let r = fz.lr_coef.len();
     if k.diagonal || r > MAX_R {
         return false;

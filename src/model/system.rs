@@ -94,7 +94,7 @@ pub struct Frozen {
 #[derive(Debug, Clone)]
 pub struct Model {
     /// Derived constants.
-    pub k: Consts,
+    pub consts: Consts,
     /// Sidehulls and rigid-body mass.
     pub hulls: Hulls,
     /// Evaluate the sidehull added mass, damping and restoring at this frequency [Hz] instead
@@ -106,7 +106,7 @@ pub struct Model {
 impl Model {
     /// Number of unknowns, 3 + N (+1 with a bag).
     pub fn n_unknowns(&self) -> usize {
-        3 + self.k.n_modes + usize::from(self.k.bag.is_some())
+        3 + self.consts.n_modes + usize::from(self.consts.bag.is_some())
     }
 
     /// Index of μ_j.
@@ -116,15 +116,15 @@ impl Model {
 
     /// Index of μ_b (bag craft only).
     pub fn i_bag(&self) -> Option<usize> {
-        self.k.bag.as_ref().map(|_| 3 + self.k.n_modes)
+        self.consts.bag.as_ref().map(|_| 3 + self.consts.n_modes)
     }
 
     /// The wave at encounter frequency `f_hz`.
     pub fn wave(&self, f_hz: f64) -> Wave {
         let we = 2.0 * std::f64::consts::PI * f_hz;
-        let w0 = self.k.encounter.omega_0(we);
+        let w0 = self.consts.encounter.omega_0(we);
         Wave {
-            k: w0 * w0 / self.k.encounter.g,
+            k: w0 * w0 / self.consts.encounter.g,
             w0,
             we,
         }
@@ -132,7 +132,7 @@ impl Model {
 
     /// The frozen matrix part for `lin`.
     pub fn freeze(&self, lin: &Linearisation) -> Frozen {
-        let k = &self.k;
+        let k = &self.consts;
         let m = k.n_modes + 1;
         let mut g = vec![0.0; m * m];
         let mut rcs = vec![0.0; m * m];
@@ -223,7 +223,7 @@ impl Model {
         wave: Option<(Wave, C, C)>,
         sol: &mut Solver,
     ) {
-        let k = &self.k;
+        let k = &self.consts;
         let n = self.n_unknowns();
         debug_assert_eq!(sol.n(), n);
         sol.clear();
@@ -302,7 +302,7 @@ impl Model {
     /// motion signals of a cushion vent, in the continuity rows, and every signal of a bag vent,
     /// in the bag row (see [`super::rcs`]).
     fn assemble_vent_feedback(&self, fz: &Frozen, s: C, lag: C, sol: &mut Solver) {
-        let k = &self.k;
+        let k = &self.consts;
         let Some(r) = k.rcs.as_ref().filter(|_| fz.vent_gain != 0.0) else {
             return;
         };

@@ -411,10 +411,10 @@ fn metadata(spec: &SynthSpec, model: &Model) -> Metadata {
     extra.insert("synthetic".into(), "true".into());
     extra.insert("engine".into(), spec.engine.to_string());
     extra.insert("seed".into(), spec.seed.to_string());
-    extra.insert("tp_s".into(), model.k.sea.tp.to_string());
+    extra.insert("tp_s".into(), model.consts.sea.tp.to_string());
     extra.insert(
         "spectrum".into(),
-        format!("{:?}", model.k.sea.kind).to_lowercase(),
+        format!("{:?}", model.consts.sea.kind).to_lowercase(),
     );
     for (k, v) in &spec.extra {
         extra.insert(k.clone(), v.clone());
@@ -423,10 +423,10 @@ fn metadata(spec: &SynthSpec, model: &Model) -> Metadata {
         name: spec.name.clone(),
         craft: Some(c.name.clone()),
         seal_type: SealType::parse(&c.seal_type),
-        speed_kn: Some(model.k.encounter.u_mps / crate::sea::MPS_PER_KNOT),
+        speed_kn: Some(model.consts.encounter.u_mps / crate::sea::MPS_PER_KNOT),
         heading_deg: Some(0.0),
-        hs_m: Some(model.k.sea.hs),
-        p0_pa: Some(model.k.p0),
+        hs_m: Some(model.consts.sea.hs),
+        p0_pa: Some(model.consts.p0),
         date: None,
         notes: Some(format!(
             "synthetic trial made by cobble {} from the {} model (seed {})",

@@ -204,7 +204,7 @@ pub fn extra_wave_positions(plant: &Plant, outputs: &[Output]) -> Vec<f64> {
     let mut x: Vec<f64> = outputs
         .iter()
         .filter_map(|o| match o {
-            Output::Wave { x } if !plant.k.x_seal.contains(x) => Some(*x),
+            Output::Wave { x } if !plant.consts.x_seal.contains(x) => Some(*x),
             _ => None,
         })
         .collect();
@@ -301,8 +301,8 @@ pub fn against_describing_functions(
         .iter()
         .zip(&f)
         .map(|(x, &fk)| {
-            (x[crate::model::system::MU0] * model.k.p0).norm_sqr()
-                * model.k.encounter.s_fe(&model.k.sea, fk)
+            (x[crate::model::system::MU0] * model.consts.p0).norm_sqr()
+                * model.consts.encounter.s_fe(&model.consts.sea, fk)
         })
         .collect();
     let std_pu_df_pa = crate::model::response::trapezoid(&f, &s).sqrt();
@@ -318,7 +318,7 @@ pub fn against_describing_functions(
     let (mut pu, mut gap) = (Welford::default(), [Welford::default(), Welford::default()]);
     while it.time() < duration_s {
         let flows = it.refresh(&mut drive);
-        pu.push(plant.k.p0 * it.state()[MU]);
+        pu.push(plant.consts.p0 * it.state()[MU]);
         for (g, z) in gap.iter_mut().zip(flows.gap) {
             g.push(z);
         }

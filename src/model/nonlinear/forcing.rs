@@ -34,7 +34,7 @@ impl Drive for Calm {
 /// The drive channels per metre of incident-wave amplitude at encounter frequency `f_hz`
 /// (crest at x = 0 at t = 0; layout [`drive`], then ζ at each of `extra_x`).
 pub fn wave_transfer(model: &Model, plant: &Plant, extra_x: &[f64], f_hz: f64) -> Vec<C> {
-    let k = &model.k;
+    let k = &model.consts;
     let wave = model.wave(f_hz);
     let mut h = vec![C::new(0.0, 0.0); plant.n_drive(extra_x.len())];
     h[drive::ZETA_AP] = C::from_polar(1.0, wave.k * k.x_seal[0]);

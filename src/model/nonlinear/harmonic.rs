@@ -92,7 +92,7 @@ pub fn predict(
     x_ref: f64,
     fmax_hz: f64,
 ) -> Result<Option<Prediction>, ModelError> {
-    let k = &model.k;
+    let k = &model.consts;
     let curves: Vec<FanCurve> = craft
         .fans
         .iter()
@@ -123,7 +123,7 @@ pub fn predict(
             l.a_bar[e] = (lin.a_const[e] + k.b * sine_mean_opening(lin.z_m[e], a)) * gain_sqrt;
         }
         let mut m = model.clone();
-        for (i, (f, curve)) in m.k.fans.iter_mut().zip(&curves).enumerate() {
+        for (i, (f, curve)) in m.consts.fans.iter_mut().zip(&curves).enumerate() {
             let pf: Complex64 = (0..=k.n_modes)
                 .map(|j| shape[MU0 + j] * k.r(j, craft.fans[i].x))
                 .sum::<Complex64>()

@@ -21,7 +21,7 @@ use crate::model::{ModelError, Output};
 
 /// The largest step [s]: 1/ω_N of the highest acoustic mode (and at most 5 ms without modes).
 pub fn max_step(plant: &Plant) -> f64 {
-    let w = plant.k.omega_j.last().copied().unwrap_or(0.0);
+    let w = plant.consts.omega_j.last().copied().unwrap_or(0.0);
     if w > 0.0 {
         (1.0 / w).min(5e-3)
     } else {
@@ -130,7 +130,7 @@ impl<'a> Integrator<'a> {
     /// time, the state one step earlier and the likely cause.
     fn check(&self, before: [f64; 3]) -> Result<(), ModelError> {
         let y = &self.y;
-        let k = &self.plant.k;
+        let k = &self.plant.consts;
         let what = if y.iter().any(|v| !v.is_finite()) {
             Some("the state is no longer finite")
         } else if self.plant.p_atm() + k.p0 * (1.0 + y[MU]) <= 0.0 {
@@ -178,14 +178,14 @@ impl<'a> Integrator<'a> {
         match *out {
             Output::Pressure { x } => p.pressure_at(y, x),
             Output::BagPressure => p.bag_pressure(y),
-            Output::Acceleration { x } => dy[HEAVE_RATE] - (x + p.k.x_c) * dy[PITCH_RATE],
+            Output::Acceleration { x } => dy[HEAVE_RATE] - (x + p.consts.x_c) * dy[PITCH_RATE],
             Output::Heave => y[HEAVE],
             Output::Pitch => y[PITCH],
             Output::Gap(e) => flows.gap[e] - p.z_m[e],
             Output::Wave { x } => {
-                if x == p.k.x_seal[0] {
+                if x == p.consts.x_seal[0] {
                     self.w[drive::ZETA_AP]
-                } else if x == p.k.x_seal[1] {
+                } else if x == p.consts.x_seal[1] {
                     self.w[drive::ZETA_FP]
                 } else {
                     let base = drive::PUMP + p.n + 1;

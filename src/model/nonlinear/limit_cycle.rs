@@ -91,7 +91,7 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
             rms_of(&p[p.len() - last..]),
         );
         let mean = p[p.len() - last..].iter().sum::<f64>() / last as f64;
-        if a_last > 1.02 * a_prev && mean.abs() <= 0.05 * plant.k.p0 {
+        if a_last > 1.02 * a_prev && mean.abs() <= 0.05 * plant.consts.p0 {
             target += last;
         } else {
             break;
@@ -109,7 +109,7 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
         .collect();
     let small = all
         .iter()
-        .take_while(|(_, r)| *r < 0.02 * plant.k.p0)
+        .take_while(|(_, r)| *r < 0.02 * plant.consts.p0)
         .count()
         .max(2)
         .min(all.len());
@@ -128,12 +128,12 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
         rms_of(&p[p.len() - 2 * last..p.len() - last]),
         rms_of(&p[p.len() - last..]),
     );
-    let negligible = a_last < 1e-6 * plant.k.p0;
+    let negligible = a_last < 1e-6 * plant.consts.p0;
     let tail = &p[p.len() - last..];
     let mean = tail.iter().sum::<f64>() / tail.len() as f64;
     // a mean pressure far from p0: the mean state itself was unstable (a real root) and the
     // craft went to another equilibrium
-    let left = mean.abs() > 0.05 * plant.k.p0;
+    let left = mean.abs() > 0.05 * plant.consts.p0;
     let a_start = rms_of(&p[(FS as usize)..(2 * FS as usize)]);
     let outcome = if left {
         Outcome::Diverges

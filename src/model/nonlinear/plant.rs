@@ -75,7 +75,7 @@ struct BagTerm {
 #[derive(Debug, Clone)]
 pub struct Plant {
     /// The frequency-domain constants (same craft, same condition).
-    pub k: Consts,
+    pub consts: Consts,
     /// N.
     pub n: usize,
     /// p_a [Pa], γ.
@@ -141,7 +141,7 @@ impl Plant {
     /// The equations of `model` (a craft at a condition) about the mean state of `lin` (its
     /// seal gaps and constant areas; the fan curves and the bag volume come from `craft`).
     pub fn new(craft: &Craft, model: &Model, lin: &Linearisation) -> Result<Plant, ModelError> {
-        let k = model.k.clone();
+        let k = model.consts.clone();
         let n = k.n_modes;
         let vent = k.rcs.as_ref().map(|r| VentTerm {
             bag: r.location == crate::craft::VentLocation::Bag && k.bag.is_some(),
@@ -223,7 +223,7 @@ impl Plant {
                 .collect(),
             radiation,
             vent,
-            k,
+            consts: k,
         })
     }
 
@@ -284,15 +284,15 @@ impl Plant {
 
     /// The dynamic cushion pressure at x, p0 Σ μ_j r_j(x) [Pa].
     pub fn pressure_at(&self, y: &[f64], x: f64) -> f64 {
-        self.k.p0
+        self.consts.p0
             * (0..=self.n)
-                .map(|j| y[MU + j] * self.k.r(j, x))
+                .map(|j| y[MU + j] * self.consts.r(j, x))
                 .sum::<f64>()
     }
 
     /// The bag's dynamic pressure p0 μ_b [Pa] (0 without a bag).
     pub fn bag_pressure(&self, y: &[f64]) -> f64 {
-        self.i_bag().map_or(0.0, |ib| self.k.p0 * y[ib])
+        self.i_bag().map_or(0.0, |ib| self.consts.p0 * y[ib])
     }
 
     /// The state at rest in calm water: the mean state, with each ψ_j at the value that holds
@@ -304,8 +304,8 @@ impl Plant {
         self.evaluate(&y, &w, &mut dy, false);
         // with ψ = 0 the row right-hand side r_j is −(mean projected outflow); ψ_j cancels it
         for j in 1..=self.n {
-            let wj = self.k.omega_j[j];
-            y[self.i_psi(j)] = dy[MU + j] / (self.k.k1j(j) * wj * wj);
+            let wj = self.consts.omega_j[j];
+            y[self.i_psi(j)] = dy[MU + j] / (self.consts.k1j(j) * wj * wj);
         }
         y
     }
@@ -315,8 +315,8 @@ impl Plant {
     pub fn air_mass(&self, y: &[f64], water: f64) -> [f64; 2] {
         let (rho_u, v_c) = self.cushion_air(y, water);
         let bag = self.bag.as_ref().map_or(0.0, |b| {
-            let p_b = b.p_b0 + self.k.p0 * y[self.i_bag().expect("bag")];
-            let p_ca = self.pressure_at(y, -self.k.l / 2.0);
+            let p_b = b.p_b0 + self.consts.p0 * y[self.i_bag().expect("bag")];
+            let p_ca = self.pressure_at(y, -self.consts.l / 2.0);
             let v_b = b.v_b0 + b.dvb_dpc * p_ca + b.dvb_dpb * (p_b - b.p_b0);
             self.density(p_b) * v_b
         });
@@ -326,12 +326,12 @@ impl Plant {
     /// Air density at excess pressure `p`: ρ0 ((p_a + p)/(p_a + p0))^{1/γ} [kg/m³] (the
     /// adiabatic law of MODEL.md §3 through the cushion's mean state).
     fn density(&self, p: f64) -> f64 {
-        self.k.rho0 * ((self.p_atm + p) / (self.p_atm + self.k.p0)).powf(1.0 / self.gamma)
+        self.consts.rho0 * ((self.p_atm + p) / (self.p_atm + self.consts.p0)).powf(1.0 / self.gamma)
     }
 
     /// (ρ_u, V_c): uniform density and cushion volume.
     fn cushion_air(&self, y: &[f64], water: f64) -> (f64, f64) {
-        let k = &self.k;
+        let k = &self.consts;
         let p_u = k.p0 * (1.0 + y[MU]);
         let mut v_c = k.v0 + k.b * k.l * (y[HEAVE] - k.x_c * y[PITCH]) - water;
         if let Some(b) = &self.bag {
@@ -350,7 +350,7 @@ impl Plant {
     /// [`Plant::derivative`]; with `solve` false, `dy[MU + j]` and `dy[i_bag]` keep the row
     /// right-hand sides r_j, r_b instead of the solved rates.
     fn evaluate(&self, y: &[f64], w: &[f64], dy: &mut [f64], solve: bool) -> Flows {
-        let k = &self.k;
+        let k = &self.consts;
         let n = self.n;
         let p0 = k.p0;
         // 1. local excess pressures at the seals [Pa]

@@ -48,7 +48,7 @@ impl LowFrequencyDamping {
             .filter(|s| s.im > 1e-6 && s.norm() < two_pi && s.norm() > 1e-3)
             .min_by(|a, b| a.norm().total_cmp(&b.norm()))?;
         let p = slow.norm();
-        let exact = model.hulls.coeffs(p, model.k.encounter.u_mps);
+        let exact = model.hulls.coeffs(p, model.consts.encounter.u_mps);
         let r = [0, 1].map(|q| {
             let want = (exact.b[q][q] - frozen.b[q][q]).max(0.0);
             let cap = ADDED_MASS_CAP * inertia[q] * two_pi * two_pi / p;
