@@ -11,7 +11,8 @@
 # `--sanitizer none` (the readers are safe Rust; the coverage instrumentation needs no nightly
 # flag), so no `+nightly` is needed.
 #
-#   fuzz/run.sh ci       # the fixed budget .ci/run uses (seed 1, a run count per target)
+#   fuzz/run.sh replay   # what .ci/run does: build every target, run each seed once
+#   fuzz/run.sh ci       # a fixed budget (seed 1, a run count per target)
 #   fuzz/run.sh 60       # 60 s per target
 #   fuzz/run.sh 3600     # an hour per target
 set -euo pipefail
@@ -46,7 +47,11 @@ summary=()
 for t in csv parquet mcap manifest craft tdms mdf; do
   mkdir -p "$work/corpus/$t"
   log="$work/$t.log"
-  if [ "$secs" = ci ]; then
+  if [ "$secs" = replay ]; then
+    # every seed once and nothing new: the same inputs in every build, so the result does
+    # not depend on the build's coverage map
+    budget=(-runs=0)
+  elif [ "$secs" = ci ]; then
     # a fixed, reproducible budget: seed 1 and a run count per target (about 30-60 s each on
     # 2 cores), so that what passes here passes in CI
     budget=(-seed=1 -runs="${runs[$t]}")

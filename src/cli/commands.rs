@@ -368,39 +368,8 @@ pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
             ))
         }
     };
-    eprintln!(
-        "report of {} trials in {}",
-        o.trials,
-        o.out.join("index.html").display()
-    );
-    for (name, verdict) in &o.unreliable {
-        eprintln!(
-            "cobble: trial {}: {}",
-            cobble::text::escape_controls(name),
-            cobble::text::escape_controls(verdict)
-        );
-    }
-    if !o.failed.is_empty() {
-        for (name, why) in &o.failed {
-            eprintln!(
-                "cobble: trial {} failed: {}",
-                cobble::text::escape_controls(name),
-                cobble::text::escape_controls(why)
-            );
-        }
-        eprintln!(
-            "cobble: {} of {} trials failed: {}",
-            o.failed.len(),
-            o.trials,
-            o.failed
-                .iter()
-                .map(|f| f.0.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        return Ok(ExitCode::from(3));
-    }
-    Ok(ExitCode::SUCCESS)
+    eprint!("{o}");
+    Ok(ExitCode::from(o.exit_code()))
 }
 
 /// `cobble synth`.

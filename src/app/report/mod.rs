@@ -66,6 +66,49 @@ pub struct ReportOutcome {
     pub out: PathBuf,
 }
 
+impl ReportOutcome {
+    /// The exit code of the run: 3 when a trial failed (the batch went on), else 0.
+    pub fn exit_code(&self) -> u8 {
+        if self.failed.is_empty() {
+            0
+        } else {
+            3
+        }
+    }
+}
+
+impl std::fmt::Display for ReportOutcome {
+    /// What the CLI prints at the end of a run: where the report is, each unreliable fit, each
+    /// failed trial with its reason and the list of failures (control characters of names and
+    /// reasons escaped).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use crate::text::escape_controls as esc;
+        writeln!(
+            f,
+            "report of {} trials in {}",
+            self.trials,
+            self.out.join("index.html").display()
+        )?;
+        for (name, verdict) in &self.unreliable {
+            writeln!(f, "cobble: trial {}: {}", esc(name), esc(verdict))?;
+        }
+        if self.failed.is_empty() {
+            return Ok(());
+        }
+        for (name, why) in &self.failed {
+            writeln!(f, "cobble: trial {} failed: {}", esc(name), esc(why))?;
+        }
+        let names: Vec<&str> = self.failed.iter().map(|f| f.0.as_str()).collect();
+        writeln!(
+            f,
+            "cobble: {} of {} trials failed: {}",
+            self.failed.len(),
+            self.trials,
+            names.join(", ")
+        )
+    }
+}
+
 /// The fit band of report calibrations [Hz].
 const FIT_BAND_HZ: (f64, f64) = (0.5, 12.0);
 /// Upper end of the report figures' frequency axis [Hz].
