@@ -1,7 +1,7 @@
 //! `cobble fit`: calibrate craft parameters to one trial, or jointly to several trials of one
 //! craft (`--joint`), by relative transfer functions (`rtf`) or log auto-spectra (`psd`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::craft::{get_number, set_number, Craft};
 use crate::fit::jackknife;
@@ -128,6 +128,95 @@ struct Prepared {
     pairs: Vec<(String, String)>,
     condition: TrialCondition,
     noise: Vec<NoiseFloor>,
+}
+
+impl std::fmt::Display for FitOutcome {
+    /// What the CLI prints: each trial's condition, the estimates with both intervals and
+    /// their flags, χ² and the misfit-aware settings, the held-out trials and the verdict.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use crate::text::escape_controls as esc;
+        let r = &self.result;
+        for (name, c) in &self.conditions {
+            writeln!(f, "condition of {}: {c}", esc(name))?;
+        }
+        for p in &r.parameters {
+            writeln!(
+                f,
+                "{:<28} {:>13.6e} ± {:.2e} (95 %: {:.6e} … {:.6e}){}{}",
+                p.path,
+                p.value,
+                p.std_error,
+                p.ci95.0,
+                p.ci95.1,
+                if p.at_bound { "  AT BOUND" } else { "" },
+                if p.not_identifiable {
+                    "  NOT IDENTIFIABLE"
+                } else {
+                    ""
+                }
+            )?;
+            writeln!(
+                f,
+                "{:<28} {:>13} ± {:.2e} (95 %: {:.6e} … {:.6e}) misfit-aware",
+                "", "", p.honest_std_error, p.honest_ci95.0, p.honest_ci95.1
+            )?;
+            if !p.correlated_with.is_empty() {
+                writeln!(
+                    f,
+                    "{:<28} correlated (|rho| > 0.95) with {}",
+                    "",
+                    p.correlated_with.join(", ")
+                )?;
+            }
+        }
+        writeln!(
+            f,
+            "chi2/dof {:.2}; misfit-aware: jackknife dof {} over time, {} over frequency bands, bandwidth {} bins; {} of {} starts reached the best; wrote {} files to {}",
+            r.chi2_per_dof,
+            r.jackknife_dof,
+            r.band_jackknife_dof,
+            r.honest_bandwidth_bins,
+            r.starts_at_best,
+            r.starts,
+            self.files().len(),
+            self.fitted.parent().unwrap_or(Path::new(".")).display()
+        )?;
+        for (p, figure) in &self.validation {
+            writeln!(
+                f,
+                "held-out {}: chi2/dof {:.2} over {} residuals{} ({})",
+                esc(&p.trial),
+                p.chi2_per_dof,
+                p.n_residuals,
+                if p.ok {
+                    ""
+                } else {
+                    ": gross misfit, the fitted parameters do not carry over"
+                },
+                figure.png.display()
+            )?;
+            for c in &p.channels {
+                writeln!(
+                    f,
+                    "  {:<20} chi2/dof {:.2} ({} residuals)",
+                    match &c.reference {
+                        Some(x) => format!("{}/{x}", c.channel),
+                        None => c.channel.clone(),
+                    },
+                    c.chi2_per_dof,
+                    c.n_residuals
+                )?;
+            }
+        }
+        if r.verdict.is_ok() {
+            return writeln!(f, "verdict: ok");
+        }
+        writeln!(f, "verdict: fit unreliable:")?;
+        for reason in r.verdict.reasons() {
+            writeln!(f, "  - {reason}")?;
+        }
+        Ok(())
+    }
 }
 
 /// Reads `tref` and forms its data at `craft` under `conditions`; `jackknife`: also the
@@ -319,6 +408,16 @@ pub struct FitOutcome {
 }
 
 impl FitOutcome {
+    /// The exit code: 0 for an `ok` verdict, [`super::EXIT_FIT_UNRELIABLE`] otherwise (the
+    /// files are written either way).
+    pub fn exit_code(&self) -> u8 {
+        if self.result.verdict.is_ok() {
+            0
+        } else {
+            super::EXIT_FIT_UNRELIABLE
+        }
+    }
+
     /// Every file written.
     pub fn files(&self) -> Vec<&PathBuf> {
         let mut f = vec![&self.fitted, &self.json];

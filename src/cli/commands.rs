@@ -259,83 +259,8 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         validate: a.validate.iter().map(|t| TrialRef::parse(t)).collect(),
         out: a.out.clone(),
     })?;
-    let r = &done.result;
-    for (name, c) in &done.conditions {
-        eprintln!("condition of {}: {c}", cobble::text::escape_controls(name));
-    }
-    for p in &r.parameters {
-        eprintln!(
-            "{:<28} {:>13.6e} ± {:.2e} (95 %: {:.6e} … {:.6e}){}{}",
-            p.path,
-            p.value,
-            p.std_error,
-            p.ci95.0,
-            p.ci95.1,
-            if p.at_bound { "  AT BOUND" } else { "" },
-            if p.not_identifiable {
-                "  NOT IDENTIFIABLE"
-            } else {
-                ""
-            }
-        );
-        eprintln!(
-            "{:<28} {:>13} ± {:.2e} (95 %: {:.6e} … {:.6e}) misfit-aware",
-            "", "", p.honest_std_error, p.honest_ci95.0, p.honest_ci95.1
-        );
-        if !p.correlated_with.is_empty() {
-            eprintln!(
-                "{:<28} correlated (|rho| > 0.95) with {}",
-                "",
-                p.correlated_with.join(", ")
-            );
-        }
-    }
-    eprintln!(
-        "chi2/dof {:.2}; misfit-aware: jackknife dof {} over time, {} over frequency bands, bandwidth {} bins; {} of {} starts reached the best; wrote {} files to {}",
-        r.chi2_per_dof,
-        r.jackknife_dof,
-        r.band_jackknife_dof,
-        r.honest_bandwidth_bins,
-        r.starts_at_best,
-        r.starts,
-        done.files().len(),
-        a.out.display()
-    );
-    for (p, figure) in &done.validation {
-        eprintln!(
-            "held-out {}: chi2/dof {:.2} over {} residuals{} ({})",
-            cobble::text::escape_controls(&p.trial),
-            p.chi2_per_dof,
-            p.n_residuals,
-            if p.ok {
-                ""
-            } else {
-                ": gross misfit, the fitted parameters do not carry over"
-            },
-            figure.png.display()
-        );
-        for c in &p.channels {
-            eprintln!(
-                "  {:<20} chi2/dof {:.2} ({} residuals)",
-                match &c.reference {
-                    Some(x) => format!("{}/{x}", c.channel),
-                    None => c.channel.clone(),
-                },
-                c.chi2_per_dof,
-                c.n_residuals
-            );
-        }
-    }
-    if r.verdict.is_ok() {
-        eprintln!("verdict: ok");
-        Ok(ExitCode::SUCCESS)
-    } else {
-        eprintln!("verdict: fit unreliable:");
-        for reason in r.verdict.reasons() {
-            eprintln!("  - {reason}");
-        }
-        Ok(ExitCode::from(app::EXIT_FIT_UNRELIABLE))
-    }
+    eprint!("{done}");
+    Ok(ExitCode::from(done.exit_code()))
 }
 
 /// `cobble report`: exit 3 when trials failed.
