@@ -52,6 +52,15 @@ pub fn quote_input(s: &str) -> String {
     }
 }
 
+/// "a, b, c, d, e and 3 more": at most five names of a list, for a message.
+pub fn first_five(names: &[&str]) -> String {
+    let mut s = names.iter().take(5).copied().collect::<Vec<_>>().join(", ");
+    if names.len() > 5 {
+        s.push_str(&format!(" and {} more", names.len() - 5));
+    }
+    s
+}
+
 /// "a, b or c": a list of choices for a message.
 pub fn or_list(choices: &[&str]) -> String {
     match choices {

@@ -478,6 +478,10 @@ def report(
         None if shard is None else str(shard),
         None if trials is None else [int(i) for i in trials],
     )
+    return _report_result(n, failed, unreliable, out)
+
+
+def _report_result(n, failed, unreliable, out) -> dict:
     return {"trials": n, "failed": failed, "unreliable": unreliable, "out": str(out)}
 
 
@@ -490,7 +494,7 @@ def merge_reports(parts: Sequence, out, jobs: int = 0, lost: Sequence = ()) -> d
     n, failed, unreliable = _cobble.merge_reports(
         [str(p) for p in parts], str(out), int(jobs), [(int(i), str(w)) for i, w in lost]
     )
-    return {"trials": n, "failed": failed, "unreliable": unreliable, "out": str(out)}
+    return _report_result(n, failed, unreliable, out)
 
 
 def manifest_trials(manifest) -> list:

@@ -430,8 +430,7 @@ fn fit(
 /// `cobble report` of `manifest` into `out` (`fit`: calibrate every trial with a craft file;
 /// `craft`, `free`: as `--craft`, `--free`). `shard` (`"K/N"`) or `trials` (manifest indices)
 /// make a partial report of those trials, for [`merge_reports`]; `quiet`: no progress lines on
-/// stderr. Returns the number of trials,
-/// the failed ones and the unreliable fits (name, reason).
+/// stderr. Returns the number of trials, the failed ones and the unreliable fits (name, reason).
 #[pyfunction]
 #[pyo3(signature = (manifest, out, fit, jobs, craft=None, free=None, shard=None, trials=None, quiet=false))]
 #[allow(clippy::too_many_arguments)]

@@ -13,7 +13,7 @@ mod paths;
 mod setter;
 
 pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};
-pub use setter::{is_typed, set_in_place};
+pub use setter::set_in_place;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -114,15 +114,15 @@ pub fn set_in_place(craft: &mut Craft, path: &str, value: f64) -> Result<(), Str
         .map_err(|e| e.to_string())
 }
 
-/// Whether `path` is written through its typed field (no TOML round trip).
-pub fn is_typed(craft: &mut Craft, path: &str) -> bool {
-    slot(craft, path).is_some() || mean_gap(craft, path).is_some()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::craft::numeric_leaves;
+
+    /// Whether `path` is written through its typed field (no TOML round trip).
+    fn is_typed(craft: &mut Craft, path: &str) -> bool {
+        slot(craft, path).is_some() || mean_gap(craft, path).is_some()
+    }
 
     fn reference(name: &str) -> Craft {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

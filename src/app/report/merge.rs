@@ -79,9 +79,33 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
         return Err(Error::Usage(format!(
             "{} of the manifest's {n} trials are in no part: {} (is a part's folder left out?)",
             missing.len(),
-            list(&missing)
+            crate::text::first_five(&missing)
         )));
     }
+    let first = &parts[0].provenance;
+    let mut settings = first.settings.clone();
+    settings.command = opts.command.clone();
+    settings.jobs = effective_jobs(opts.jobs, n);
+    settings.share = None;
+    let mut provenance = Provenance::new(first.manifest.clone(), settings);
+    // a calibrated report's leave-one-out is made here: refuse before anything is copied when
+    // it cannot be (the manifest moved or changed, another build)
+    let loo_manifest = if provenance.settings.fit {
+        if (&provenance.cobble_version, &provenance.git_commit)
+            != (&first.cobble_version, &first.git_commit)
+        {
+            return Err(Error::Usage(format!(
+                "the parts were made by cobble {} ({}) and this is {} ({}): the leave-one-out predictions made here would not be the parts' model; merge with the cobble that made them",
+                first.cobble_version,
+                first.git_commit.as_deref().unwrap_or("commit unknown"),
+                provenance.cobble_version,
+                provenance.git_commit.as_deref().unwrap_or("commit unknown")
+            )));
+        }
+        Some(manifest_of(first)?)
+    } else {
+        None
+    };
     let old_files = crate::output::check_report_folder(&opts.out)?;
     let tmp = crate::atomic::temp_dir_beside(&opts.out)?;
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
@@ -105,39 +129,21 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
         };
         trials.push(rec);
     }
-    let first = &parts[0].provenance;
-    let mut settings = first.settings.clone();
-    settings.command = opts.command.clone();
-    settings.jobs = effective_jobs(opts.jobs, n);
-    settings.share = None;
-    if settings.fit {
-        let manifest = manifest_of(first)?;
-        let this_build = Provenance::new(first.manifest.clone(), settings.clone());
-        if (&this_build.cobble_version, &this_build.git_commit)
-            != (&first.cobble_version, &first.git_commit)
-        {
-            return Err(Error::Usage(format!(
-                "the parts were made by cobble {} ({}) and this is {} ({}): the leave-one-out predictions made here would not be the parts' model; merge with the cobble that made them",
-                first.cobble_version,
-                first.git_commit.as_deref().unwrap_or("commit unknown"),
-                this_build.cobble_version,
-                this_build.git_commit.as_deref().unwrap_or("commit unknown")
-            )));
-        }
+    if let Some(manifest) = loo_manifest {
+        let s = &provenance.settings;
         let ropts = ReportOptions {
             manifest: manifest.path.clone(),
             out: opts.out.clone(),
-            craft: settings.craft.as_ref().map(PathBuf::from),
+            craft: s.craft.as_ref().map(PathBuf::from),
             fit: true,
-            free: settings.free.clone(),
-            jobs: settings.jobs,
+            free: s.free.clone(),
+            jobs: s.jobs,
             command: opts.command.clone(),
             share: Share::All,
             quiet: true,
         };
-        pool(settings.jobs)?.install(|| loo::leave_one_out(&manifest, &mut trials, &ropts));
+        pool(s.jobs)?.install(|| loo::leave_one_out(&manifest, &mut trials, &ropts));
     }
-    let mut provenance = Provenance::new(first.manifest.clone(), settings);
     // the numbers are the parts': their build, not the merging one
     provenance.cobble_version = first.cobble_version.clone();
     provenance.git_commit = first.git_commit.clone();
@@ -219,15 +225,6 @@ fn manifest_of(p: &Provenance) -> Result<Manifest, Error> {
         )));
     }
     Ok(Manifest::load(path)?)
-}
-
-/// At most five names, then how many more.
-fn list(names: &[&str]) -> String {
-    let mut s = names.iter().take(5).copied().collect::<Vec<_>>().join(", ");
-    if names.len() > 5 {
-        s.push_str(&format!(" and {} more", names.len() - 5));
-    }
-    s
 }
 
 /// Copies the folder `from` (files and folders only, as a report holds) to `to`.

@@ -96,18 +96,11 @@ impl Share {
             Share::All => None,
             Share::Shard(s) => Some(format!("shard {s}")),
             Share::Trials(list) => {
-                let mut names: Vec<&str> = list
+                let names: Vec<&str> = list
                     .iter()
                     .filter_map(|&i| manifest.trials.get(i).map(|e| e.name.as_str()))
                     .collect();
-                let more = names.len().saturating_sub(5);
-                names.truncate(5);
-                let tail = if more > 0 {
-                    format!(" and {more} more")
-                } else {
-                    String::new()
-                };
-                Some(format!("trials {}{tail}", names.join(", ")))
+                Some(format!("trials {}", crate::text::first_five(&names)))
             }
         }
     }
