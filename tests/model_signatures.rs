@@ -6,7 +6,7 @@
 
 use cobble::craft::Craft;
 use cobble::model::modes::resonances;
-use cobble::model::response::trapezoid;
+use cobble::model::quadrature::trapezoid;
 use cobble::model::{Condition, Linearisation, Model, Output, Rao};
 use num_complex::Complex64 as C;
 use std::path::PathBuf;

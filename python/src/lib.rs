@@ -285,7 +285,7 @@ fn craft_load(py: Python<'_>, path: PathBuf) -> PyResult<String> {
 fn craft_with_values(py: Python<'_>, toml: String, values: Vec<(String, f64)>) -> PyResult<String> {
     py.detach(move || {
         let c = craft_of(&toml, "<python>")?;
-        let c = cobble::app::synth::apply_sets(&c, &values)?;
+        let c = cobble::app::condition::apply_sets(&c, &values)?;
         Ok::<_, Error>(c.to_toml())
     })
     .map_err(py_err)
@@ -310,8 +310,8 @@ struct Conditions {
 }
 
 impl Conditions {
-    fn args(&self) -> cobble::app::simulate::ConditionArgs {
-        cobble::app::simulate::ConditionArgs {
+    fn args(&self) -> cobble::app::condition::ConditionArgs {
+        cobble::app::condition::ConditionArgs {
             speed_kn: self.speed_kn,
             hs: self.hs,
             tp: self.tp,

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::simulate::ConditionArgs;
+use super::condition::ConditionArgs;
 use super::Error;
 use crate::columns::{number, text, Column};
 use crate::design::limit_cycles::{run as run_study, Study, Watch, PERTURBATION_MU0};

@@ -5,6 +5,7 @@
 //! past failures (decided by the batch commands); [`EXIT_FIT_UNRELIABLE`] (4) for a fit that
 //! wrote its files but whose verdict is not `ok`.
 
+pub mod condition;
 pub mod figures;
 pub mod fit;
 pub mod info;

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::simulate::ConditionArgs;
+use super::condition::ConditionArgs;
 use super::Error;
 use crate::ingest::TrialRef;
 use crate::modal::{Identifier, ModalId, SsiConfig};

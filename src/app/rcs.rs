@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::simulate::ConditionArgs;
+use super::condition::ConditionArgs;
 use super::sweep::{check_condition_keys, condition_notes, enable_rcs_for, study_craft};
 use super::Error;
 use crate::craft::{set_number, Craft};

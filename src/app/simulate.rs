@@ -3,58 +3,17 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::craft::{Craft, SpectrumKind};
+use crate::craft::Craft;
 use crate::ingest::TrialRef;
-use crate::model::channels::{craft_channels, map_channels, trial_channels};
+use crate::model::channels::trial_channels;
 use crate::model::modes::{resonances, Root, F_REF_HZ};
-use crate::model::spectra::ModelChannel;
-use crate::model::{mean_flow, Condition, Linearisation, Model};
-use crate::sea::{Spectrum, MPS_PER_KNOT};
+use crate::model::{mean_flow, Linearisation, Model};
+use crate::sea::MPS_PER_KNOT;
 use crate::spectral::WelchConfig;
 use crate::table::SpectraRow;
 
+use super::condition::{apply_sets, model_channels, ConditionArgs};
 use super::Error;
-
-/// Operating-condition overrides of the craft file's own (`--speed-kn`, `--hs`, `--tp`,
-/// `--spectrum`).
-#[derive(Debug, Clone, Default)]
-pub struct ConditionArgs {
-    /// Speed [kn].
-    pub speed_kn: Option<f64>,
-    /// H_s [m].
-    pub hs: Option<f64>,
-    /// T_p [s].
-    pub tp: Option<f64>,
-    /// Spectrum family.
-    pub spectrum: Option<SpectrumKind>,
-}
-
-impl ConditionArgs {
-    /// The condition: the craft's, with the overrides applied.
-    pub fn condition(&self, craft: &Craft) -> Result<Condition, Error> {
-        let speed = self.speed_kn.unwrap_or(craft.operation.speed_kn);
-        let hs = self.hs.unwrap_or(craft.sea.hs);
-        let tp = self.tp.unwrap_or(craft.sea.tp);
-        if !(speed.is_finite() && speed >= 0.0) {
-            return Err(Error::Usage(format!(
-                "--speed-kn {speed}: expected a speed ≥ 0"
-            )));
-        }
-        if !(hs.is_finite() && hs >= 0.0 && tp.is_finite() && tp > 0.0) {
-            return Err(Error::Usage(format!(
-                "--hs {hs} --tp {tp}: expected Hs ≥ 0 m and Tp > 0 s"
-            )));
-        }
-        let sea = match self.spectrum.unwrap_or(craft.sea.spectrum) {
-            SpectrumKind::Pm => Spectrum::pm(hs, tp),
-            SpectrumKind::Jonswap => Spectrum::jonswap(hs, tp, craft.sea.jonswap_gamma),
-        };
-        Ok(Condition {
-            u_mps: speed * MPS_PER_KNOT,
-            sea,
-        })
-    }
-}
 
 /// What `cobble simulate` is asked to do.
 #[derive(Debug, Clone)]
@@ -73,18 +32,10 @@ pub struct SimulateOptions {
     pub like_nperseg: Option<usize>,
     /// Write transfer functions instead of spectra.
     pub rao: bool,
-    /// Output table (.csv or .parquet).
     /// Craft parameters to change, `key.path = value`.
     pub set: Vec<(String, f64)>,
+    /// Output table (.csv or .parquet).
     pub out: PathBuf,
-}
-
-/// The model channels for a craft and an optional trial.
-pub fn model_channels(craft: &Craft, trial: Option<&TrialRef>) -> Result<Vec<ModelChannel>, Error> {
-    match trial {
-        None => Ok(map_channels(craft, &craft_channels(craft))?),
-        Some(t) => Ok(trial_channels(craft, &t.load(None)?)?),
-    }
 }
 
 /// The most frequencies `simulate` solves for (a few hundred MB of transfer functions).
@@ -124,7 +75,7 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
         crate::table::EXTENSIONS
     };
     crate::output::check_file(&opts.out, extensions, &inputs)?;
-    let craft = super::synth::apply_sets(&Craft::load(&opts.craft)?, &opts.set)?;
+    let craft = apply_sets(&Craft::load(&opts.craft)?, &opts.set)?;
     let (model, lin, out) = simulate(&craft, opts)?;
     let rows = match out {
         Simulated::Rao(rows) => {

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::simulate::ConditionArgs;
+use super::condition::ConditionArgs;
 use super::Error;
 use crate::columns::{number, text, Column};
 use crate::craft::Craft;

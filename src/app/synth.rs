@@ -6,7 +6,7 @@ use crate::craft::{get_number, Craft};
 use crate::ingest::TrialRef;
 use crate::synth::{simulate_log, synthesise, Engine, SynthSpec};
 
-use super::simulate::{model_channels, ConditionArgs};
+use super::condition::{apply_sets, model_channels, ConditionArgs};
 use super::Error;
 
 /// What `cobble synth` is asked to do.
@@ -32,11 +32,6 @@ pub struct SynthOptions {
     pub engine: Engine,
     /// Largest time-domain step [s] (nonlinear engine).
     pub max_dt_s: Option<f64>,
-}
-
-/// The craft with `--set` changes applied; each change must name an existing number.
-pub fn apply_sets(craft: &Craft, sets: &[(String, f64)]) -> Result<Craft, Error> {
-    crate::craft::with_values(craft, sets).map_err(|e| Error::Usage(format!("--set {e}")))
 }
 
 /// The longest record `synth` makes [s] (1000 h: streamed, so a bound on run time, not memory).

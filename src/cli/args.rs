@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use cobble::app::simulate::ConditionArgs;
+use cobble::app::condition::ConditionArgs;
 use cobble::craft::SpectrumKind;
 use cobble::spectral::{Average, Detrend, Scaling, Window};
 use cobble::synth::Engine;

@@ -13,6 +13,8 @@ mod paths;
 mod setter;
 
 pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};
+#[cfg(test)]
+pub(crate) use setter::is_typed;
 pub use setter::set_in_place;
 
 use std::collections::BTreeMap;

@@ -114,15 +114,16 @@ pub fn set_in_place(craft: &mut Craft, path: &str, value: f64) -> Result<(), Str
         .map_err(|e| e.to_string())
 }
 
+/// Whether `path` is written through its typed field (no TOML round trip).
+#[cfg(test)]
+pub(crate) fn is_typed(craft: &mut Craft, path: &str) -> bool {
+    slot(craft, path).is_some() || mean_gap(craft, path).is_some()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::craft::numeric_leaves;
-
-    /// Whether `path` is written through its typed field (no TOML round trip).
-    fn is_typed(craft: &mut Craft, path: &str) -> bool {
-        slot(craft, path).is_some() || mean_gap(craft, path).is_some()
-    }
 
     fn reference(name: &str) -> Craft {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -151,10 +152,6 @@ mod tests {
                     }
                 }
                 typed += usize::from(is_typed(&mut craft.clone(), path));
-            }
-            // the keys a fit frees are all typed
-            for (path, _) in crate::fit::free_choices(&craft.seal_type) {
-                assert!(is_typed(&mut craft.clone(), path), "{name}: {path}");
             }
             let untyped: Vec<&str> = leaves
                 .iter()

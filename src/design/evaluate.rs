@@ -4,7 +4,7 @@ use crate::comfort::{WF, WK};
 use crate::craft::Craft;
 use crate::model::channels::{craft_channels, map_channels};
 use crate::model::modes::{eigenvalues, resonances_of, Root, F_REF_HZ};
-use crate::model::response::trapezoid;
+use crate::model::quadrature::trapezoid;
 use crate::model::{df_grid, Condition, Linearisation, Model, ModelError, Output, AP, FP};
 use crate::units::Quantity;
 

@@ -22,6 +22,7 @@ pub mod jackknife;
 pub mod noise;
 pub mod problem;
 pub mod sea;
+pub mod sea_map;
 pub mod validate;
 pub mod verdict;
 
@@ -726,6 +727,24 @@ mod tests {
     use nalgebra::DVector;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
+
+    /// The keys a fit frees are all written through typed fields (no TOML round trip at each
+    /// residual evaluation), for both reference crafts.
+    #[test]
+    fn the_keys_a_fit_frees_are_typed() {
+        for name in ["ses35_bag.toml", "ses35_panel.toml"] {
+            let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("trials/crafts")
+                .join(name);
+            let craft = Craft::load(&p).unwrap();
+            for (path, _) in free_choices(&craft.seal_type) {
+                assert!(
+                    crate::craft::is_typed(&mut craft.clone(), path),
+                    "{name}: {path}"
+                );
+            }
+        }
+    }
 
     /// A straight-line regression: the Jacobian X (n × 2), residuals of iid noise at the fit.
     fn regression(

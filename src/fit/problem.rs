@@ -33,8 +33,8 @@ pub struct FitTrial {
     /// ([`super::noise`]).
     pub noise_psd: Vec<f64>,
     /// The sea as a function of the free parameters, when it is estimated alongside
-    /// ([`super::sea`]); none: the sea of `base`.
-    pub sea_map: Option<super::sea::SeaMap>,
+    /// ([`super::sea_map`]); none: the sea of `base`.
+    pub sea_map: Option<super::sea_map::SeaMap>,
     /// The objective's data re-formed without each of the record's time blocks in turn, for
     /// the misfit-aware interval ([`super::jackknife`]); empty: no jackknife.
     pub jackknife: Vec<Measured>,

@@ -27,12 +27,10 @@ use super::{
 };
 use crate::craft::set_number;
 
-/// Bounds of the estimated H_s [m]: from a flat calm to beyond any sea a 35 m SES runs in.
-pub const HS_BOUNDS_M: (f64, f64) = (0.02, 2.5);
+pub use super::sea_map::{SeaMap, HS_BOUNDS_M, TP_BOUNDS_S};
+
 /// The most sea-then-rtf rounds of the alternation.
 const ROUNDS: usize = 8;
-/// Bounds of the estimated T_p [s].
-pub const TP_BOUNDS_S: (f64, f64) = (1.0, 12.0);
 
 /// The sea state of one trial as estimated from its auto-spectra.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -117,37 +115,6 @@ pub(super) fn with_sea(trial: &FitTrial, s: &SeaEstimate) -> Result<FitTrial, Fi
         base,
         ..trial.clone()
     })
-}
-
-/// The sea of a trial as a linear function of the craft parameters, s(p) = s0 + S (p − p0),
-/// with S = −(K_sᵀK_s)⁻¹ K_sᵀ K_p the sensitivity of the psd sub-fit's optimum to p (K: the
-/// psd residuals' Jacobian at (p0, s0)): the psd sub-fit's answer to first order, so that
-/// the rtf fit moves along the valley both objectives define instead of zig-zagging between
-/// them (an alternation of whole fits converged over tens of rounds where the fan flow and a
-/// discharge coefficient trade against H_s).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SeaMap {
-    /// The craft parameters where it was linearised.
-    pub p0: Vec<f64>,
-    /// The sea there: H_s [m], T_p [s].
-    pub s0: [f64; 2],
-    /// ∂s/∂p (2 × k).
-    pub slope: DMatrix<f64>,
-}
-
-impl SeaMap {
-    /// (H_s, T_p) at parameter values `p` (the first k of them), kept inside the sea bounds.
-    pub fn at(&self, p: &[f64]) -> [f64; 2] {
-        let bounds = [HS_BOUNDS_M, TP_BOUNDS_S];
-        let mut s = self.s0;
-        for (r, v) in s.iter_mut().enumerate() {
-            for (c, p0) in self.p0.iter().enumerate() {
-                *v += self.slope[(r, c)] * (p[c] - p0);
-            }
-            *v = v.clamp(bounds[r].0, bounds[r].1);
-        }
-        s
-    }
 }
 
 /// The psd residuals' total Jacobian of `ps` over the craft parameters `free` at `p` and its

@@ -454,3 +454,11 @@ impl TrialStream {
         Ok(trial)
     }
 }
+
+impl RawTable {
+    /// Validates the table and converts it to a [`Trial`] in SI units.
+    pub fn into_trial(self, options: &IngestOptions) -> Result<Trial, IngestError> {
+        // one block: the time check's reference step is the median of the whole column
+        TrialStream::from_table(self, options)?.collect()
+    }
+}

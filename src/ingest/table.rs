@@ -7,7 +7,7 @@ use super::error::{IngestError, Location};
 use super::meta::{parse_pairs, ChannelInfo};
 use super::timebase::TimeBase;
 use super::IngestOptions;
-use crate::trial::{Channel, Metadata, Trial};
+use crate::trial::{Channel, Metadata};
 use crate::units::{default_unit_for, Quantity, Unit};
 
 /// One numeric column as read, before unit conversion.
@@ -208,14 +208,6 @@ pub fn choose_group(
         ));
     }
     Ok(chosen)
-}
-
-impl RawTable {
-    /// Validates the table and converts it to a [`Trial`] in SI units.
-    pub fn into_trial(self, options: &IngestOptions) -> Result<Trial, IngestError> {
-        // one block: the time check's reference step is the median of the whole column
-        super::stream::TrialStream::from_table(self, options)?.collect()
-    }
 }
 
 /// What a log's header and metadata say about its channels, resolved against the options

@@ -18,6 +18,7 @@ pub mod lu;
 pub mod mean_flow;
 pub mod modes;
 pub mod nonlinear;
+pub mod quadrature;
 pub mod rcs;
 pub mod response;
 mod solve;

@@ -225,7 +225,7 @@ impl super::Model {
             .zip(&rao.f_hz)
             .map(|(h, &f)| h.norm_sqr() * self.consts.encounter.s_fe(&self.consts.sea, f))
             .collect();
-        super::response::trapezoid(&rao.f_hz, &y)
+        super::quadrature::trapezoid(&rao.f_hz, &y)
     }
 }
 

@@ -5,6 +5,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::consts::{AP, FP};
+use super::quadrature::trapezoid;
 use super::system::MU0;
 use super::system::{Frozen, Input, Linearisation, Model, Wave};
 use super::ModelError;
@@ -160,12 +161,4 @@ impl Model {
         }
         out
     }
-}
-
-/// Trapezoid rule of `y` over `x`.
-pub fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
-    x.windows(2)
-        .zip(y.windows(2))
-        .map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1]))
-        .sum()
 }

@@ -4,7 +4,6 @@
 //! Sans (no system fonts needed).
 
 use std::path::Path;
-use std::sync::Once;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -107,20 +106,6 @@ pub mod colors {
     pub const ORANGE: RGBColor = RGBColor(230, 130, 0);
     /// Reference lines.
     pub const GREY: RGBColor = RGBColor(120, 120, 120);
-}
-
-static FONTS: Once = Once::new();
-
-/// Registers the embedded DejaVu Sans as "sans-serif" (once per process).
-pub fn init_fonts() {
-    FONTS.call_once(|| {
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
-    });
 }
 
 /// An error while drawing.
@@ -408,7 +393,7 @@ impl Figure for Chart {
 
 /// Draws `chart` to `path` (PNG or SVG by the extension), 1000 × 640 pixels, atomically.
 pub fn render(chart: &impl Figure, path: &Path) -> Result<(), DrawError> {
-    init_fonts();
+    super::glyphs::init_fonts();
     let err = |detail: String| DrawError {
         path: path.to_path_buf(),
         detail,

@@ -24,6 +24,20 @@ fn face(style: FontStyle) -> FontRef<'static> {
     FontRef::try_from_slice(bytes).expect("the embedded DejaVu Sans parses")
 }
 
+static FONTS: std::sync::Once = std::sync::Once::new();
+
+/// Registers the embedded DejaVu Sans as "sans-serif" (once per process).
+pub fn init_fonts() {
+    FONTS.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
 /// The width of `text` at `size_px` [pixels]: the sum of advances and kerning, as laid out.
 pub fn advance_width(text: &str, size_px: f64, style: FontStyle) -> f64 {
     let font = face(style);
@@ -210,7 +224,7 @@ mod tests {
     }
 
     fn render(text: &str, fixed: bool) -> Vec<bool> {
-        crate::plot::chart::init_fonts();
+        super::init_fonts();
         let (w, h) = (600usize, 60usize);
         let mut buf = vec![255u8; w * h * 3];
         {

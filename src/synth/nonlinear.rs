@@ -305,7 +305,7 @@ pub fn against_describing_functions(
                 * model.consts.encounter.s_fe(&model.consts.sea, fk)
         })
         .collect();
-    let std_pu_df_pa = crate::model::response::trapezoid(&f, &s).sqrt();
+    let std_pu_df_pa = crate::model::quadrature::trapezoid(&f, &s).sqrt();
     let plant = Plant::new(&craft, &model, &lin)?;
     let inputs = crate::model::excitation::excitations(&model, &craft.synth);
     let fs = craft.synth.internal_rate_hz;
