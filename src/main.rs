@@ -93,38 +93,13 @@ enum Command {
 }
 
 fn run(cli: Cli) -> Result<ExitCode, Error> {
-    use cli::args::FiguresCommand as F;
     use cli::commands as c;
     match cli.command {
         Command::Info(a) => c::info(a),
         Command::Spectra(a) => c::spectra(a),
         Command::Simulate(a) => c::simulate(a),
         Command::Synth(a) => c::synth(a),
-        Command::Figures(F::Chapter2 { manifest, out }) => c::chapter2(manifest, out),
-        Command::Figures(F::Overlay {
-            trial,
-            craft,
-            params,
-            fmax,
-            condition,
-            kind,
-            log,
-            out,
-        }) => c::overlay(c::OverlayArgs {
-            trial,
-            craft,
-            params,
-            fmax,
-            conditions: condition.into(),
-            kind,
-            log,
-            out,
-        }),
-        Command::Figures(F::Linearisation {
-            craft,
-            duration_s,
-            out,
-        }) => c::linearisation(craft, duration_s, out),
+        Command::Figures(f) => c::figures(f),
         Command::Fit(a) => c::fit(a),
         Command::Report(a) => c::report(a),
         Command::Sweep(a) => c::sweep(a),

@@ -153,3 +153,34 @@ fn overlay_draws_measured_and_model_for_each_channel() {
         );
     }
 }
+
+/// The committed figures are what this build draws, byte for byte: `figures chapter2` on the
+/// bundled manifest remakes every PNG and SVG in `figures/` (regenerate them with the command
+/// in figures/README.md when a change moves them).
+#[test]
+fn the_committed_figures_reproduce_byte_for_byte() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    Command::cargo_bin("cobble")
+        .unwrap()
+        .args(["figures", "chapter2", "--manifest"])
+        .arg(root.join("trials/trials.toml"))
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success();
+    let mut compared = 0;
+    for e in chapter2() {
+        for ext in ["png", "svg"] {
+            let name = format!("{}.{ext}", e.id);
+            let made = std::fs::read(dir.path().join(&name)).unwrap();
+            let committed = std::fs::read(root.join("figures").join(&name)).unwrap();
+            assert!(
+                made == committed,
+                "figures/{name} differs from what this build draws"
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 52);
+}

@@ -9,7 +9,7 @@ use crate::ingest::Manifest;
 use crate::ingest::TrialRef;
 use crate::model::{Condition, Model};
 use crate::plot::catalogue::chapter2 as catalogue;
-use crate::plot::chapter2::{chart, evaluate, is_synthetic, Outcome, TrialSpectra};
+use crate::plot::chapter2::{chart, evaluate, is_synthetic, TrialSpectra};
 use crate::plot::{overlay, render};
 use crate::spectral::{estimate, Pairs, WelchConfig};
 
@@ -17,9 +17,61 @@ use super::{craft_at_trial, Error};
 use crate::model::channels::trial_channels;
 use crate::model::trial_condition::{Overrides, TrialCondition};
 
+/// What `cobble figures chapter2` drew.
+#[derive(Debug, Default)]
+pub struct Chapter2Outcome {
+    /// Figures drawn (ids).
+    pub drawn: Vec<String>,
+    /// Figures skipped, with the reason.
+    pub skipped: Vec<(String, String)>,
+    /// Claims that did not come out as the catalogue expects.
+    pub surprises: Vec<String>,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+impl std::fmt::Display for Chapter2Outcome {
+    /// What was drawn, a warning per claim not as catalogued, each skipped figure and why.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "drew {} figures (PNG and SVG) and README.md in {}",
+            self.drawn.len(),
+            self.out.display()
+        )?;
+        for s in &self.surprises {
+            writeln!(f, "cobble: warning: claim not as catalogued: {s}")?;
+        }
+        if self.skipped.is_empty() {
+            return Ok(());
+        }
+        for (id, why) in &self.skipped {
+            writeln!(
+                f,
+                "cobble: skipped {id}: {}",
+                crate::text::escape_controls(why)
+            )?;
+        }
+        let ids: Vec<&str> = self.skipped.iter().map(|s| s.0.as_str()).collect();
+        writeln!(
+            f,
+            "cobble: {} figure(s) skipped: {}",
+            self.skipped.len(),
+            ids.join(", ")
+        )
+    }
+}
+
+impl super::Outcome for Chapter2Outcome {
+    /// [`super::EXIT_BATCH_FAILURES`] when figures were skipped.
+    fn exit_code(&self) -> u8 {
+        super::batch_code(&self.skipped)
+    }
+}
+
 /// Draws every catalogue figure of `manifest` into `out` (PNG and SVG) and writes
 /// `out/README.md` with the thesis's statements and what the computed spectra show.
-pub fn chapter2(manifest_path: &Path, out: &Path) -> Result<Outcome, Error> {
+pub fn chapter2(manifest_path: &Path, out: &Path) -> Result<Chapter2Outcome, Error> {
     let manifest = Manifest::load(manifest_path)?;
     let mut inputs = vec![manifest_path.to_path_buf()];
     inputs.extend(manifest.trials.iter().map(|e| manifest.log_path(e)));
@@ -30,7 +82,10 @@ pub fn chapter2(manifest_path: &Path, out: &Path) -> Result<Outcome, Error> {
     }
     folder.check(&names)?;
     let mut cache: BTreeMap<&str, Result<TrialSpectra, String>> = BTreeMap::new();
-    let mut outcome = Outcome::default();
+    let mut outcome = Chapter2Outcome {
+        out: out.to_path_buf(),
+        ..Default::default()
+    };
     let mut readme = String::new();
     let synthetic: Vec<&str> = manifest
         .trials
@@ -190,8 +245,38 @@ pub struct OverlayFigure {
     pub svg: PathBuf,
 }
 
+/// What `cobble figures overlay` drew.
+#[derive(Debug, Clone)]
+pub struct OverlayOutcome {
+    /// One figure per channel.
+    pub figures: Vec<OverlayFigure>,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+impl std::fmt::Display for OverlayOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "drew {} overlay files in {}",
+            2 * self.figures.len(),
+            self.out.display()
+        )
+    }
+}
+
+impl super::Outcome for OverlayOutcome {}
+
+/// Runs `cobble figures overlay` ([`draw_overlay`]).
+pub fn overlay(opts: &OverlayOptions) -> Result<OverlayOutcome, Error> {
+    Ok(OverlayOutcome {
+        figures: draw_overlay(opts)?,
+        out: opts.out.clone(),
+    })
+}
+
 /// Draws one overlay figure (PNG and SVG) per channel the model can produce.
-pub fn overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
+pub fn draw_overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> {
     if !(opts.x_max.is_finite() && opts.x_max > 0.0) {
         return Err(Error::Usage(format!(
             "--fmax {}: expected a positive frequency in Hz",
@@ -401,7 +486,33 @@ pub const LINEARISATION_HS: [f64; 8] = [0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.25, 1.
 pub struct LinearisationOutcome {
     /// (craft name, rows by H_s).
     pub crafts: Vec<(String, Vec<crate::synth::nonlinear::Linearised>)>,
+    /// The output folder.
+    pub out: PathBuf,
 }
+
+impl std::fmt::Display for LinearisationOutcome {
+    /// Per craft, the ratio of the uniform pressure's std at each H_s; the files written.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (name, rows) in &self.crafts {
+            let ratios: Vec<String> = rows
+                .iter()
+                .map(|r| format!("{} m: {:.3}", r.hs_m, r.std_pu_td_pa / r.std_pu_df_pa))
+                .collect();
+            writeln!(
+                f,
+                "{name}: std of the uniform pressure, time domain / describing functions: {}",
+                ratios.join(", ")
+            )?;
+        }
+        writeln!(
+            f,
+            "wrote linearisation.csv and linearisation.png/.svg to {}",
+            self.out.display()
+        )
+    }
+}
+
+impl super::Outcome for LinearisationOutcome {}
 
 /// The time-domain model against the describing functions over [`LINEARISATION_HS`] for each
 /// craft (its speed, T_p and spectrum; the sea alone, no flutter; `duration_s` per run): a table
@@ -470,5 +581,8 @@ pub fn linearisation(
         render(&chart, &p)?;
     }
     folder.save()?;
-    Ok(LinearisationOutcome { crafts: result })
+    Ok(LinearisationOutcome {
+        crafts: result,
+        out: out.to_path_buf(),
+    })
 }

@@ -17,7 +17,7 @@ use crate::spectral::{
 };
 
 use super::craft_at_trial;
-use super::figures::{overlay, OverlayFigure, OverlayKind, OverlayOptions};
+use super::figures::{draw_overlay, OverlayFigure, OverlayKind, OverlayOptions};
 use super::Error;
 use crate::model::channels::trial_channels;
 
@@ -407,17 +407,19 @@ pub struct FitOutcome {
     pub validation: Vec<(Prediction, OverlayFigure)>,
 }
 
-impl FitOutcome {
-    /// The exit code: 0 for an `ok` verdict, [`super::EXIT_FIT_UNRELIABLE`] otherwise (the
-    /// files are written either way).
-    pub fn exit_code(&self) -> u8 {
+impl super::Outcome for FitOutcome {
+    /// 0 for an `ok` verdict, [`super::EXIT_FIT_UNRELIABLE`] otherwise (the files are written
+    /// either way).
+    fn exit_code(&self) -> u8 {
         if self.result.verdict.is_ok() {
             0
         } else {
             super::EXIT_FIT_UNRELIABLE
         }
     }
+}
 
+impl FitOutcome {
     /// Every file written.
     pub fn files(&self) -> Vec<&PathBuf> {
         let mut f = vec![&self.fitted, &self.json];
@@ -592,7 +594,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     // one trial: the auto-spectra before and after (the model after at the fit's sea), and
     // for an rtf fit the transfer functions it fitted
     let draw = |kind| {
-        overlay(&OverlayOptions {
+        draw_overlay(&OverlayOptions {
             trial: opts.trials[0].clone(),
             craft: opts.craft.clone(),
             params: Some(toml_path.clone()),

@@ -13,7 +13,7 @@ use crate::trial::Trial;
 ///
 /// The log is read block by block (constant memory): the moments are accumulated, the samples
 /// not kept.
-pub fn run(trial: &TrialRef, how: &crate::ingest::ReadAs) -> Result<String, super::Error> {
+pub fn run(trial: &TrialRef, how: &crate::ingest::ReadAs) -> Result<InfoOutcome, super::Error> {
     let mut stream = trial.open_stream(how)?;
     let mut acc = vec![MomentsAcc::default(); stream.head.channels.len()];
     while let Some(block) = stream.next_block()? {
@@ -23,8 +23,25 @@ pub fn run(trial: &TrialRef, how: &crate::ingest::ReadAs) -> Result<String, supe
     }
     let (head, n_samples) = stream.finish_head()?;
     let moments: Vec<Moments> = acc.iter().map(MomentsAcc::moments).collect();
-    Ok(describe(&head, n_samples, &moments))
+    Ok(InfoOutcome {
+        text: describe(&head, n_samples, &moments),
+    })
 }
+
+/// What `cobble info` prints (on stdout): [`describe`]'s text.
+#[derive(Debug, Clone)]
+pub struct InfoOutcome {
+    /// The description.
+    pub text: String,
+}
+
+impl std::fmt::Display for InfoOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl super::Outcome for InfoOutcome {}
 
 /// The text `cobble info` prints for a trial of `n_samples` samples per channel whose channels
 /// have `moments` (the trial's own samples are not used: it may be a streamed record's head).

@@ -41,6 +41,21 @@ pub struct LimitCycleOutcome {
     pub failed: Vec<(f64, String)>,
 }
 
+impl std::fmt::Display for LimitCycleOutcome {
+    /// The summary, then the failed points.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.summary)?;
+        super::write_failures(f, "values", &self.failed)
+    }
+}
+
+impl super::Outcome for LimitCycleOutcome {
+    /// [`super::EXIT_BATCH_FAILURES`] when some failed.
+    fn exit_code(&self) -> u8 {
+        super::batch_code(&self.failed)
+    }
+}
+
 const FILES: [&str; 4] = [
     "limit_cycles.csv",
     "limit_cycles.json",

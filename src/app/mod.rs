@@ -25,6 +25,45 @@ use crate::model::trial_condition::{Overrides, Source, TrialCondition};
 /// `ok` ([`crate::fit::verdict`]): a gross misfit, a parameter at a bound, an interval outside
 /// physics, a parameter not identifiable, or correlated parameters.
 pub const EXIT_FIT_UNRELIABLE: u8 = 4;
+
+/// The exit code of a batch that went on past failures (report trials, sweep points, study
+/// values, skipped figures).
+pub const EXIT_BATCH_FAILURES: u8 = 3;
+
+/// What a command did, as its user reads it: `Display` is the summary the CLI prints (on stderr,
+/// or on stdout for the commands whose printout is their output), `exit_code` the process's
+/// status when the command ran to its end (errors map through [`Error::exit_code`]).
+pub trait Outcome: std::fmt::Display {
+    /// 0, [`EXIT_BATCH_FAILURES`] or [`EXIT_FIT_UNRELIABLE`].
+    fn exit_code(&self) -> u8 {
+        0
+    }
+}
+
+/// The failed points of a batch, one per line under a count ("cobble: 2 grid points failed:").
+pub fn write_failures(
+    f: &mut std::fmt::Formatter<'_>,
+    what: &str,
+    failed: &[(impl std::fmt::Display, String)],
+) -> std::fmt::Result {
+    if failed.is_empty() {
+        return Ok(());
+    }
+    writeln!(f, "cobble: {} {what} failed:", failed.len())?;
+    for (at, why) in failed {
+        writeln!(f, "  {at}: {why}")?;
+    }
+    Ok(())
+}
+
+/// [`EXIT_BATCH_FAILURES`] when anything failed, else 0.
+pub fn batch_code<T>(failed: &[T]) -> u8 {
+    if failed.is_empty() {
+        0
+    } else {
+        EXIT_BATCH_FAILURES
+    }
+}
 use crate::ingest::IngestError;
 use crate::prefilter::CorrectionRefused;
 use crate::spectral::SpectralError;

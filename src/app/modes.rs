@@ -108,6 +108,8 @@ fn path_of(p: &Option<PathBuf>) -> String {
         .map_or(String::new(), |p: &Path| p.display().to_string())
 }
 
+impl super::Outcome for MeasuredOutcome {}
+
 impl std::fmt::Display for MeasuredOutcome {
     /// The table of measured modes, each with its nearest model root, then the settings.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

@@ -45,6 +45,15 @@ pub struct RcsOutcome {
     pub verdict: Vec<String>,
 }
 
+impl std::fmt::Display for RcsOutcome {
+    /// The summary (which ends with the verdict).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.summary)
+    }
+}
+
+impl super::Outcome for RcsOutcome {}
+
 const FILES: [&str; 6] = [
     "rcs.toml",
     "rcs.json",

@@ -65,8 +65,35 @@ pub fn converge(craft: &Craft, cond: &ConditionArgs) -> Result<(Model, Linearisa
     Ok((model, lin))
 }
 
-/// Runs `cobble simulate`; returns the describing-function state for the summary.
-pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
+/// What `cobble simulate` wrote, with the describing-function state it converged to.
+#[derive(Debug, Clone)]
+pub struct SimulateOutcome {
+    /// The converged describing functions.
+    pub lin: Linearisation,
+    /// Rows written.
+    pub rows: usize,
+    /// The table.
+    pub out: PathBuf,
+}
+
+impl std::fmt::Display for SimulateOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "wrote {} rows to {}; describing functions converged in {} iterations (sigma stern {:.4} m, bow {:.4} m)",
+            self.rows,
+            self.out.display(),
+            self.lin.iterations,
+            self.lin.sigma[0],
+            self.lin.sigma[1]
+        )
+    }
+}
+
+impl super::Outcome for SimulateOutcome {}
+
+/// Runs `cobble simulate`.
+pub fn run(opts: &SimulateOptions) -> Result<SimulateOutcome, Error> {
     let mut inputs = vec![opts.craft.clone()];
     inputs.extend(opts.channels_from.iter().flat_map(TrialRef::input_paths));
     let extensions = if opts.rao {
@@ -80,7 +107,11 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
     let rows = match out {
         Simulated::Rao(rows) => {
             write_rao(&opts.out, &rows)?;
-            return Ok((lin, rows.len()));
+            return Ok(SimulateOutcome {
+                lin,
+                rows: rows.len(),
+                out: opts.out.clone(),
+            });
         }
         Simulated::Spectra(rows) => rows,
     };
@@ -95,7 +126,11 @@ pub fn run(opts: &SimulateOptions) -> Result<(Linearisation, usize), Error> {
         ("cobble".into(), env!("CARGO_PKG_VERSION").into()),
     ];
     crate::table::write(&opts.out, &rows, &meta)?;
-    Ok((lin, rows.len()))
+    Ok(SimulateOutcome {
+        lin,
+        rows: rows.len(),
+        out: opts.out.clone(),
+    })
 }
 
 /// What a simulation gives: the transfer functions (`--rao`) or the spectra of every channel
@@ -317,12 +352,29 @@ pub fn roots(
     Ok((model, lin, roots))
 }
 
-/// What `cobble modes` prints.
+/// What `cobble modes` found for a craft: the table it prints and the roots (`--json`).
+#[derive(Debug, Clone)]
+pub struct ModesOutcome {
+    /// The roots' table and the converged state.
+    pub text: String,
+    /// The roots ([`roots`]).
+    pub roots: Vec<Root>,
+}
+
+impl std::fmt::Display for ModesOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl super::Outcome for ModesOutcome {}
+
+/// Runs `cobble modes --craft`.
 pub fn modes(
     craft_path: &std::path::Path,
     cond: &ConditionArgs,
     fmax_hz: f64,
-) -> Result<(String, Vec<Root>), Error> {
+) -> Result<ModesOutcome, Error> {
     let craft = Craft::load(craft_path)?;
     let (model, lin, roots) = roots(&craft, cond, fmax_hz).map_err(|e| e.in_craft(craft_path))?;
     let mut s = String::new();
@@ -358,5 +410,5 @@ pub fn modes(
         );
     }
     s.push_str(&describe_state(&model, &lin));
-    Ok((s, roots))
+    Ok(ModesOutcome { text: s, roots })
 }

@@ -6,67 +6,10 @@ use num_complex::Complex64;
 
 use crate::ingest::TrialRef;
 use crate::prefilter::{correct_measured, correction_limit_hz, Butterworth};
-use crate::spectral::{self, stats, Average, Detrend, Pairs, Scaling, WelchConfig, Window};
+use crate::spectral::{self, stats, Pairs, WelchConfig};
 use crate::trial::{PrefilterSpec, Trial};
 
 use super::Error;
-
-/// Estimator settings without the sample rate (which comes from the trial).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Estimator {
-    /// Window.
-    pub window: Window,
-    /// Segment length [samples].
-    pub nperseg: usize,
-    /// Segment length [s] instead of `nperseg`: rounded to whole samples at the trial's rate.
-    pub segment_s: Option<f64>,
-    /// Overlap [samples], default nperseg/2.
-    pub noverlap: Option<usize>,
-    /// FFT length, default nperseg.
-    pub nfft: Option<usize>,
-    /// Detrend.
-    pub detrend: Detrend,
-    /// Scaling.
-    pub scaling: Scaling,
-    /// Average.
-    pub average: Average,
-}
-
-impl Default for Estimator {
-    fn default() -> Self {
-        let c = WelchConfig::new(1.0);
-        Estimator {
-            window: c.window,
-            nperseg: c.nperseg,
-            segment_s: None,
-            noverlap: c.noverlap,
-            nfft: c.nfft,
-            detrend: c.detrend,
-            scaling: c.scaling,
-            average: c.average,
-        }
-    }
-}
-
-impl Estimator {
-    /// The Welch settings for a trial sampled at `fs_hz` (`segment_s` rounded to the nearest
-    /// whole number of samples, at least 1).
-    pub fn config(&self, fs_hz: f64) -> WelchConfig {
-        WelchConfig {
-            fs_hz,
-            window: self.window,
-            nperseg: match self.segment_s {
-                Some(t) => ((t * fs_hz).round() as usize).max(1),
-                None => self.nperseg,
-            },
-            noverlap: self.noverlap,
-            nfft: self.nfft,
-            detrend: self.detrend,
-            scaling: self.scaling,
-            average: self.average,
-        }
-    }
-}
 
 /// What `cobble spectra` is asked to do.
 #[derive(Debug, Clone)]
@@ -80,8 +23,11 @@ pub struct SpectraOptions {
     pub channels: Option<Vec<String>>,
     /// Channel pairs (x, y) (default: all pairs of the channels).
     pub pairs: Option<Vec<(String, String)>>,
-    /// Welch settings.
-    pub estimator: Estimator,
+    /// Welch settings; `fs_hz` is replaced by the trial's rate when the log is read.
+    pub estimator: WelchConfig,
+    /// Segment length [s] instead of `estimator.nperseg`: rounded to whole samples at the
+    /// trial's rate.
+    pub segment_s: Option<f64>,
     /// Divide out each channel's prefilter (default spec: the thesis chain).
     pub correct_prefilter: bool,
     /// Highest frequency for the correction, as a fraction of Nyquist.
@@ -217,7 +163,42 @@ pub struct SpectraSummary {
     pub rows: usize,
     /// Output file.
     pub out: String,
+    /// The `--segment-s` asked for, if any (its nperseg is in `estimator`).
+    #[serde(skip)]
+    pub segment_s: Option<f64>,
 }
+
+impl std::fmt::Display for SpectraSummary {
+    /// How the record was split at gaps, the nperseg a `--segment-s` gave, the rows written.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let e = &self.estimator;
+        if !self.gaps.is_empty() {
+            writeln!(
+                f,
+                "split at {} gap(s): {} segments from {} of {} runs, {:.3} s of {:.3} s recorded used",
+                self.gaps.len(),
+                e.n_segments,
+                e.runs_used,
+                self.gaps.len() + 1,
+                e.duration_used_s,
+                self.duration_s
+            )?;
+        }
+        if let Some(t) = self.segment_s {
+            writeln!(
+                f,
+                "--segment-s {t}: nperseg {} at {} Hz ({} s, df {} Hz)",
+                e.nperseg,
+                self.fs_hz,
+                e.nperseg as f64 / self.fs_hz,
+                e.df_hz
+            )?;
+        }
+        writeln!(f, "wrote {} rows to {}", self.rows, self.out)
+    }
+}
+
+impl super::Outcome for SpectraSummary {}
 
 fn parse_pairs(trial: &Trial, pairs: &[(String, String)]) -> Result<Vec<(usize, usize)>, Error> {
     pairs
@@ -279,7 +260,7 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         })
         .collect();
     // the rate from the first block; the final one (the whole record's) scales the estimate
-    let mut cfg = opts.estimator.config(trial.fs_hz);
+    let mut cfg = opts.estimator.at_rate(trial.fs_hz, opts.segment_s);
     if let Some(f) = opts.fmax_hz.filter(|&f| f > 0.5 * trial.fs_hz) {
         return Err(Error::Usage(format!(
             "--fmax {f} Hz is above the Nyquist frequency of {}, {} Hz; give at most that",
@@ -416,5 +397,6 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
         channels,
         rows: rows.len(),
         out: opts.out.display().to_string(),
+        segment_s: opts.segment_s,
     })
 }

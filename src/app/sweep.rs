@@ -42,6 +42,21 @@ pub struct SweepOutcome {
     pub failed: Vec<(String, String)>,
 }
 
+impl std::fmt::Display for SweepOutcome {
+    /// The summary, then the failed points.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.summary)?;
+        super::write_failures(f, "grid points", &self.failed)
+    }
+}
+
+impl super::Outcome for SweepOutcome {
+    /// [`super::EXIT_BATCH_FAILURES`] when some failed.
+    fn exit_code(&self) -> u8 {
+        super::batch_code(&self.failed)
+    }
+}
+
 /// The craft of `opts`: the file, its `--params`, its `--set` changes; and notes on where
 /// values came from.
 pub fn study_craft(

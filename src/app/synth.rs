@@ -97,8 +97,30 @@ fn synth_error(e: crate::synth::SynthError, craft: &std::path::Path) -> Error {
     }
 }
 
+/// What `cobble synth` (and `simulate --time-domain`) wrote: the log, its length and channels,
+/// the engine and its state.
+#[derive(Debug, Clone)]
+pub struct SynthOutcome {
+    /// The line for the terminal.
+    pub summary: String,
+}
+
+impl SynthOutcome {
+    fn wrote(summary: String) -> SynthOutcome {
+        SynthOutcome { summary }
+    }
+}
+
+impl std::fmt::Display for SynthOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "{}", self.summary)
+    }
+}
+
+impl super::Outcome for SynthOutcome {}
+
 /// Runs `cobble simulate --time-domain`: the nonlinear model's true signals at `fs` Hz.
-pub fn time_domain(opts: &SynthOptions, fs: f64) -> Result<String, Error> {
+pub fn time_domain(opts: &SynthOptions, fs: f64) -> Result<SynthOutcome, Error> {
     if !(fs.is_finite() && fs > 0.0 && fs <= 1e5) {
         return Err(Error::Usage(format!(
             "--fs {fs}: expected a sample rate above 0 and at most 100000 Hz"
@@ -106,7 +128,7 @@ pub fn time_domain(opts: &SynthOptions, fs: f64) -> Result<String, Error> {
     }
     let spec = spec_of(opts)?;
     let run = simulate_log(&spec, fs, &opts.out).map_err(|e| synth_error(e, &opts.craft))?;
-    Ok(format!(
+    Ok(SynthOutcome::wrote(format!(
         "wrote {} s of {} channels at {fs} Hz to {} (nonlinear time-domain model, RK4 step {:.3e} s; seal mean gaps from the describing functions: stern {:.4} m, bow {:.4} m)",
         opts.duration_s,
         spec.channels.len(),
@@ -114,14 +136,14 @@ pub fn time_domain(opts: &SynthOptions, fs: f64) -> Result<String, Error> {
         run.step_s,
         run.lin.z_m[0],
         run.lin.z_m[1]
-    ))
+    )))
 }
 
 /// Runs `cobble synth`.
-pub fn run(opts: &SynthOptions) -> Result<String, Error> {
+pub fn run(opts: &SynthOptions) -> Result<SynthOutcome, Error> {
     let spec = spec_of(opts)?;
     let lin = synthesise(&spec, &opts.out).map_err(|e| synth_error(e, &opts.craft))?;
-    Ok(format!(
+    Ok(SynthOutcome::wrote(format!(
         "wrote {} s of {} channels to {} ({} engine; describing functions: {} iterations, sigma stern {:.4} m, bow {:.4} m)",
         opts.duration_s,
         spec.channels.len(),
@@ -130,5 +152,5 @@ pub fn run(opts: &SynthOptions) -> Result<String, Error> {
         lin.iterations,
         lin.sigma[0],
         lin.sigma[1]
-    ))
+    )))
 }

@@ -2,14 +2,26 @@
 //! arguments, the command run, its outcome shown (one function per command; `main.rs` only
 //! dispatches).
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use cobble::app::simulate::SimulateOptions;
-use cobble::app::{self, spectra::Estimator, Error};
+use cobble::app::{self, Error};
 use cobble::ingest::{ReadAs, TrialRef};
 
 use super::args::*;
+
+/// Prints `o` on stderr (a command whose output is its files) and gives its exit code.
+fn shown(o: &impl app::Outcome) -> ExitCode {
+    eprint!("{o}");
+    ExitCode::from(o.exit_code())
+}
+
+/// `value` as pretty JSON on stdout.
+fn print_json(value: &impl serde::Serialize) -> Result<(), Error> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Internal(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
 
 /// `cobble info`: the trial summary on stdout.
 pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
@@ -24,8 +36,9 @@ pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
         group,
         gaps,
     };
-    print!("{}", app::info::run(&TrialRef::parse(&trial), &how)?);
-    Ok(ExitCode::SUCCESS)
+    let o = app::info::run(&TrialRef::parse(&trial), &how)?;
+    print!("{o}");
+    Ok(ExitCode::from(app::Outcome::exit_code(&o)))
 }
 
 /// `cobble spectra`: the table, and a JSON summary on stdout with `--json`.
@@ -39,16 +52,18 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
         },
         channels: a.channels,
         pairs: a.pairs,
-        estimator: Estimator {
+        estimator: cobble::spectral::WelchConfig {
+            // the trial's rate, set when the log is read
+            fs_hz: f64::NAN,
             window: a.window,
             nperseg: a.nperseg,
-            segment_s: a.segment_s,
             noverlap: a.noverlap,
             nfft: a.nfft,
             detrend: a.detrend,
             scaling: a.scaling,
             average: a.average,
         },
+        segment_s: a.segment_s,
         correct_prefilter: a.correct_prefilter,
         correction_fraction: cobble::prefilter::DEFAULT_MAX_CORRECTION_FRACTION,
         fmax_hz: a.fmax,
@@ -59,42 +74,16 @@ pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
         out: a.out,
     };
     let summary = app::spectra::run(&opts)?;
-    if !summary.gaps.is_empty() {
-        let e = &summary.estimator;
-        eprintln!(
-            "split at {} gap(s): {} segments from {} of {} runs, {:.3} s of {:.3} s recorded used",
-            summary.gaps.len(),
-            e.n_segments,
-            e.runs_used,
-            summary.gaps.len() + 1,
-            e.duration_used_s,
-            summary.duration_s
-        );
-    }
-    if let Some(t) = a.segment_s {
-        let e = &summary.estimator;
-        eprintln!(
-            "--segment-s {t}: nperseg {} at {} Hz ({} s, df {} Hz)",
-            e.nperseg,
-            summary.fs_hz,
-            e.nperseg as f64 / summary.fs_hz,
-            e.df_hz
-        );
-    }
     if a.json {
-        let text =
-            serde_json::to_string_pretty(&summary).map_err(|e| Error::Internal(e.to_string()))?;
-        println!("{text}");
-    } else {
-        eprintln!("wrote {} rows to {}", summary.rows, summary.out);
+        print_json(&summary)?;
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(shown(&summary))
 }
 
 /// `cobble simulate`.
 pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
     if a.time_domain {
-        let msg = app::synth::time_domain(
+        let o = app::synth::time_domain(
             &app::synth::SynthOptions {
                 craft: a.craft,
                 condition: a.condition.into_args(),
@@ -109,8 +98,7 @@ pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
             },
             a.fs,
         )?;
-        eprintln!("{msg}");
-        return Ok(ExitCode::SUCCESS);
+        return Ok(shown(&o));
     }
     let like = a.like.is_some();
     let opts = SimulateOptions {
@@ -127,114 +115,46 @@ pub fn simulate(a: SimulateArgs) -> Result<ExitCode, Error> {
         set: a.set,
         out: a.out.clone(),
     };
-    let (lin, rows) = app::simulate::run(&opts)?;
-    eprintln!(
-        "wrote {rows} rows to {}; describing functions converged in {} iterations (sigma stern {:.4} m, bow {:.4} m)",
-        a.out.display(),
-        lin.iterations,
-        lin.sigma[0],
-        lin.sigma[1]
-    );
-    Ok(ExitCode::SUCCESS)
+    Ok(shown(&app::simulate::run(&opts)?))
 }
 
-/// `cobble figures linearisation`.
-pub fn linearisation(
-    craft: Vec<PathBuf>,
-    duration_s: f64,
-    out: PathBuf,
-) -> Result<ExitCode, Error> {
-    let o = app::figures::linearisation(&craft, duration_s, &out)?;
-    for (name, rows) in &o.crafts {
-        let ratios: Vec<String> = rows
-            .iter()
-            .map(|r| format!("{} m: {:.3}", r.hs_m, r.std_pu_td_pa / r.std_pu_df_pa))
-            .collect();
-        eprintln!(
-            "{name}: std of the uniform pressure, time domain / describing functions: {}",
-            ratios.join(", ")
-        );
-    }
-    eprintln!(
-        "wrote linearisation.csv and linearisation.png/.svg to {}",
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-/// `cobble figures chapter2`: exit 3 when figures were skipped.
-pub fn chapter2(manifest: PathBuf, out: PathBuf) -> Result<ExitCode, Error> {
-    let o = app::figures::chapter2(&manifest, &out)?;
-    eprintln!(
-        "drew {} figures (PNG and SVG) and README.md in {}",
-        o.drawn.len(),
-        out.display()
-    );
-    for s in &o.surprises {
-        eprintln!("cobble: warning: claim not as catalogued: {s}");
-    }
-    if !o.skipped.is_empty() {
-        for (id, why) in &o.skipped {
-            eprintln!(
-                "cobble: skipped {id}: {}",
-                cobble::text::escape_controls(why)
-            );
+/// `cobble figures …`: the subcommand's outcome.
+pub fn figures(f: FiguresCommand) -> Result<ExitCode, Error> {
+    match f {
+        FiguresCommand::Chapter2 { manifest, out } => {
+            Ok(shown(&app::figures::chapter2(&manifest, &out)?))
         }
-        eprintln!(
-            "cobble: {} figure(s) skipped: {}",
-            o.skipped.len(),
-            o.skipped
-                .iter()
-                .map(|s| s.0.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        return Ok(ExitCode::from(3));
+        FiguresCommand::Overlay {
+            trial,
+            craft,
+            params,
+            fmax,
+            condition,
+            kind,
+            log,
+            out,
+        } => {
+            let o = app::figures::overlay(&app::figures::OverlayOptions {
+                trial: TrialRef::parse(&trial),
+                craft,
+                params,
+                conditions: condition.into(),
+                fit_condition: None,
+                kind,
+                log,
+                x_max: fmax,
+                out,
+            })?;
+            Ok(shown(&o))
+        }
+        FiguresCommand::Linearisation {
+            craft,
+            duration_s,
+            out,
+        } => Ok(shown(&app::figures::linearisation(
+            &craft, duration_s, &out,
+        )?)),
     }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// What `cobble figures overlay` was given.
-pub struct OverlayArgs {
-    pub trial: String,
-    pub craft: PathBuf,
-    pub params: Option<PathBuf>,
-    pub fmax: f64,
-    pub conditions: cobble::model::trial_condition::Overrides,
-    pub kind: app::figures::OverlayKind,
-    pub log: bool,
-    pub out: PathBuf,
-}
-
-/// `cobble figures overlay`.
-pub fn overlay(a: OverlayArgs) -> Result<ExitCode, Error> {
-    let OverlayArgs {
-        trial,
-        craft,
-        params,
-        fmax,
-        conditions,
-        kind,
-        log,
-        out,
-    } = a;
-    let files = app::figures::overlay(&app::figures::OverlayOptions {
-        trial: TrialRef::parse(&trial),
-        craft,
-        params,
-        conditions,
-        fit_condition: None,
-        kind,
-        log,
-        x_max: fmax,
-        out: out.clone(),
-    })?;
-    eprintln!(
-        "drew {} overlay files in {}",
-        2 * files.len(),
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
 }
 
 /// `cobble fit`: the estimates table on stderr.
@@ -259,8 +179,7 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         validate: a.validate.iter().map(|t| TrialRef::parse(t)).collect(),
         out: a.out.clone(),
     })?;
-    eprint!("{done}");
-    Ok(ExitCode::from(done.exit_code()))
+    Ok(shown(&done))
 }
 
 /// `cobble report`: exit 3 when trials failed.
@@ -293,13 +212,12 @@ pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
             ))
         }
     };
-    eprint!("{o}");
-    Ok(ExitCode::from(o.exit_code()))
+    Ok(shown(&o))
 }
 
 /// `cobble synth`.
 pub fn synth(a: SynthArgs) -> Result<ExitCode, Error> {
-    let msg = app::synth::run(&app::synth::SynthOptions {
+    let o = app::synth::run(&app::synth::SynthOptions {
         craft: a.craft,
         condition: a.condition.into_args(),
         duration_s: a.duration_s,
@@ -311,41 +229,24 @@ pub fn synth(a: SynthArgs) -> Result<ExitCode, Error> {
         engine: a.engine,
         max_dt_s: a.dt_s,
     })?;
-    eprintln!("{msg}");
-    Ok(ExitCode::SUCCESS)
+    Ok(shown(&o))
 }
 
 /// `cobble limit-cycles`: exit 3 when values failed.
 pub fn limit_cycles(a: super::design::LimitCycleArgs) -> Result<ExitCode, Error> {
-    let out = app::limit_cycles::run(&a.into())?;
-    eprint!("{}", out.summary);
-    Ok(failures("values", &out.failed))
-}
-
-/// Lists the points of a study that failed on stderr: exit 3 when there are any.
-fn failures(what: &str, failed: &[(impl std::fmt::Display, String)]) -> ExitCode {
-    if failed.is_empty() {
-        return ExitCode::SUCCESS;
-    }
-    eprintln!("cobble: {} {what} failed:", failed.len());
-    for (at, why) in failed {
-        eprintln!("  {at}: {why}");
-    }
-    ExitCode::from(3)
+    Ok(shown(&app::limit_cycles::run(&a.into())?))
 }
 
 /// `cobble sweep`: exit 3 when grid points failed.
 pub fn sweep(a: super::design::SweepArgs) -> Result<ExitCode, Error> {
-    let out = app::sweep::run(&a.into())?;
-    eprint!("{}", out.summary);
-    Ok(failures("grid points", &out.failed))
+    Ok(shown(&app::sweep::run(&a.into())?))
 }
 
 /// `cobble rcs optimise`: the optimum on stdout.
 pub fn rcs_optimise(a: super::design::OptimiseArgs) -> Result<ExitCode, Error> {
-    let out = app::rcs::run(&a.into())?;
-    print!("{}", out.summary);
-    Ok(ExitCode::SUCCESS)
+    let o = app::rcs::run(&a.into())?;
+    print!("{o}");
+    Ok(ExitCode::from(app::Outcome::exit_code(&o)))
 }
 
 /// `cobble modes`: the roots on stdout, as a table or JSON.
@@ -359,7 +260,7 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
         json,
     } = a;
     if let Some(t) = trial {
-        let out = app::modes::measured(&app::modes::MeasuredOptions {
+        let o = app::modes::measured(&app::modes::MeasuredOptions {
             trial: TrialRef::parse(&t),
             craft,
             condition: condition.into_args(),
@@ -367,21 +268,18 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
             fmax_hz: fmax,
         })?;
         if json {
-            let t =
-                serde_json::to_string_pretty(&out).map_err(|e| Error::Internal(e.to_string()))?;
-            println!("{t}");
+            print_json(&o)?;
         } else {
-            print!("{out}");
+            print!("{o}");
         }
-        return Ok(ExitCode::SUCCESS);
+        return Ok(ExitCode::from(app::Outcome::exit_code(&o)));
     }
     let craft = craft.expect("clap requires --craft without --trial");
-    let (text, roots) = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
+    let o = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
     if json {
-        let t = serde_json::to_string_pretty(&roots).map_err(|e| Error::Internal(e.to_string()))?;
-        println!("{t}");
+        print_json(&o.roots)?;
     } else {
-        print!("{text}");
+        print!("{o}");
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(ExitCode::from(app::Outcome::exit_code(&o)))
 }

@@ -396,17 +396,6 @@ pub fn kind_chart(
     Ok(c)
 }
 
-/// The outcome of `cobble figures chapter2`.
-#[derive(Debug, Default)]
-pub struct Outcome {
-    /// Figures drawn (ids).
-    pub drawn: Vec<String>,
-    /// Figures skipped, with the reason.
-    pub skipped: Vec<(String, String)>,
-    /// Claims that did not come out as the catalogue expects.
-    pub surprises: Vec<String>,
-}
-
 /// The card line of a figure drawn from a synthetic trial.
 pub const SYNTHETIC_NOTE: &str =
     "synthetic trial: cobble's model and a simulated recording chain (trials/README.md), not a recording";

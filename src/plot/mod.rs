@@ -23,21 +23,9 @@ use crate::spectral::CrossSpectra;
 /// The estimator card printed under every figure: trial, window, nperseg, overlap, Δf and the
 /// number of averages, so a figure is never separated from how it was made.
 pub fn estimator_card(trial: &str, s: &CrossSpectra) -> Vec<String> {
-    let c = &s.config;
     vec![
         format!("trial: {trial}"),
-        format!(
-            "Welch: {} window, nperseg {}, overlap {}, nfft {}, df {:.4} Hz, {} averages (edof {:.0}), detrend {}, fs {} Hz",
-            c.window,
-            c.nperseg,
-            c.noverlap(),
-            c.nfft(),
-            c.df_hz(),
-            s.n_segments,
-            s.edof,
-            c.detrend,
-            c.fs_hz
-        ),
+        s.config.card(Some((s.n_segments, s.edof))).to_string(),
     ]
 }
 

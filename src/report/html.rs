@@ -610,15 +610,8 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
     if let Some(w) = &t.welch {
         let _ = writeln!(
             s,
-            "<h2>Estimator</h2><div class=\"card\">Welch: {} window, nperseg {}, overlap {}, nfft {}, Δf {:.4} Hz, detrend {}, {} averaging, fs {} Hz</div>",
-            w.window,
-            w.nperseg,
-            w.noverlap(),
-            w.nfft(),
-            w.df_hz(),
-            w.detrend,
-            w.average,
-            w.fs_hz
+            "<h2>Estimator</h2><div class=\"card\">{}</div>",
+            esc(&w.to_string())
         );
     }
     let mut extra = Vec::new();

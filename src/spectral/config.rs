@@ -157,6 +157,67 @@ impl WelchConfig {
         }
         Ok(())
     }
+
+    /// The settings at a sample rate: `self` with `fs_hz` replaced and, when `segment_s` is
+    /// given, nperseg the nearest whole number of samples to that duration (at least 1).
+    pub fn at_rate(&self, fs_hz: f64, segment_s: Option<f64>) -> WelchConfig {
+        WelchConfig {
+            fs_hz,
+            nperseg: segment_s.map_or(self.nperseg, |t| ((t * fs_hz).round() as usize).max(1)),
+            ..self.clone()
+        }
+    }
+
+    /// The one line printed under every figure and on every report page: the settings and,
+    /// when given, the number of segments averaged and the equivalent degrees of freedom.
+    /// Averaging and scaling are named only when they are not scipy's defaults (mean, density).
+    pub fn card(&self, averages: Option<(usize, f64)>) -> Card<'_> {
+        Card {
+            config: self,
+            averages,
+        }
+    }
+}
+
+/// [`WelchConfig::card`]: "Welch: hann window, nperseg 512, overlap 256, nfft 512, df 0.1953
+/// Hz, 36 averages (edof 65), detrend constant, fs 100 Hz".
+#[derive(Debug, Clone, Copy)]
+pub struct Card<'a> {
+    config: &'a WelchConfig,
+    averages: Option<(usize, f64)>,
+}
+
+impl std::fmt::Display for Card<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let c = self.config;
+        write!(
+            f,
+            "Welch: {} window, nperseg {}, overlap {}, nfft {}, df {:.4} Hz",
+            c.window,
+            c.nperseg,
+            c.noverlap(),
+            c.nfft(),
+            c.df_hz()
+        )?;
+        if let Some((n, edof)) = self.averages {
+            write!(f, ", {n} averages (edof {edof:.0})")?;
+        }
+        write!(f, ", detrend {}", c.detrend)?;
+        if c.average != Average::Mean {
+            write!(f, ", {} averaging", c.average)?;
+        }
+        if c.scaling != Scaling::Density {
+            write!(f, ", {} scaling", c.scaling)?;
+        }
+        write!(f, ", fs {} Hz", c.fs_hz)
+    }
+}
+
+impl std::fmt::Display for WelchConfig {
+    /// The settings' card without the averages ([`WelchConfig::card`]).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.card(None).fmt(f)
+    }
 }
 
 #[cfg(test)]
@@ -175,5 +236,26 @@ mod tests {
         assert_eq!(c.n_bins(), 501);
         c.noverlap = Some(512);
         assert!(c.validate().is_err());
+    }
+
+    /// The card names what it was made with; averaging and scaling only off scipy's defaults.
+    #[test]
+    fn the_card_says_how_an_estimate_was_made() {
+        let c = WelchConfig::new(100.0);
+        assert_eq!(
+            c.card(Some((36, 65.2))).to_string(),
+            "Welch: hann window, nperseg 512, overlap 256, nfft 512, df 0.1953 Hz, 36 averages (edof 65), detrend constant, fs 100 Hz"
+        );
+        let m = WelchConfig {
+            average: Average::Median,
+            scaling: Scaling::Spectrum,
+            ..c.at_rate(50.0, Some(4.0))
+        };
+        assert_eq!(
+            m.to_string(),
+            "Welch: hann window, nperseg 200, overlap 100, nfft 200, df 0.2500 Hz, detrend constant, median averaging, spectrum scaling, fs 50 Hz"
+        );
+        assert_eq!(c.at_rate(100.0, Some(0.001)).nperseg, 1);
+        assert_eq!(c.at_rate(20.0, None).nperseg, 512);
     }
 }

@@ -24,7 +24,7 @@ mod welch;
 mod window;
 
 pub use ci::{chi2_interval_factors, coherence_significance, welch_edof};
-pub use config::{Average, Scaling, WelchConfig};
+pub use config::{Average, Card, Scaling, WelchConfig};
 pub use detrend::Detrend;
 pub use result::{ChannelId, CrossSpectra};
 pub use welch::{median_bias, pair_list, Pairs, Welch};

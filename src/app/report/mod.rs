@@ -66,14 +66,10 @@ pub struct ReportOutcome {
     pub out: PathBuf,
 }
 
-impl ReportOutcome {
-    /// The exit code of the run: 3 when a trial failed (the batch went on), else 0.
-    pub fn exit_code(&self) -> u8 {
-        if self.failed.is_empty() {
-            0
-        } else {
-            3
-        }
+impl super::Outcome for ReportOutcome {
+    /// [`super::EXIT_BATCH_FAILURES`] when a trial failed (the batch went on), else 0.
+    fn exit_code(&self) -> u8 {
+        super::batch_code(&self.failed)
     }
 }
 
