@@ -10,7 +10,7 @@ use arrow_schema::{DataType, Field, Schema};
 /// A column's values, one per row (`None`: not available for that row).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
-    /// Text.
+    /// Text (a missing value is `None`).
     Text(Vec<Option<String>>),
     /// Numbers, in the unit the column name gives.
     Number(Vec<Option<f64>>),

@@ -22,15 +22,15 @@ pub struct Weighting {
     pub f3: f64,
     /// Transition denominator corner f4 [Hz] and its Q.
     pub f4: f64,
-    /// Q4.
+    /// The quality factor of the f4 pole pair.
     pub q4: f64,
     /// Upward step numerator f5 [Hz] and Q5 (∞: no step).
     pub f5: f64,
-    /// Q5.
+    /// The quality factor of the f5 zero pair.
     pub q5: f64,
     /// Upward step denominator f6 [Hz] and Q6.
     pub f6: f64,
-    /// Q6.
+    /// The quality factor of the f6 pole pair.
     pub q6: f64,
 }
 

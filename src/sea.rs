@@ -17,7 +17,7 @@ pub const MPS_PER_KNOT: f64 = 1852.0 / 3600.0;
 /// A wave spectrum: Pierson–Moskowitz (γ = 1 and no peak factor) or JONSWAP.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Spectrum {
-    /// Family.
+    /// The spectrum family (Pierson–Moskowitz or JONSWAP).
     pub kind: SpectrumKind,
     /// H_s [m].
     pub hs: f64,

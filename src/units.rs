@@ -69,7 +69,7 @@ impl Quantity {
 /// A unit accepted in trial logs. Each maps to one [`Quantity`] and a factor to SI.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Unit {
-    /// Pascal.
+    /// Pascal, the SI pressure.
     Pa,
     /// Kilopascal, 1000 Pa.
     KPa,
@@ -83,15 +83,15 @@ pub enum Unit {
     G,
     /// Metre.
     M,
-    /// Millimetre.
+    /// Millimetre (converted to m).
     Mm,
-    /// Radian.
+    /// Radian, the SI angle.
     Rad,
     /// Degree, π/180 rad.
     Deg,
     /// Second.
     S,
-    /// Dimensionless.
+    /// Dimensionless (a ratio, a count).
     One,
 }
 

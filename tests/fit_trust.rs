@@ -351,21 +351,32 @@ fn held_out_trials_of_the_same_craft_are_predicted_and_a_different_craft_is_not(
         assert!(svg.contains("normalised residuals") && svg.contains("acc_bow/p_aft"));
         assert!(out.join(format!("{stem}.png")).is_file());
     }
-    // a held-out trial that is also fitted is refused before anything is written
+    // refused before anything is written, in one line: a held-out trial that is also fitted,
+    // and a pair given twice (it would weigh its residuals twice)
     let twice = dir.path().join("twice");
-    let a = cobble()
-        .args(["fit", &path("trials/trials.toml#bag_45kn"), "--craft", &bag])
-        .args(["--validate", &path("trials/trials.toml#bag_45kn")])
-        .arg("--out")
-        .arg(&twice)
-        .assert()
-        .code(2);
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
-    assert!(
-        err.contains("held-out") && err.lines().count() == 1,
-        "{err}"
-    );
-    assert!(!twice.exists());
+    for (flag, value, says) in [
+        (
+            "--validate",
+            path("trials/trials.toml#bag_45kn"),
+            "held-out",
+        ),
+        (
+            "--pairs",
+            "p_aft:acc_bow,p_aft:p_bag,p_aft:acc_bow".to_string(),
+            "p_aft:acc_bow is given twice",
+        ),
+    ] {
+        let a = cobble()
+            .args(["fit", &path("trials/trials.toml#bag_45kn"), "--craft", &bag])
+            .args([flag, value.as_str()])
+            .arg("--out")
+            .arg(&twice)
+            .assert()
+            .code(2);
+        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        assert!(err.contains(says) && err.lines().count() == 1, "{err}");
+        assert!(!twice.exists());
+    }
 }
 
 #[test]

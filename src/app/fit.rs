@@ -46,7 +46,7 @@ pub struct FitOptions {
     pub free: Vec<String>,
     /// Bounds overriding the defaults [v/2, 2v].
     pub bounds: Vec<(String, f64, f64)>,
-    /// Objective.
+    /// What is fitted: relative transfer functions (`rtf`) or auto-spectra (`psd`).
     pub objective: Objective,
     /// Fit band [Hz].
     pub band: (f64, f64),
@@ -263,6 +263,13 @@ fn prepare(
         .iter()
         .map(|(x, y)| Ok((idx(x)?, idx(y)?)))
         .collect::<Result<_, FitError>>()?;
+    // a pair given twice would count its residuals twice (and halve its intervals)
+    if let Some(k) = (1..pair_idx.len()).find(|&k| pair_idx[..k].contains(&pair_idx[k])) {
+        return Err(Error::Usage(format!(
+            "--pairs {}:{} is given twice; give each pair once",
+            pairs[k].0, pairs[k].1
+        )));
+    }
     let config = WelchConfig::new(trial.fs_hz);
     let which = Pairs::Some(pair_idx.clone());
     if n < config.nperseg {
@@ -287,7 +294,11 @@ fn prepare(
     // the sea estimate fits every channel's auto-spectrum: the main sums carry them too
     let mut summed = pair_idx.clone();
     if sea_estimated {
-        summed.extend((0..channels.len()).map(|i| (i, i)));
+        for i in 0..channels.len() {
+            if !summed.contains(&(i, i)) {
+                summed.push((i, i));
+            }
+        }
     }
     let mut welch = Welch::new(config.clone(), ids.clone(), &Pairs::Some(summed))?;
     let mut parts = BlockWelch::new(&trial.source, &config, ids, &which, n, blocks)?;

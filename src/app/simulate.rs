@@ -223,7 +223,7 @@ pub fn simulate(
 /// One row of `--rao` output.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RaoRow {
-    /// Channel.
+    /// The channel's name.
     pub channel: String,
     /// Encounter frequency [Hz].
     pub freq_hz: f64,

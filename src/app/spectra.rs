@@ -43,7 +43,7 @@ pub struct SpectraOptions {
 /// Statistics of one channel for the JSON summary.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ChannelSummary {
-    /// Name.
+    /// The channel's name.
     pub name: String,
     /// SI unit of the samples.
     pub unit: String,
@@ -64,15 +64,15 @@ pub struct EstimatorCard {
     pub window: String,
     /// Segment length.
     pub nperseg: usize,
-    /// Overlap.
+    /// Samples shared by consecutive segments.
     pub noverlap: usize,
     /// FFT length.
     pub nfft: usize,
-    /// Detrend.
+    /// Per-segment detrend (scipy's name).
     pub detrend: String,
-    /// Scaling.
+    /// Scaling, `density` or `spectrum`.
     pub scaling: String,
-    /// Average.
+    /// Averaging of the segments, `mean` or `median`.
     pub average: String,
     /// Bin spacing [Hz].
     pub df_hz: f64,
@@ -155,9 +155,9 @@ pub struct SpectraSummary {
     pub duration_s: f64,
     /// The gaps the record was split at (`--gaps split`).
     pub gaps: Vec<crate::trial::Gap>,
-    /// Estimator.
+    /// How the estimate was made and from how much data.
     pub estimator: EstimatorCard,
-    /// Channels.
+    /// Each channel's statistics and spectral peaks.
     pub channels: Vec<ChannelSummary>,
     /// Rows written.
     pub rows: usize,

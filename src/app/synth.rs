@@ -18,7 +18,7 @@ pub struct SynthOptions {
     pub condition: ConditionArgs,
     /// Duration [s].
     pub duration_s: f64,
-    /// Seed.
+    /// The random seed of the sea, the flutter and the sensor noise (same seed, same bytes).
     pub seed: u64,
     /// Craft parameters to change, `key.path = value`.
     pub set: Vec<(String, f64)>,

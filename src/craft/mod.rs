@@ -354,7 +354,7 @@ pub struct Operation {
 pub enum SpectrumKind {
     /// Pierson–Moskowitz / ITTC two-parameter.
     Pm,
-    /// JONSWAP.
+    /// JONSWAP (peak enhancement `sea.jonswap_gamma`).
     Jonswap,
 }
 
@@ -483,21 +483,21 @@ pub struct Craft {
     pub schema: String,
     /// Craft name.
     pub name: String,
-    /// Description.
+    /// What the craft is and where its numbers come from.
     pub description: String,
     /// `panel` or `bag`.
     pub seal_type: String,
-    /// Environment.
+    /// Air and water (`[environment]`).
     pub environment: Environment,
-    /// Cushion.
+    /// The air cushion: its geometry and acoustic modes (`[cushion]`).
     pub cushion: Cushion,
-    /// Mass.
+    /// Mass and pitch inertia (`[mass]`).
     pub mass: Mass,
-    /// Sidehulls.
+    /// The sidehulls' hydrodynamics (`[sidehulls]`).
     pub sidehulls: Sidehulls,
-    /// Fans.
+    /// The cushion fans, each with its mean point and slope (`[[fans]]`).
     pub fans: Vec<Fan>,
-    /// Seals.
+    /// The bow and stern seals (`[seals]`).
     pub seals: Seals,
     /// Mean-flow closure.
     pub mean_flow: MeanFlow,

@@ -17,6 +17,7 @@
 //! residual scores over all pairs of a bin and neighbouring bins (they share the reference's
 //! error and the window kernel), each variance floored at the classical (JᵀJ)⁻¹·χ²/dof.
 
+pub mod covariance;
 pub mod data;
 pub mod jackknife;
 pub mod noise;
@@ -26,6 +27,7 @@ pub mod sea_map;
 pub mod validate;
 pub mod verdict;
 
+pub use covariance::{honest_covariance, sandwich_covariance, Covariances};
 pub use data::{BinGrid, Measured, PsdData, RtfData};
 pub use problem::{FitTrial, Problem};
 pub use sea::{fit_with_sea, SeaEstimate};
@@ -61,11 +63,11 @@ pub enum FitError {
     /// Bounds that do not enclose anything.
     #[error("free parameter '{path}': bounds {lo}:{hi} must satisfy lo < hi")]
     BadBounds {
-        /// Key.
+        /// The key path.
         path: String,
-        /// Lower.
+        /// The lower bound given.
         lo: f64,
-        /// Upper.
+        /// The upper bound given.
         hi: f64,
     },
     /// A channel the objective needs is missing.
@@ -132,7 +134,7 @@ pub struct Estimate {
 /// The outcome of a fit.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FitResult {
-    /// Parameters.
+    /// The estimate of each free parameter, in the order they were freed.
     pub parameters: Vec<Estimate>,
     /// Correlation matrix.
     pub correlation: Vec<Vec<f64>>,
@@ -281,144 +283,6 @@ fn total_jacobian(
     Ok(jp)
 }
 
-/// Bins up to this far apart carry correlated residuals (the Hann kernel spans ±2 bins).
-const LAG: usize = 3;
-
-/// The covariance of the parameters scaled by `scale` (|p|), from the scaled Jacobian `scaled`
-/// (rows: residuals `r` at (trial, bin) `bins`; `bins_per_trial` bins in each trial).
-///
-/// Sandwich (Newey–West) covariance A⁻¹ M A⁻¹ with A = JᵀJ (plus a whisper of ridge, so that a
-/// direction the data do not inform gets a huge variance and the flag instead of breaking the
-/// inverse). M sums the residual scores g_i = J_iᵀ r_i per trial and bin over every block (all
-/// pairs share the reference channel's estimation error at a bin, so their residuals are
-/// correlated), then over bins up to [`LAG`] apart with Bartlett weights. Counting every residual
-/// as independent made the intervals too narrow by a factor of about 2 in a 20-seed study. The
-/// variance of each parameter is the larger of the sandwich's and the classical χ²-scaled
-/// (JᵀJ)⁻¹ one (the meat is itself estimated from ~100 bins and can come out low); the
-/// correlations are the sandwich's. `None` when A cannot be inverted.
-pub fn sandwich_covariance(
-    scaled: &DMatrix<f64>,
-    r: &nalgebra::DVector<f64>,
-    bins: &[(usize, usize)],
-    bins_per_trial: &[usize],
-) -> Option<DMatrix<f64>> {
-    let scores = bin_scores(scaled, r, bins, bins_per_trial);
-    hac_covariance(scaled, r, &scores, LAG)
-}
-
-/// The misfit-aware covariance and its bandwidth [bins]: the same sandwich with the Bartlett
-/// bandwidth chosen from the data (Andrews' AR(1) plug-in rule on the bin scores), never below
-/// [`LAG`]. When the model is exactly the data's, the scores are correlated only over the
-/// window kernel's few bins and the bandwidth stays near [`LAG`]; when it is not (a held
-/// nuisance parameter that is wrong, a mechanism the model lacks), the residuals follow a
-/// smooth discrepancy across frequency, neighbouring scores share it, and the long bandwidth
-/// counts that discrepancy as the correlated error it is (a model-discrepancy variance in the
-/// sense of Kennedy and O'Hagan, estimated from the residuals). It widens, never shifts, the
-/// interval: a discrepancy that biases every bin alike cannot be seen from one trial.
-pub fn honest_covariance(
-    scaled: &DMatrix<f64>,
-    r: &nalgebra::DVector<f64>,
-    bins: &[(usize, usize)],
-    bins_per_trial: &[usize],
-) -> Option<(DMatrix<f64>, usize)> {
-    let scores = bin_scores(scaled, r, bins, bins_per_trial);
-    let lag = andrews_bandwidth(&scores).max(LAG);
-    hac_covariance(scaled, r, &scores, lag).map(|c| (c, lag))
-}
-
-/// The residual scores g = Σ J_iᵀ r_i per trial and bin.
-fn bin_scores(
-    scaled: &DMatrix<f64>,
-    r: &nalgebra::DVector<f64>,
-    bins: &[(usize, usize)],
-    bins_per_trial: &[usize],
-) -> Vec<Vec<nalgebra::DVector<f64>>> {
-    let k = scaled.ncols();
-    let mut scores: Vec<Vec<nalgebra::DVector<f64>>> = bins_per_trial
-        .iter()
-        .map(|&nb| vec![nalgebra::DVector::<f64>::zeros(k); nb])
-        .collect();
-    for (i, &(t, bin)) in bins.iter().enumerate() {
-        scores[t][bin] += scaled.row(i).transpose() * r[i];
-    }
-    scores
-}
-
-/// Andrews' (1991) plug-in bandwidth of the Bartlett kernel, 1.1447 (α n)^(1/3), from AR(1)
-/// fits of each score component along the bins (ρ kept within ±0.97; at most half the bins).
-fn andrews_bandwidth(scores: &[Vec<nalgebra::DVector<f64>>]) -> usize {
-    let Some(k) = scores.iter().flatten().next().map(|g| g.len()) else {
-        return 0;
-    };
-    let n = scores.iter().map(Vec::len).max().unwrap_or(0);
-    let (mut num, mut den) = (0.0, 0.0);
-    for c in 0..k {
-        let (mut s01, mut s00, mut m) = (0.0, 0.0, 0usize);
-        for by_bin in scores {
-            for w in by_bin.windows(2) {
-                s01 += w[0][c] * w[1][c];
-                s00 += w[0][c] * w[0][c];
-                m += 1;
-            }
-        }
-        if s00 <= 0.0 || m == 0 {
-            continue;
-        }
-        let rho = (s01 / s00).clamp(-0.97, 0.97);
-        let var = (1.0 - rho * rho) * s00 / m as f64;
-        let v2 = var * var;
-        num += 4.0 * rho * rho * v2 / ((1.0 - rho).powi(6) * (1.0 + rho).powi(2));
-        den += v2 / (1.0 - rho).powi(4);
-    }
-    if den <= 0.0 {
-        return 0;
-    }
-    let l = 1.1447 * (num / den * n as f64).cbrt();
-    (l.ceil() as usize).min(n / 2)
-}
-
-/// A⁻¹ M A⁻¹ with the Bartlett meat of bandwidth `lag` over `scores`, floored at the
-/// χ²-scaled (JᵀJ)⁻¹ ([`sandwich_covariance`]).
-fn hac_covariance(
-    scaled: &DMatrix<f64>,
-    r: &nalgebra::DVector<f64>,
-    scores: &[Vec<nalgebra::DVector<f64>>],
-    lag: usize,
-) -> Option<DMatrix<f64>> {
-    let (n, k) = (scaled.nrows(), scaled.ncols());
-    let dof = n.saturating_sub(k).max(1);
-    let red = r.norm_squared() / dof as f64;
-    let mut a = scaled.transpose() * scaled;
-    let ridge = 1e-12 * a.trace().max(1e-300) / k as f64;
-    for c in 0..k {
-        a[(c, c)] += ridge;
-    }
-    let mut meat = DMatrix::<f64>::zeros(k, k);
-    for by_bin in scores {
-        for (b, gb) in by_bin.iter().enumerate() {
-            meat += gb * gb.transpose();
-            for l in 1..=lag {
-                if let Some(gl) = by_bin.get(b + l) {
-                    let w = 1.0 - l as f64 / (lag + 1) as f64;
-                    let cross = gb * gl.transpose();
-                    meat += (&cross + cross.transpose()) * w;
-                }
-            }
-        }
-    }
-    let small = n as f64 / dof as f64;
-    a.try_inverse().map(|inv| {
-        let sw = &inv * &meat * &inv * small;
-        let f: Vec<f64> = (0..k)
-            .map(|c| {
-                let classic = inv[(c, c)] * red;
-                (classic / sw[(c, c)]).max(1.0).sqrt()
-            })
-            .collect();
-        DMatrix::from_fn(k, k, |i, j| sw[(i, j)] * f[i] * f[j])
-    })
-}
-
 /// The estimates with standard errors, 95 % intervals and flags (at a bound, not identifiable:
 /// SE > 50 % or none; correlated beyond |ρ| 0.95 with…) from the covariance `cov` of `p` (and
 /// the misfit-aware `honest` one), and the correlation matrix (NaN without a covariance).
@@ -488,48 +352,13 @@ fn summarise(
         ))
     })?;
     let jp = total_jacobian(problem, trials, free, p, r.len())?;
+    let per_trial: Vec<usize> = trials.iter().map(|t| t.data.grid().bins.len()).collect();
+    let c = Covariances::at(problem, free, p, &jp, &r, &bins, &per_trial)?;
     let (n, k) = (r.len(), free.len());
     let dof = n.saturating_sub(k).max(1);
-    let scale: Vec<f64> = p.iter().map(|v| v.abs().max(1e-300)).collect();
-    let scaled = DMatrix::from_fn(n, k, |i, c| jp[(i, c)] * scale[c]);
-    let per_trial: Vec<usize> = trials.iter().map(|t| t.data.grid().bins.len()).collect();
-    let unscale = |c: DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| c[(i, j)] * scale[i] * scale[j]);
-    let cov = sandwich_covariance(&scaled, &r, &bins, &per_trial).map(unscale);
-    let honest = honest_covariance(&scaled, &r, &bins, &per_trial);
-    let bandwidth = honest.as_ref().map_or(LAG, |h| h.1);
-    let jack = jackknife::covariance(problem, free, p, &jp, &r)?;
-    let bands = jackknife::band_covariance(&scaled, &r, &bins, &per_trial)
-        .map(|(m, dof)| (unscale(m), dof));
-    let honest = honest.map(|h| {
-        let hac = unscale(h.0);
-        // per parameter the widest of the three, the jackknives' inflated by t(dof)/1.96 so
-        // that ±1.96 of them is the t interval; correlations the sandwich's
-        let t_sd = |j: &Option<(DMatrix<f64>, usize)>, c: usize| {
-            j.as_ref().map_or(0.0, |(m, dof)| {
-                m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96
-            })
-        };
-        let sd: Vec<f64> = (0..k)
-            .map(|c| {
-                hac[(c, c)]
-                    .max(0.0)
-                    .sqrt()
-                    .max(t_sd(&jack, c))
-                    .max(t_sd(&bands, c))
-            })
-            .collect();
-        DMatrix::from_fn(k, k, |i, j| {
-            let rho = hac[(i, j)] / (hac[(i, i)] * hac[(j, j)]).sqrt();
-            let rho = if i == j || !rho.is_finite() {
-                f64::from(u8::from(i == j))
-            } else {
-                rho
-            };
-            rho * sd[i] * sd[j]
-        })
-    });
     let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
-    let (parameters, correlation) = estimates(free, &names, p, cov.as_ref(), honest.as_ref());
+    let (parameters, correlation) =
+        estimates(free, &names, p, c.statistical.as_ref(), c.honest.as_ref());
     let at_best = chis
         .iter()
         .filter(|&&x| x <= best.chi2 * 1.001 + 1e-9)
@@ -540,12 +369,7 @@ fn summarise(
     Ok(FitResult {
         parameters,
         correlation,
-        singular_values: scaled
-            .svd(false, false)
-            .singular_values
-            .iter()
-            .copied()
-            .collect(),
+        singular_values: c.singular_values,
         chi2_per_dof,
         n_residuals: n,
         evaluations: best.evaluations,
@@ -553,9 +377,9 @@ fn summarise(
         starts: chis.len(),
         starts_at_best: at_best,
         verdict,
-        honest_bandwidth_bins: bandwidth,
-        jackknife_dof: jack.map_or(0, |j| j.1),
-        band_jackknife_dof: bands.map_or(0, |j| j.1),
+        honest_bandwidth_bins: c.bandwidth_bins,
+        jackknife_dof: c.jackknife_dof,
+        band_jackknife_dof: c.band_jackknife_dof,
     })
 }
 
@@ -724,9 +548,6 @@ pub fn expand_joint(free: &[FreeParam], n_trials: usize) -> Vec<FreeParam> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::DVector;
-    use rand::SeedableRng;
-    use rand_distr::{Distribution, Normal};
 
     /// The keys a fit frees are all written through typed fields (no TOML round trip at each
     /// residual evaluation), for both reference crafts.
@@ -743,56 +564,6 @@ mod tests {
                     "{name}: {path}"
                 );
             }
-        }
-    }
-
-    /// A straight-line regression: the Jacobian X (n × 2), residuals of iid noise at the fit.
-    fn regression(
-        n: usize,
-        repeat: usize,
-        seed: u64,
-    ) -> (DMatrix<f64>, DVector<f64>, Vec<(usize, usize)>) {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let noise = Normal::new(0.0, 0.3).unwrap();
-        let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
-        let e: Vec<f64> = (0..n).map(|_| noise.sample(&mut rng)).collect();
-        // `repeat` rows per bin share the bin's error (the pairs of one reference channel)
-        let rows = n * repeat;
-        let j = DMatrix::from_fn(rows, 2, |i, c| if c == 0 { x[i / repeat] } else { 1.0 });
-        let y = DVector::from_fn(rows, |i, _| 2.0 * x[i / repeat] + 1.0 + e[i / repeat]);
-        let beta = (j.transpose() * &j).try_inverse().unwrap() * j.transpose() * &y;
-        let r = &y - &j * beta;
-        let bins = (0..rows).map(|i| (0, i / repeat)).collect();
-        (j, r, bins)
-    }
-
-    fn classic(j: &DMatrix<f64>, r: &DVector<f64>) -> DMatrix<f64> {
-        let dof = (j.nrows() - j.ncols()) as f64;
-        (j.transpose() * j).try_inverse().unwrap() * (r.norm_squared() / dof)
-    }
-
-    #[test]
-    fn sandwich_equals_the_classical_covariance_for_independent_residuals() {
-        let (j, r, bins) = regression(4000, 1, 7);
-        let sw = sandwich_covariance(&j, &r, &bins, &[4000]).unwrap();
-        let cl = classic(&j, &r);
-        for c in 0..2 {
-            let ratio = sw[(c, c)] / cl[(c, c)];
-            // never below the classical one (the floor), and close to it for iid residuals
-            assert!((1.0 - 1e-12..1.15).contains(&ratio), "{c}: {ratio}");
-        }
-    }
-
-    #[test]
-    fn sandwich_counts_residuals_that_share_a_bin() {
-        // four rows per bin with one error: the data hold n, not 4n, independent values, so
-        // the variance is about four times the classical one that counts every row
-        let (j, r, bins) = regression(2000, 4, 11);
-        let sw = sandwich_covariance(&j, &r, &bins, &[2000]).unwrap();
-        let cl = classic(&j, &r);
-        for c in 0..2 {
-            let ratio = sw[(c, c)] / cl[(c, c)];
-            assert!((3.3..4.8).contains(&ratio), "{c}: {ratio}");
         }
     }
 

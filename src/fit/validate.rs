@@ -49,7 +49,7 @@ pub struct Prediction {
     pub trial: String,
     /// χ²/dof over all its residuals (dof: the residuals; no parameter was fitted to them).
     pub chi2_per_dof: f64,
-    /// Residuals.
+    /// The number of residuals (real and imaginary parts over the bins of every pair).
     pub n_residuals: usize,
     /// Per channel (pair).
     pub channels: Vec<ChannelChi2>,

@@ -54,7 +54,7 @@ pub enum IngestError {
     BadHeader {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// What is wrong.
         detail: String,
@@ -72,7 +72,7 @@ pub enum IngestError {
     BadNumber {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Column name.
         channel: String,
@@ -84,7 +84,7 @@ pub enum IngestError {
     NonFinite {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Column name.
         channel: String,
@@ -96,7 +96,7 @@ pub enum IngestError {
     MissingValue {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Column name.
         channel: String,
@@ -106,7 +106,7 @@ pub enum IngestError {
     RaggedRow {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Header width.
         expected: usize,
@@ -151,7 +151,7 @@ pub enum IngestError {
     NonMonotonicTime {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Previous time.
         t_prev: f64,
@@ -163,7 +163,7 @@ pub enum IngestError {
     NonUniform {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Time of the offending sample.
         t: f64,
@@ -177,7 +177,7 @@ pub enum IngestError {
     Gap {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Time after the gap.
         t: f64,
@@ -209,9 +209,9 @@ pub enum IngestError {
     BadMetadata {
         /// The file.
         path: PathBuf,
-        /// Key.
+        /// The metadata key.
         key: String,
-        /// Value.
+        /// Its value as written.
         value: String,
         /// What was expected.
         expected: String,
@@ -309,7 +309,7 @@ pub enum IngestError {
     McapMessage {
         /// The file.
         path: PathBuf,
-        /// Topic.
+        /// The MCAP topic.
         topic: String,
         /// Which message.
         location: Location,
@@ -332,7 +332,7 @@ pub enum IngestError {
     OutOfRange {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// Column name.
         channel: String,
@@ -344,7 +344,7 @@ pub enum IngestError {
     NotUtf8 {
         /// The file.
         path: PathBuf,
-        /// Where.
+        /// The line, sample or message where it is.
         location: Location,
         /// The first byte that is not UTF-8.
         byte: u8,
@@ -364,7 +364,7 @@ pub enum IngestError {
     RepeatedKey {
         /// The file.
         path: PathBuf,
-        /// Key.
+        /// The metadata key.
         key: String,
         /// First value.
         first: String,

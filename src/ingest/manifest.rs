@@ -82,7 +82,7 @@ pub struct ManifestEntry {
     pub p0_mmwc: Option<f64>,
     /// Date, as written.
     pub date: Option<String>,
-    /// Notes.
+    /// Free-text notes on the trial (shown on its report page).
     pub notes: Option<String>,
     /// Sample rate for logs without a time column [Hz].
     pub fs_hz: Option<f64>,

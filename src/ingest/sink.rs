@@ -21,13 +21,13 @@ use crate::units::Unit;
 /// passed to the sink are SI), position and prefilter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SinkChannel {
-    /// Name.
+    /// The channel's name.
     pub name: String,
     /// Unit of the written values.
     pub unit: Unit,
     /// Sensor position [m].
     pub x_m: Option<f64>,
-    /// Prefilter.
+    /// The channel's analog prefilter, when the log states one.
     pub prefilter: Option<PrefilterSpec>,
 }
 

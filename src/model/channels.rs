@@ -14,7 +14,7 @@ use crate::trial::PrefilterSpec;
 /// A channel as a trial (or the craft's sensor table) names it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelSpec {
-    /// Name.
+    /// The channel's name (a standard name such as `p_aft`, or the trial's).
     pub name: String,
     /// Position [m], if the trial gives one.
     pub x_m: Option<f64>,

@@ -43,7 +43,7 @@ pub enum ModelError {
     MeanFlow {
         /// The closure.
         closure: String,
-        /// Why.
+        /// Why it has none.
         detail: String,
     },
     /// The describing-function iteration did not converge.
@@ -59,7 +59,7 @@ pub enum ModelError {
     Singular {
         /// Frequency [Hz].
         f_hz: f64,
-        /// Column.
+        /// The column whose pivot vanished.
         column: usize,
     },
     /// A feature the chosen model does not cover.
@@ -78,7 +78,7 @@ pub enum ModelError {
     Channel {
         /// Channel name.
         channel: String,
-        /// Why.
+        /// Why the model cannot produce it.
         detail: String,
     },
 }

@@ -17,11 +17,11 @@ pub struct Line {
     pub x: Vec<f64>,
     /// y values.
     pub y: Vec<f64>,
-    /// Colour.
+    /// The line's colour.
     pub color: RGBColor,
     /// Drawn against the secondary (right) axis.
     pub secondary: bool,
-    /// Dashed.
+    /// Drawn dashed (model and reference lines).
     pub dashed: bool,
 }
 
@@ -34,7 +34,7 @@ pub struct Band {
     pub lo: Vec<f64>,
     /// Upper edge.
     pub hi: Vec<f64>,
-    /// Colour.
+    /// The marker's colour.
     pub color: RGBColor,
     /// Legend text.
     pub label: String,
@@ -43,7 +43,7 @@ pub struct Band {
 /// A chart description.
 #[derive(Debug, Clone)]
 pub struct Chart {
-    /// Title.
+    /// The title above the panel.
     pub title: String,
     /// x-axis description.
     pub x_desc: String,
@@ -60,7 +60,7 @@ pub struct Chart {
     /// Tick step of the right axis (90 for phases in degrees: ticks at multiples of it); `None`
     /// lets plotters choose.
     pub y2_step: Option<f64>,
-    /// Lines.
+    /// The lines drawn, in order (later ones on top).
     pub lines: Vec<Line>,
     /// Bands (drawn first).
     pub bands: Vec<Band>,
@@ -89,7 +89,7 @@ pub struct Markers {
     pub x: Vec<f64>,
     /// y values.
     pub y: Vec<f64>,
-    /// Colour.
+    /// The band's colour.
     pub color: RGBColor,
 }
 
@@ -100,7 +100,7 @@ pub mod colors {
     pub const BLUE: RGBColor = RGBColor(31, 90, 180);
     /// Phase / second series.
     pub const RED: RGBColor = RGBColor(200, 40, 40);
-    /// Model.
+    /// Model before a fit.
     pub const GREEN: RGBColor = RGBColor(20, 140, 60);
     /// Model after a fit.
     pub const ORANGE: RGBColor = RGBColor(230, 130, 0);

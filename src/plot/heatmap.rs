@@ -11,7 +11,7 @@ use super::chart::Figure;
 /// A map of `z` over the grid `x` × `y`.
 #[derive(Debug, Clone)]
 pub struct Heatmap {
-    /// Title.
+    /// The title above the map.
     pub title: String,
     /// x-axis description (the first swept key, with its unit).
     pub x_desc: String,

@@ -101,7 +101,7 @@ pub struct ChannelStats {
 /// ISO 2631-1 figures of one vertical accelerometer.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Comfort {
-    /// Channel.
+    /// The channel's name.
     pub channel: String,
     /// Where it sits: `bow`, `cg` or `stern`, when that can be told.
     pub station: Option<String>,

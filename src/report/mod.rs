@@ -254,7 +254,7 @@ pub struct Provenance {
     pub git_commit: Option<String>,
     /// The manifest.
     pub manifest: InputFile,
-    /// Settings.
+    /// The analysis settings every trial was analysed with.
     pub settings: Settings,
     /// When the report was made [s since 1970, UTC].
     pub created_unix_s: u64,
@@ -283,7 +283,7 @@ impl Provenance {
 /// The whole report as `report.json` holds it.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Report {
-    /// Provenance.
+    /// Where the report came from: build, inputs and their SHA-256, command.
     pub provenance: Provenance,
     /// Trials in manifest order.
     pub trials: Vec<TrialRecord>,

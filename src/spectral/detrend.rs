@@ -4,7 +4,7 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Detrend {
-    /// Nothing.
+    /// No detrend (scipy's `False`).
     None,
     /// The segment mean (scipy's default).
     Constant,

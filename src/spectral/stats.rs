@@ -3,7 +3,7 @@
 /// Moments of one channel's samples (SI units).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Moments {
-    /// Mean.
+    /// Mean, in the channel's SI unit.
     pub mean: f64,
     /// Standard deviation about the mean (population, ddof = 0 as numpy).
     pub std: f64,

@@ -12,7 +12,7 @@ pub enum Window {
     Hamming,
     /// Blackman, 0.42 − 0.5 cos + 0.08 cos 2.
     Blackman,
-    /// Rectangular.
+    /// Rectangular (scipy's `boxcar`).
     Boxcar,
     /// Tukey (tapered cosine) with taper fraction α ∈ [0, 1]; α = 0 is boxcar, α = 1 Hann.
     Tukey(f64),

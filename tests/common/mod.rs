@@ -40,37 +40,17 @@ pub fn rel_err_of_max(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-/// A seeded xorshift generator of standard normal variates (Box–Muller), so tests are
-/// deterministic without a dependency.
-pub struct Gauss {
-    state: u64,
-    spare: Option<f64>,
-}
+/// Seeded standard normal variates (rand's ChaCha8 and rand_distr's `StandardNormal`, the
+/// crate's own dependencies), so tests are deterministic.
+pub struct Gauss(rand_chacha::ChaCha8Rng);
 
 impl Gauss {
     pub fn new(seed: u64) -> Gauss {
-        Gauss {
-            state: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
-            spare: None,
-        }
-    }
-
-    fn uniform(&mut self) -> f64 {
-        self.state ^= self.state << 13;
-        self.state ^= self.state >> 7;
-        self.state ^= self.state << 17;
-        ((self.state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        Gauss(rand::SeedableRng::seed_from_u64(seed))
     }
 
     pub fn next(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
-        }
-        let (u, v) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u.ln()).sqrt();
-        let th = 2.0 * std::f64::consts::PI * v;
-        self.spare = Some(r * th.sin());
-        r * th.cos()
+        rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut self.0)
     }
 
     pub fn vec(&mut self, n: usize) -> Vec<f64> {

@@ -31,9 +31,9 @@ pub mod drive {
     pub const ZETA_FP: usize = 1;
     /// b∫ζ dx.
     pub const WATER_VOLUME: usize = 2;
-    /// F3.
+    /// The sidehull wave excitation force F3 [N].
     pub const F3: usize = 3;
-    /// F5.
+    /// The sidehull wave excitation moment F5 [N m].
     pub const F5: usize = 4;
     /// Flutter area at the stern seal; the bow's follows.
     pub const FLUTTER: usize = 5;
@@ -76,7 +76,7 @@ struct BagTerm {
 pub struct Plant {
     /// The frequency-domain constants (same craft, same condition).
     pub consts: Consts,
-    /// N.
+    /// The number of acoustic modes (the craft's `cushion.n_modes`).
     pub n: usize,
     /// p_a [Pa], γ.
     p_atm: f64,

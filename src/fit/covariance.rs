@@ -1,0 +1,304 @@
+//! The covariance of a fit's estimates: the statistical one (a sandwich over the bins'
+//! correlated residuals), and the misfit-aware one, per parameter the widest of a long-bandwidth
+//! sandwich and two jackknives (over time blocks of the record and over frequency bands).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::{jackknife, FitError, FreeParam, Problem};
+
+/// Bins up to this far apart carry correlated residuals (the Hann kernel spans ±2 bins).
+pub const LAG: usize = 3;
+
+/// The covariance of the parameters scaled by `scale` (|p|), from the scaled Jacobian `scaled`
+/// (rows: residuals `r` at (trial, bin) `bins`; `bins_per_trial` bins in each trial).
+///
+/// Sandwich (Newey–West) covariance A⁻¹ M A⁻¹ with A = JᵀJ (plus a whisper of ridge, so that a
+/// direction the data do not inform gets a huge variance and the flag instead of breaking the
+/// inverse). M sums the residual scores g_i = J_iᵀ r_i per trial and bin over every block (all
+/// pairs share the reference channel's estimation error at a bin, so their residuals are
+/// correlated), then over bins up to [`LAG`] apart with Bartlett weights. Counting every residual
+/// as independent made the intervals too narrow by a factor of about 2 in a 20-seed study. The
+/// variance of each parameter is the larger of the sandwich's and the classical χ²-scaled
+/// (JᵀJ)⁻¹ one (the meat is itself estimated from ~100 bins and can come out low); the
+/// correlations are the sandwich's. `None` when A cannot be inverted.
+pub fn sandwich_covariance(
+    scaled: &DMatrix<f64>,
+    r: &DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Option<DMatrix<f64>> {
+    let scores = bin_scores(scaled, r, bins, bins_per_trial);
+    hac_covariance(scaled, r, &scores, LAG)
+}
+
+/// The misfit-aware covariance and its bandwidth [bins]: the same sandwich with the Bartlett
+/// bandwidth chosen from the data (Andrews' AR(1) plug-in rule on the bin scores), never below
+/// [`LAG`]. When the model is exactly the data's, the scores are correlated only over the
+/// window kernel's few bins and the bandwidth stays near [`LAG`]; when it is not (a held
+/// nuisance parameter that is wrong, a mechanism the model lacks), the residuals follow a
+/// smooth discrepancy across frequency, neighbouring scores share it, and the long bandwidth
+/// counts that discrepancy as the correlated error it is (a model-discrepancy variance in the
+/// sense of Kennedy and O'Hagan, estimated from the residuals). It widens, never shifts, the
+/// interval: a discrepancy that biases every bin alike cannot be seen from one trial.
+pub fn honest_covariance(
+    scaled: &DMatrix<f64>,
+    r: &DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Option<(DMatrix<f64>, usize)> {
+    let scores = bin_scores(scaled, r, bins, bins_per_trial);
+    let lag = andrews_bandwidth(&scores).max(LAG);
+    hac_covariance(scaled, r, &scores, lag).map(|c| (c, lag))
+}
+
+/// The residual scores g = Σ J_iᵀ r_i per trial and bin.
+fn bin_scores(
+    scaled: &DMatrix<f64>,
+    r: &DVector<f64>,
+    bins: &[(usize, usize)],
+    bins_per_trial: &[usize],
+) -> Vec<Vec<DVector<f64>>> {
+    let k = scaled.ncols();
+    let mut scores: Vec<Vec<DVector<f64>>> = bins_per_trial
+        .iter()
+        .map(|&nb| vec![DVector::<f64>::zeros(k); nb])
+        .collect();
+    for (i, &(t, bin)) in bins.iter().enumerate() {
+        scores[t][bin] += scaled.row(i).transpose() * r[i];
+    }
+    scores
+}
+
+/// Andrews' (1991) plug-in bandwidth of the Bartlett kernel, 1.1447 (α n)^(1/3), from AR(1)
+/// fits of each score component along the bins (ρ kept within ±0.97; at most half the bins).
+fn andrews_bandwidth(scores: &[Vec<DVector<f64>>]) -> usize {
+    let Some(k) = scores.iter().flatten().next().map(|g| g.len()) else {
+        return 0;
+    };
+    let n = scores.iter().map(Vec::len).max().unwrap_or(0);
+    let (mut num, mut den) = (0.0, 0.0);
+    for c in 0..k {
+        let (mut s01, mut s00, mut m) = (0.0, 0.0, 0usize);
+        for by_bin in scores {
+            for w in by_bin.windows(2) {
+                s01 += w[0][c] * w[1][c];
+                s00 += w[0][c] * w[0][c];
+                m += 1;
+            }
+        }
+        if s00 <= 0.0 || m == 0 {
+            continue;
+        }
+        let rho = (s01 / s00).clamp(-0.97, 0.97);
+        let var = (1.0 - rho * rho) * s00 / m as f64;
+        let v2 = var * var;
+        num += 4.0 * rho * rho * v2 / ((1.0 - rho).powi(6) * (1.0 + rho).powi(2));
+        den += v2 / (1.0 - rho).powi(4);
+    }
+    if den <= 0.0 {
+        return 0;
+    }
+    let l = 1.1447 * (num / den * n as f64).cbrt();
+    (l.ceil() as usize).min(n / 2)
+}
+
+/// A⁻¹ M A⁻¹ with the Bartlett meat of bandwidth `lag` over `scores`, floored at the
+/// χ²-scaled (JᵀJ)⁻¹ ([`sandwich_covariance`]).
+fn hac_covariance(
+    scaled: &DMatrix<f64>,
+    r: &DVector<f64>,
+    scores: &[Vec<DVector<f64>>],
+    lag: usize,
+) -> Option<DMatrix<f64>> {
+    let (n, k) = (scaled.nrows(), scaled.ncols());
+    let dof = n.saturating_sub(k).max(1);
+    let red = r.norm_squared() / dof as f64;
+    let mut a = scaled.transpose() * scaled;
+    let ridge = 1e-12 * a.trace().max(1e-300) / k as f64;
+    for c in 0..k {
+        a[(c, c)] += ridge;
+    }
+    let mut meat = DMatrix::<f64>::zeros(k, k);
+    for by_bin in scores {
+        for (b, gb) in by_bin.iter().enumerate() {
+            meat += gb * gb.transpose();
+            for l in 1..=lag {
+                if let Some(gl) = by_bin.get(b + l) {
+                    let w = 1.0 - l as f64 / (lag + 1) as f64;
+                    let cross = gb * gl.transpose();
+                    meat += (&cross + cross.transpose()) * w;
+                }
+            }
+        }
+    }
+    let small = n as f64 / dof as f64;
+    a.try_inverse().map(|inv| {
+        let sw = &inv * &meat * &inv * small;
+        let f: Vec<f64> = (0..k)
+            .map(|c| {
+                let classic = inv[(c, c)] * red;
+                (classic / sw[(c, c)]).max(1.0).sqrt()
+            })
+            .collect();
+        DMatrix::from_fn(k, k, |i, j| sw[(i, j)] * f[i] * f[j])
+    })
+}
+
+/// The covariances of a fit at its optimum, in the parameters' own units.
+#[derive(Debug, Clone)]
+pub struct Covariances {
+    /// The statistical covariance ([`sandwich_covariance`]); none when JᵀJ is singular.
+    pub statistical: Option<DMatrix<f64>>,
+    /// The misfit-aware covariance ([`widest`] of [`honest_covariance`] and the jackknives).
+    pub honest: Option<DMatrix<f64>>,
+    /// The bandwidth of the misfit-aware sandwich [bins].
+    pub bandwidth_bins: usize,
+    /// Degrees of freedom of the block jackknife (0: none).
+    pub jackknife_dof: usize,
+    /// Degrees of freedom of the band jackknife (0: none).
+    pub band_jackknife_dof: usize,
+    /// Singular values of the Jacobian scaled by |p|.
+    pub singular_values: Vec<f64>,
+}
+
+impl Covariances {
+    /// At parameters `p` with the unscaled total Jacobian `jp` of the residuals `r` (at
+    /// (trial, bin) `bins`; `per_trial` bins in each trial): the Jacobian is scaled by |p| so
+    /// that parameters of any magnitude condition alike, and the results scaled back.
+    pub fn at(
+        problem: &Problem<'_>,
+        free: &[FreeParam],
+        p: &[f64],
+        jp: &DMatrix<f64>,
+        r: &DVector<f64>,
+        bins: &[(usize, usize)],
+        per_trial: &[usize],
+    ) -> Result<Covariances, FitError> {
+        let (n, k) = (r.len(), free.len());
+        let scale: Vec<f64> = p.iter().map(|v| v.abs().max(1e-300)).collect();
+        let scaled = DMatrix::from_fn(n, k, |i, c| jp[(i, c)] * scale[c]);
+        let unscale =
+            |c: DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| c[(i, j)] * scale[i] * scale[j]);
+        let statistical = sandwich_covariance(&scaled, r, bins, per_trial).map(unscale);
+        let hac = honest_covariance(&scaled, r, bins, per_trial);
+        let jack = jackknife::covariance(problem, free, p, jp, r)?;
+        let bands = jackknife::band_covariance(&scaled, r, bins, per_trial)
+            .map(|(m, dof)| (unscale(m), dof));
+        Ok(Covariances {
+            bandwidth_bins: hac.as_ref().map_or(LAG, |h| h.1),
+            honest: hac.map(|h| widest(&unscale(h.0), &[jack.as_ref(), bands.as_ref()])),
+            statistical,
+            jackknife_dof: jack.map_or(0, |j| j.1),
+            band_jackknife_dof: bands.map_or(0, |j| j.1),
+            singular_values: scaled
+                .svd(false, false)
+                .singular_values
+                .iter()
+                .copied()
+                .collect(),
+        })
+    }
+}
+
+/// Per parameter the widest of the sandwich `hac` and the `jackknives` (covariance, dof), each
+/// jackknife's standard deviation inflated by t₀.₉₇₅(dof)/1.96 so that ±1.96 of it is the t
+/// interval; the correlations are the sandwich's (a non-finite one, from a zero variance, is 0).
+pub fn widest(hac: &DMatrix<f64>, jackknives: &[Option<&(DMatrix<f64>, usize)>]) -> DMatrix<f64> {
+    let k = hac.nrows();
+    let sd: Vec<f64> = (0..k)
+        .map(|c| {
+            jackknives
+                .iter()
+                .flatten()
+                .map(|(m, dof)| m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96)
+                .fold(hac[(c, c)].max(0.0).sqrt(), f64::max)
+        })
+        .collect();
+    DMatrix::from_fn(k, k, |i, j| {
+        let rho = hac[(i, j)] / (hac[(i, i)] * hac[(j, j)]).sqrt();
+        let rho = if i == j || !rho.is_finite() {
+            f64::from(u8::from(i == j))
+        } else {
+            rho
+        };
+        rho * sd[i] * sd[j]
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A straight-line regression: the Jacobian X (n × 2), residuals of iid noise at the fit.
+    fn regression(
+        n: usize,
+        repeat: usize,
+        seed: u64,
+    ) -> (DMatrix<f64>, DVector<f64>, Vec<(usize, usize)>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 0.3).unwrap();
+        let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+        let e: Vec<f64> = (0..n).map(|_| noise.sample(&mut rng)).collect();
+        // `repeat` rows per bin share the bin's error (the pairs of one reference channel)
+        let rows = n * repeat;
+        let j = DMatrix::from_fn(rows, 2, |i, c| if c == 0 { x[i / repeat] } else { 1.0 });
+        let y = DVector::from_fn(rows, |i, _| 2.0 * x[i / repeat] + 1.0 + e[i / repeat]);
+        let beta = (j.transpose() * &j).try_inverse().unwrap() * j.transpose() * &y;
+        let r = &y - &j * beta;
+        let bins = (0..rows).map(|i| (0, i / repeat)).collect();
+        (j, r, bins)
+    }
+
+    fn classic(j: &DMatrix<f64>, r: &DVector<f64>) -> DMatrix<f64> {
+        let dof = (j.nrows() - j.ncols()) as f64;
+        (j.transpose() * j).try_inverse().unwrap() * (r.norm_squared() / dof)
+    }
+
+    #[test]
+    fn sandwich_equals_the_classical_covariance_for_independent_residuals() {
+        let (j, r, bins) = regression(4000, 1, 7);
+        let sw = sandwich_covariance(&j, &r, &bins, &[4000]).unwrap();
+        let cl = classic(&j, &r);
+        for c in 0..2 {
+            let ratio = sw[(c, c)] / cl[(c, c)];
+            // never below the classical one (the floor), and close to it for iid residuals
+            assert!((1.0 - 1e-12..1.15).contains(&ratio), "{c}: {ratio}");
+        }
+    }
+
+    #[test]
+    fn sandwich_counts_residuals_that_share_a_bin() {
+        // four rows per bin with one error: the data hold n, not 4n, independent values, so
+        // the variance is about four times the classical one that counts every row
+        let (j, r, bins) = regression(2000, 4, 11);
+        let sw = sandwich_covariance(&j, &r, &bins, &[2000]).unwrap();
+        let cl = classic(&j, &r);
+        for c in 0..2 {
+            let ratio = sw[(c, c)] / cl[(c, c)];
+            assert!((3.3..4.8).contains(&ratio), "{c}: {ratio}");
+        }
+    }
+
+    /// The widest standard deviation per parameter, a jackknife's through t(dof)/1.96; the
+    /// sandwich's correlation kept.
+    #[test]
+    fn widest_takes_each_parameters_widest_deviation_and_the_sandwichs_correlation() {
+        // sandwich: sd 1 and 2, correlation 0.5
+        let hac = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 4.0]);
+        // a block jackknife wider for the first (sd 3), narrower for the second (sd 1)
+        let jack = (DMatrix::from_row_slice(2, 2, &[9.0, 0.0, 0.0, 1.0]), 8);
+        let w = widest(&hac, &[Some(&jack), None]);
+        let t = jackknife::t975(8) / 1.96;
+        assert!(t > 1.1);
+        assert!((w[(0, 0)].sqrt() - 3.0 * t).abs() < 1e-12);
+        assert!((w[(1, 1)].sqrt() - 2.0).abs() < 1e-12);
+        let rho = w[(0, 1)] / (w[(0, 0)] * w[(1, 1)]).sqrt();
+        assert!((rho - 0.5).abs() < 1e-12 && (w[(0, 1)] - w[(1, 0)]).abs() < 1e-12);
+        // no jackknife: the sandwich itself; a zero variance gives no NaN correlation
+        assert_eq!(widest(&hac, &[None, None]), hac);
+        let flat = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 4.0]);
+        assert!(widest(&flat, &[]).iter().all(|v| v.is_finite()));
+    }
+}
