@@ -17,18 +17,23 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// A calm-water record of `craft` at its own speed, identified, beside the model's roots.
-fn check(craft_name: &str, duration_s: f64, seed: u64) {
+/// The craft file `trials/crafts/<name>.toml` and a synthetic calm-water record of it at its own
+/// speed (`duration_s` of seal flutter alone, seeded), read back as a trial; the temporary
+/// folder holding the log.
+fn calm_trial(
+    craft_name: &str,
+    duration_s: f64,
+    seed: u64,
+) -> (Craft, Condition, cobble::trial::Trial, tempfile::TempDir) {
     let craft = Craft::load(&root().join(format!("trials/crafts/{craft_name}.toml"))).unwrap();
     let mut condition = Condition::of_craft(&craft);
     condition.sea.hs = 0.0;
-    let channels = map_channels(&craft, &craft_channels(&craft)).unwrap();
     let spec = SynthSpec {
         engine: Default::default(),
         max_dt_s: None,
         condition,
+        channels: map_channels(&craft, &craft_channels(&craft)).unwrap(),
         craft: craft.clone(),
-        channels,
         duration_s,
         seed,
         extra: vec![],
@@ -38,6 +43,12 @@ fn check(craft_name: &str, duration_s: f64, seed: u64) {
     let log = dir.path().join("calm.parquet");
     synthesise(&spec, &log).unwrap();
     let trial = read_trial(&log, &IngestOptions::default()).unwrap();
+    (craft, condition, trial, dir)
+}
+
+/// A calm-water record of `craft` at its own speed, identified, beside the model's roots.
+fn check(craft_name: &str, duration_s: f64, seed: u64) {
+    let (craft, condition, trial, _dir) = calm_trial(craft_name, duration_s, seed);
     let id = identify(&trial, &SsiConfig::default()).unwrap();
 
     let model = Model::new(&craft, &condition);
@@ -114,24 +125,7 @@ fn the_panel_crafts_modes_are_those_of_the_model() {
 fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
     use cobble::report::analysis::analyse;
     use cobble::spectral::WelchConfig;
-    let craft = Craft::load(&root().join("trials/crafts/ses35_bag.toml")).unwrap();
-    let mut condition = Condition::of_craft(&craft);
-    condition.sea.hs = 0.0;
-    let spec = SynthSpec {
-        engine: Default::default(),
-        max_dt_s: None,
-        condition,
-        channels: map_channels(&craft, &craft_channels(&craft)).unwrap(),
-        craft: craft.clone(),
-        duration_s: 900.0,
-        seed: 5,
-        extra: vec![],
-        name: Some("calm".into()),
-    };
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("calm.parquet");
-    synthesise(&spec, &log).unwrap();
-    let trial = read_trial(&log, &IngestOptions::default()).unwrap();
+    let (_, _, trial, _dir) = calm_trial("ses35_bag", 900.0, 5);
     let (_, a) = analyse(&trial, &WelchConfig::new(trial.fs_hz), None).unwrap();
     let f2 = a.f2.expect("f2");
     assert_eq!(f2.source, "SSI mode");
