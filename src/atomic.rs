@@ -85,7 +85,10 @@ pub fn install_signal_cleanup() {
     let _ = run_start();
     let _ = ctrlc::set_handler(|| {
         remove_registered();
-        eprintln!("cobble: interrupted; temporary files removed");
+        let _ = writeln!(
+            std::io::stderr(),
+            "cobble: interrupted; temporary files removed"
+        );
         std::process::exit(130);
     });
 }

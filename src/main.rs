@@ -1,6 +1,7 @@
 //! The `cobble` command line: parses arguments into the library's option structs and calls
 //! [`cobble::app`]. No analysis happens here.
 
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -125,10 +126,8 @@ fn main() -> ExitCode {
                 })
                 .map(|l| l.strip_prefix("error: ").unwrap_or(l))
                 .collect();
-            eprintln!(
-                "cobble: {} (see --help)",
-                cobble::text::escape_controls(&parts.join(" "))
-            );
+            let msg = cobble::text::escape_controls(&parts.join(" "));
+            let _ = writeln!(std::io::stderr(), "cobble: {msg} (see --help)");
             return ExitCode::from(2);
         }
         Err(e) => {
@@ -141,13 +140,17 @@ fn main() -> ExitCode {
     // A panic is a bug, never the user's fault: report it as an internal error (exit 1).
     std::panic::set_hook(Box::new(|info| {
         if !cobble::foreign_panic_expected() {
-            eprintln!("cobble: internal error (please report): {info}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "cobble: internal error (please report): {info}"
+            );
         }
     }));
     match std::panic::catch_unwind(|| run(cli)) {
         Ok(Ok(code)) => code,
         Ok(Err(e)) => {
-            eprintln!("cobble: {}", cobble::text::escape_controls(&e.to_string()));
+            let msg = cobble::text::escape_controls(&e.to_string());
+            let _ = writeln!(std::io::stderr(), "cobble: {msg}");
             ExitCode::from(e.exit_code())
         }
         Err(_) => ExitCode::from(1),

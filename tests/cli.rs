@@ -616,3 +616,71 @@ fn segment_length_in_seconds_is_rounded_to_samples_and_printed() {
         .assert()
         .code(2);
 }
+
+/// A reader that stops reading (`cobble … | head`) ends the output quietly: no "internal
+/// error", exit 0, for a command printing to stdout (info, `spectra --json`, modes) and for
+/// one printing its summary and progress on a closed stderr (report); the report is still
+/// written whole.
+#[test]
+fn a_closed_pipe_is_not_an_internal_error() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let bin = assert_cmd::cargo::cargo_bin("cobble");
+    let table = dir.path().join("s.csv");
+    let runs: Vec<(Vec<String>, bool)> = vec![
+        (
+            vec!["info".into(), format!("{root}/trials/demo_two_mode.csv")],
+            false,
+        ),
+        (
+            vec![
+                "spectra".into(),
+                format!("{root}/trials/demo_two_mode.csv"),
+                "--json".into(),
+                "--out".into(),
+                table.display().to_string(),
+            ],
+            false,
+        ),
+        (
+            vec![
+                "modes".into(),
+                "--craft".into(),
+                format!("{root}/trials/crafts/ses35_panel.toml"),
+            ],
+            false,
+        ),
+        (
+            vec![
+                "report".into(),
+                format!("{root}/trials/trials.toml"),
+                "--out".into(),
+                dir.path().join("rep").display().to_string(),
+            ],
+            true,
+        ),
+    ];
+    for (args, close_stderr) in runs {
+        let mut cmd = std::process::Command::new(&bin);
+        cmd.args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        let mut child = cmd.spawn().unwrap();
+        // close the read end before the command writes anything
+        drop(child.stdout.take());
+        let err = if close_stderr {
+            drop(child.stderr.take());
+            String::new()
+        } else {
+            let mut s = String::new();
+            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut s).unwrap();
+            s
+        };
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("internal error"), "{args:?}: {err}");
+    }
+    assert!(dir.path().join("rep/index.html").is_file());
+    assert!(table.is_file());
+}

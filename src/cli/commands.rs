@@ -2,6 +2,7 @@
 //! arguments, the command run, its outcome shown (one function per command; `main.rs` only
 //! dispatches).
 
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use cobble::app::simulate::SimulateOptions;
@@ -10,17 +11,37 @@ use cobble::ingest::{ReadAs, TrialRef};
 
 use super::args::*;
 
-/// Prints `o` on stderr (a command whose output is its files) and gives its exit code.
+/// Prints `o` on stderr (a command whose output is its files) and gives its exit code. A closed
+/// stderr is no reason to fail a command whose files are written.
 fn shown(o: &impl app::Outcome) -> ExitCode {
-    eprint!("{o}");
+    let _ = write!(std::io::stderr(), "{o}");
     ExitCode::from(o.exit_code())
+}
+
+/// Writes `text` on stdout. A reader that stopped reading (`cobble … | head`) ends the output
+/// quietly, as it does for any Unix tool; any other failure (a full disk behind a redirection)
+/// is an output that cannot be written (exit 2).
+fn print_out(text: &str) -> Result<(), Error> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Error::Usage(format!(
+            "cannot write to standard output: {e}"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Prints the outcome `o` on stdout (a command whose printout is its output) and gives its exit
+/// code.
+fn printed(o: &impl app::Outcome) -> Result<ExitCode, Error> {
+    print_out(&o.to_string())?;
+    Ok(ExitCode::from(o.exit_code()))
 }
 
 /// `value` as pretty JSON on stdout.
 fn print_json(value: &impl serde::Serialize) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(value).map_err(|e| Error::Internal(e.to_string()))?;
-    println!("{text}");
-    Ok(())
+    print_out(&format!("{text}\n"))
 }
 
 /// `cobble info`: the trial summary on stdout.
@@ -36,9 +57,7 @@ pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
         group,
         gaps,
     };
-    let o = app::info::run(&TrialRef::parse(&trial), &how)?;
-    print!("{o}");
-    Ok(ExitCode::from(app::Outcome::exit_code(&o)))
+    printed(&app::info::run(&TrialRef::parse(&trial), &how)?)
 }
 
 /// `cobble spectra`: the table, and a JSON summary on stdout with `--json`.
@@ -244,9 +263,7 @@ pub fn sweep(a: super::design::SweepArgs) -> Result<ExitCode, Error> {
 
 /// `cobble rcs optimise`: the optimum on stdout.
 pub fn rcs_optimise(a: super::design::OptimiseArgs) -> Result<ExitCode, Error> {
-    let o = app::rcs::run(&a.into())?;
-    print!("{o}");
-    Ok(ExitCode::from(app::Outcome::exit_code(&o)))
+    printed(&app::rcs::run(&a.into())?)
 }
 
 /// `cobble modes`: the roots on stdout, as a table or JSON.
@@ -269,17 +286,15 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
         })?;
         if json {
             print_json(&o)?;
-        } else {
-            print!("{o}");
+            return Ok(ExitCode::from(app::Outcome::exit_code(&o)));
         }
-        return Ok(ExitCode::from(app::Outcome::exit_code(&o)));
+        return printed(&o);
     }
     let craft = craft.expect("clap requires --craft without --trial");
     let o = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
     if json {
         print_json(&o.roots)?;
-    } else {
-        print!("{o}");
+        return Ok(ExitCode::from(app::Outcome::exit_code(&o)));
     }
-    Ok(ExitCode::from(app::Outcome::exit_code(&o)))
+    printed(&o)
 }

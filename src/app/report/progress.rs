@@ -1,6 +1,6 @@
 //! Progress of a report run: a bar on a terminal, one line per trial otherwise.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write as _};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::report::TrialRecord;
@@ -42,15 +42,20 @@ impl Progress {
                 b.set_message(r.name.clone());
                 b.inc(1);
             }
-            None => eprintln!(
-                "[{k}/{}] {}: {} ({:.1} s)",
-                self.total,
-                r.name,
-                r.error
-                    .as_deref()
-                    .map_or_else(|| r.status(), |e| format!("FAILED: {e}")),
-                r.elapsed_s
-            ),
+            // a closed stderr (`cobble report … 2>&1 | head`) stops the progress lines, not
+            // the report
+            None => {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "[{k}/{}] {}: {} ({:.1} s)",
+                    self.total,
+                    r.name,
+                    r.error
+                        .as_deref()
+                        .map_or_else(|| r.status(), |e| format!("FAILED: {e}")),
+                    r.elapsed_s
+                );
+            }
         }
     }
 
