@@ -9,11 +9,11 @@ misfit-aware / statistical, the median chi2/dof and how many fits ended with an 
 
     python3 benches/misfit_study.py [--cobble target/release/cobble] [--seeds 20] [--cases a,b]
 
-A short-crested sea is not among the cases: neither the model nor `synth` has directional
-spreading yet (`sea.spreading_s` must be 0), so no such trial can be made.
+The short-crested case synthesises a cos² sea (`sea.spreading_s = 1`, MODEL.md §11.7, 24
+independent headings) and fits the craft file's long-crested model to it.
 
 Standard library only; the trials and fits go to a temporary folder. About 20 s per fit on two
-cores (five cases of twenty seeds: about 35 minutes).
+cores (six cases of twenty seeds: about 40 minutes).
 """
 
 import argparse
@@ -44,6 +44,11 @@ CASES = {
     "noise": (
         "sensor noise 5x the craft file's [synth] values in the data",
         ["--set", "synth.noise_pressure_pa=10", "--set", "synth.noise_acceleration=0.05"],
+        {},
+    ),
+    "short_crested": (
+        "a short-crested sea in the data (cos², s = 1), a long-crested one in the model",
+        ["--set", "sea.spreading_s=1"],
         {},
     ),
     "nonlinear": (
@@ -117,6 +122,8 @@ def main():
                         "honest_hit": e["honest_ci95"][0] <= t <= e["honest_ci95"][1],
                         "ratio": e["honest_std_error"] / e["std_error"],
                         "chi2": j["chi2_per_dof"], "ok": j["verdict"]["ok"],
+                        "discrepancy": j["discrepancy"]["variance"],
+                        "discrepancy_phi": j["discrepancy"]["phi"],
                     })
                 print(f"{case} seed {seed}: chi2/dof {j['chi2_per_dof']:.2f} "
                       f"{j['verdict']['summary']}", file=sys.stderr, flush=True)

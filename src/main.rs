@@ -40,8 +40,9 @@ enum Command {
     ///
     /// Converges the seal-leakage describing functions for the sea state, then writes
     /// S_xy = conj(H_x)·H_y·S_wave for every channel pair with each channel's prefilter applied
-    /// (x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit; the model's coherence is 1
-    /// where it has energy and 0 where it has none).
+    /// (x,y,freq_hz,pxy_re,pxy_im,pxy_abs,pxy_deg,coherence,unit). In a long-crested sea the
+    /// model's coherence is 1 where it has energy and 0 where it has none; a short-crested sea
+    /// (sea.spreading_s > 0) sums the headings and its coherence drops where they disagree.
     /// Channels: those of --trial (names, positions, prefilters), else the craft's [sensors].
     Simulate(cli::args::SimulateArgs),
     /// A synthetic trial log from the model and a simulation of the recording chain.

@@ -110,7 +110,7 @@ fn r18_1_follow_the_wave_invariance() {
         for k in [3e-4f64, 3e-5, 3e-6] {
             let w0 = (9.81 * k).sqrt();
             let we = m2.consts.encounter.omega_e(w0);
-            let wave = cobble::model::Wave { k, w0, we };
+            let wave = cobble::model::Wave::head(w0, we, 9.81);
             let hy = m2.hulls.coeffs(we, m2.consts.encounter.u_mps);
             m2.assemble(
                 &fz,
@@ -363,7 +363,7 @@ fn r18_11_row_scaling_independence() {
         for (row, scale) in [(0, 1e6), (1, 1e-6), (2, 1e6), (5, 1e-6), (n - 1, 1e6)] {
             let w = m.wave(f);
             let hy = m.hulls.coeffs(w.we, m.consts.encounter.u_mps);
-            let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
+            let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k, w.kx);
             m.assemble(&fz, C::new(0.0, w.we), &hy, Some((w, f3, f5)), &mut sol);
             for cc in 0..n {
                 sol.a[row * n + cc] *= scale;

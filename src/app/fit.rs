@@ -171,11 +171,20 @@ impl std::fmt::Display for FitOutcome {
         }
         writeln!(
             f,
-            "chi2/dof {:.2}; misfit-aware: jackknife dof {} over time, {} over frequency bands, bandwidth {} bins; {} of {} starts reached the best; wrote {} files to {}",
+            "chi2/dof {:.2}; misfit-aware: jackknife dof {} over time, {} over frequency bands, bandwidth {} bins, {}; {} of {} starts reached the best; wrote {} files to {}",
             r.chi2_per_dof,
             r.jackknife_dof,
             r.band_jackknife_dof,
             r.honest_bandwidth_bins,
+            if r.discrepancy.variance > 0.0 {
+                format!(
+                    "model discrepancy variance {:.2} (residual units) over {:.1} bins",
+                    r.discrepancy.variance,
+                    r.discrepancy.length_bins()
+                )
+            } else {
+                "no model discrepancy seen".to_string()
+            },
             r.starts_at_best,
             r.starts,
             self.files().len(),

@@ -241,11 +241,10 @@ fn spectra_chart(
             .iter()
             .find(|c| c.name == objective.sensor)
             .ok_or_else(|| Error::Internal("objective sensor vanished".into()))?;
-        let rao = ev.model.rao(&ev.lin, &f)?;
-        let h = ev.model.transfer(&rao, &c.output);
+        let raos = ev.model.sea_raos(&ev.model.freeze(&ev.lin), &f)?;
         Ok(ev
             .model
-            .cross_spectrum(&rao, &h, &h, None, None)
+            .sea_cross_spectrum(&raos, (&c.output, None), (&c.output, None))
             .iter()
             .map(|v| v.re)
             .collect())

@@ -1,5 +1,6 @@
 //! `cobble simulate` and `cobble modes`: the model's spectra, transfer functions and resonances.
 
+use num_complex::Complex64;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -174,17 +175,14 @@ pub fn simulate(
         ),
     };
     let (model, lin) = converge(craft, &opts.condition).map_err(|e| e.in_craft(&opts.craft))?;
-    let rao = model.rao(&lin, &f)?;
-    let h: Vec<_> = channels
-        .iter()
-        .map(|c| model.transfer(&rao, &c.output))
-        .collect();
-    let mut rows = Vec::new();
     if opts.rao {
+        // The transfer functions of the head sea (per metre of wave from ahead), whatever the
+        // spreading: a short-crested sea has one per heading.
+        let rao = model.rao(&lin, &f)?;
         let rows: Vec<RaoRow> = channels
             .iter()
-            .zip(&h)
-            .flat_map(|(c, h)| {
+            .flat_map(|c| {
+                let h = model.transfer(&rao, &c.output);
                 let unit = format!("{}/m", c.output.quantity().factor_symbol());
                 f.iter().zip(h).map(move |(&f, v)| RaoRow {
                     channel: c.name.clone(),
@@ -199,21 +197,41 @@ pub fn simulate(
             .collect();
         return Ok((model, lin, Simulated::Rao(rows)));
     }
+    // Summed over the sea's independent inputs: one for a long-crested sea (coherence 1
+    // wherever there is energy), one per heading for a short-crested one (coherence below 1
+    // where the headings' transfer-function ratios differ, MODEL.md §11.7).
+    let raos = model.sea_raos(&model.freeze(&lin), &f)?;
     let n = channels.len();
+    let autos: Vec<Vec<Complex64>> = channels
+        .iter()
+        .map(|c| {
+            let p = (&c.output, c.prefilter.as_ref());
+            model.sea_cross_spectrum(&raos, p, p)
+        })
+        .collect();
+    let mut rows = Vec::new();
     let pairs = crate::spectral::pair_list(n, &crate::spectral::Pairs::All);
     for (x, y) in pairs {
         let (cx, cy) = (&channels[x], &channels[y]);
-        let s = model.cross_spectrum(
-            &rao,
-            &h[x],
-            &h[y],
-            cx.prefilter.as_ref(),
-            cy.prefilter.as_ref(),
-        );
+        let s = if x == y {
+            autos[x].clone()
+        } else {
+            model.sea_cross_spectrum(
+                &raos,
+                (&cx.output, cx.prefilter.as_ref()),
+                (&cy.output, cy.prefilter.as_ref()),
+            )
+        };
         let unit = crate::units::spectrum_unit(cx.output.quantity(), cy.output.quantity(), true);
         for (i, v) in s.iter().enumerate() {
-            // The model is single-input: coherence 1 wherever there is energy.
-            let coh = if v.norm() > 0.0 { 1.0 } else { 0.0 };
+            let d = autos[x][i].re * autos[y][i].re;
+            let coh = if raos.len() == 1 {
+                f64::from(u8::from(v.norm() > 0.0))
+            } else if d > 0.0 && v.norm() > 0.0 {
+                (v.norm_sqr() / d).min(1.0)
+            } else {
+                0.0
+            };
             rows.push(SpectraRow::new(&cx.name, &cy.name, f[i], *v, coh, &unit));
         }
     }

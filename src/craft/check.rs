@@ -299,10 +299,10 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
         "must be at least 1",
     )?;
     k.ensure(
-        sea.spreading_s == 0.0,
+        (0.0..=100.0).contains(&sea.spreading_s),
         "sea.spreading_s",
         sea.spreading_s,
-        "only long-crested seas (0) are modelled so far",
+        "must be 0 (long-crested) … 100 (cos^200, nearly long-crested)",
     )?;
     for (name, pos) in &c.sensors {
         match pos {

@@ -116,20 +116,16 @@ pub fn evaluate(
     };
     let (max_re_root, max_re_band) = (max_re(0.0), max_re(F_BAND_HZ));
     let grid = df_grid(&craft.solver);
-    let rao = model.rao_frozen(&fz, &grid)?;
-    let s_wave: Vec<f64> = grid
-        .iter()
-        .map(|&f| model.consts.encounter.s_fe(&model.consts.sea, f))
-        .collect();
+    // Summed over the sea's independent inputs (the headings of a short-crested sea).
+    let raos = model.sea_raos(&fz, &grid)?;
     let channels = map_channels(craft, &craft_channels(craft))?;
     let sensors = channels
         .iter()
         .map(|c| {
-            let h = model.transfer(&rao, &c.output);
-            let s: Vec<f64> = h
+            let s: Vec<f64> = model
+                .sea_cross_spectrum(&raos, (&c.output, None), (&c.output, None))
                 .iter()
-                .zip(&s_wave)
-                .map(|(h, s)| h.norm_sqr() * s)
+                .map(|v| v.re)
                 .collect();
             let weighted = |w: &crate::comfort::Weighting| {
                 let sw: Vec<f64> = grid

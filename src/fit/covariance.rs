@@ -1,6 +1,8 @@
 //! The covariance of a fit's estimates: the statistical one (a sandwich over the bins'
 //! correlated residuals), and the misfit-aware one, per parameter the widest of a long-bandwidth
-//! sandwich and two jackknives (over time blocks of the record and over frequency bands).
+//! sandwich, two jackknives (over time blocks of the record and over frequency bands) and the
+//! statistical one plus a model-discrepancy term (a correlated discrepancy estimated from the
+//! residuals' autocorrelation beyond the window kernel's reach).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -144,6 +146,161 @@ fn hac_covariance(
     })
 }
 
+/// The model discrepancy the residuals show: an exponentially correlated process across the
+/// bins of each residual series, δ with E[δ_b δ_b'] = σ_d² φ^|b − b'| (in units of the
+/// residuals' standard errors).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Discrepancy {
+    /// Its variance σ_d², in units of the residuals' standard errors squared (0: none seen).
+    pub variance: f64,
+    /// Its correlation from one bin to the next, φ.
+    pub phi: f64,
+}
+
+impl Discrepancy {
+    /// Its correlation length −1/ln φ [bins].
+    pub fn length_bins(&self) -> f64 {
+        if self.phi > 0.0 {
+            -1.0 / self.phi.ln()
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The residual series: consecutive residuals of one trial whose bins do not decrease (one
+/// channel pair's, or one channel's, run over the fit band), each split into its components (the
+/// real and imaginary parts of an rtf residual share a bin and come in that order). Returns per
+/// series the rows, in bin order.
+fn residual_series(bins: &[(usize, usize)]) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    let mut current: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+    let flush = |c: &mut [Vec<usize>; 2], out: &mut Vec<Vec<usize>>| {
+        for v in c.iter_mut() {
+            if !v.is_empty() {
+                out.push(std::mem::take(v));
+            }
+        }
+    };
+    for (i, &(t, b)) in bins.iter().enumerate() {
+        let restart = i > 0 && (bins[i - 1].0 != t || b < bins[i - 1].1);
+        if restart {
+            flush(&mut current, &mut out);
+        }
+        let second = i > 0 && !restart && bins[i - 1] == (t, b);
+        current[usize::from(second)].push(i);
+    }
+    flush(&mut current, &mut out);
+    out
+}
+
+/// The model discrepancy seen in residuals `r` at (trial, bin) `bins`: the autocorrelation of
+/// the residuals along each series, pooled, at lags beyond [`LAG`] (where the estimation noise,
+/// correlated only through the window kernel, has none) fitted by σ_d² φ^l (least squares on
+/// its logarithm over the lags that are significant at 3σ of a white sequence, from
+/// [`LAG`] + 1 on, at least three of them). None seen (variance 0) when fewer are significant.
+pub fn discrepancy(r: &DVector<f64>, bins: &[(usize, usize)]) -> Discrepancy {
+    let none = Discrepancy {
+        variance: 0.0,
+        phi: 0.0,
+    };
+    let series = residual_series(bins);
+    let max_len = series.iter().map(Vec::len).max().unwrap_or(0);
+    let max_lag = (max_len / 3).min(200);
+    if max_lag <= LAG + 3 {
+        return none;
+    }
+    let (mut sum, mut count) = (vec![0.0; max_lag + 1], vec![0usize; max_lag + 1]);
+    for rows in &series {
+        for (a, &i) in rows.iter().enumerate() {
+            for &j in &rows[a..] {
+                let l = bins[j].1 - bins[i].1;
+                if l > max_lag {
+                    break;
+                }
+                sum[l] += r[i] * r[j];
+                count[l] += 1;
+            }
+        }
+    }
+    if count[0] == 0 || sum[0] <= 0.0 {
+        return none;
+    }
+    let c0 = sum[0] / count[0] as f64;
+    let mut pts = Vec::new();
+    for l in LAG + 1..=max_lag {
+        if count[l] < 10 {
+            break;
+        }
+        let rho = sum[l] / count[l] as f64 / c0;
+        if rho <= 3.0 / (count[l] as f64).sqrt() {
+            break;
+        }
+        pts.push((l as f64, rho.ln(), count[l] as f64));
+    }
+    if pts.len() < 3 {
+        return none;
+    }
+    // weighted least squares of ln ρ(l) = ln v + l ln φ
+    let w: f64 = pts.iter().map(|p| p.2).sum();
+    let (mx, my) = pts.iter().fold((0.0, 0.0), |a, p| {
+        (a.0 + p.0 * p.2 / w, a.1 + p.1 * p.2 / w)
+    });
+    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |a, p| {
+        (
+            a.0 + p.2 * (p.0 - mx) * (p.1 - my),
+            a.1 + p.2 * (p.0 - mx).powi(2),
+        )
+    });
+    let phi = (sxy / sxx).exp().clamp(1e-3, 0.999);
+    let variance = ((my - mx * phi.ln()).exp() * c0).min(c0);
+    Discrepancy { variance, phi }
+}
+
+/// The covariance a discrepancy `d` of the residuals adds to the estimates: A⁻¹ M A⁻¹ with
+/// M = Σ over the series of Σ_ij σ_d² φ^|b_i − b_j| J_iᵀ J_j. This is the Kennedy–O'Hagan
+/// reading of a misfit: the discrepancy is a random function of frequency whose projection on
+/// the parameters' directions is as large as the stationary covariance the residuals show
+/// implies. That projection is what a bias is made of, and the residuals at the optimum cannot
+/// show it (they are orthogonal to J), so unlike the sandwich and the jackknives this term sees a
+/// discrepancy that pulls every band alike, at the price of assuming its size. None when A
+/// cannot be inverted.
+pub fn discrepancy_covariance(
+    scaled: &DMatrix<f64>,
+    bins: &[(usize, usize)],
+    d: &Discrepancy,
+) -> Option<DMatrix<f64>> {
+    let k = scaled.ncols();
+    let mut meat = DMatrix::<f64>::zeros(k, k);
+    if d.variance > 0.0 {
+        let cut = if d.phi > 0.0 {
+            (1e-6f64.ln() / d.phi.ln()).ceil() as usize
+        } else {
+            0
+        };
+        for rows in residual_series(bins) {
+            for (a, &i) in rows.iter().enumerate() {
+                let ji = scaled.row(i).transpose();
+                meat += &ji * ji.transpose() * d.variance;
+                for &j in &rows[a + 1..] {
+                    let l = bins[j].1 - bins[i].1;
+                    if l > cut {
+                        break;
+                    }
+                    let cross = &ji * scaled.row(j) * (d.variance * d.phi.powi(l as i32));
+                    meat += &cross + cross.transpose();
+                }
+            }
+        }
+    }
+    let mut a = scaled.transpose() * scaled;
+    let ridge = 1e-12 * a.trace().max(1e-300) / k as f64;
+    for c in 0..k {
+        a[(c, c)] += ridge;
+    }
+    a.try_inverse().map(|inv| &inv * meat * &inv)
+}
+
 /// The covariances of a fit at its optimum, in the parameters' own units.
 #[derive(Debug, Clone)]
 pub struct Covariances {
@@ -159,7 +316,13 @@ pub struct Covariances {
     pub band_jackknife_dof: usize,
     /// Singular values of the Jacobian scaled by |p|.
     pub singular_values: Vec<f64>,
+    /// The model discrepancy the residuals show ([`discrepancy`]).
+    pub discrepancy: Discrepancy,
 }
+
+/// Degrees of freedom given to the statistical-plus-discrepancy covariance in [`widest`]: many
+/// (its t quantile is the normal one).
+const DISCREPANCY_DOF: usize = 1000;
 
 impl Covariances {
     /// At parameters `p` with the unscaled total Jacobian `jp` of the residuals `r` (at
@@ -184,9 +347,22 @@ impl Covariances {
         let jack = jackknife::covariance(problem, free, p, jp, r)?;
         let bands = jackknife::band_covariance(&scaled, r, bins, per_trial)
             .map(|(m, dof)| (unscale(m), dof));
+        // the statistical covariance plus the discrepancy's (no t inflation: its size is
+        // assumed, not estimated from a few blocks)
+        let disc = discrepancy(r, bins);
+        let with_disc = statistical
+            .as_ref()
+            .zip(discrepancy_covariance(&scaled, bins, &disc).map(unscale))
+            .map(|(s, d)| (s + d, DISCREPANCY_DOF));
         Ok(Covariances {
             bandwidth_bins: hac.as_ref().map_or(LAG, |h| h.1),
-            honest: hac.map(|h| widest(&unscale(h.0), &[jack.as_ref(), bands.as_ref()])),
+            honest: hac.map(|h| {
+                widest(
+                    &unscale(h.0),
+                    &[jack.as_ref(), bands.as_ref(), with_disc.as_ref()],
+                )
+            }),
+            discrepancy: disc,
             statistical,
             jackknife_dof: jack.map_or(0, |j| j.1),
             band_jackknife_dof: bands.map_or(0, |j| j.1),
@@ -300,5 +476,105 @@ mod tests {
         assert_eq!(widest(&hac, &[None, None]), hac);
         let flat = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 4.0]);
         assert!(widest(&flat, &[]).iter().all(|v| v.is_finite()));
+    }
+
+    /// An AR(1) sequence of `n` values with stationary variance `var` and lag-one correlation
+    /// `phi`, plus white noise of unit variance.
+    fn ar1_plus_white(n: usize, var: f64, phi: f64, seed: u64) -> Vec<f64> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let unit = Normal::new(0.0, 1.0).unwrap();
+        let innov = (var * (1.0 - phi * phi)).sqrt();
+        let mut x = unit.sample(&mut rng) * var.sqrt();
+        (0..n)
+            .map(|_| {
+                x = phi * x + innov * unit.sample(&mut rng);
+                x + unit.sample(&mut rng)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn white_residuals_show_no_discrepancy_and_a_smooth_one_is_measured() {
+        // eight series of 400 bins (eight channel pairs of one trial)
+        let bins: Vec<(usize, usize)> = (0..8).flat_map(|_| (0..400).map(|b| (0, b))).collect();
+        for seed in 0..5 {
+            let white = ar1_plus_white(3200, 0.0, 0.5, seed);
+            let d = discrepancy(&DVector::from_vec(white), &bins);
+            assert_eq!(d.variance, 0.0, "seed {seed}: {d:?}");
+        }
+        let mut got = Vec::new();
+        for (s, seed) in (0..8).zip(10..) {
+            let _ = s;
+            let mut r = Vec::new();
+            for p in 0..8 {
+                r.extend(ar1_plus_white(400, 4.0, 0.9, seed * 10 + p));
+            }
+            got.push(discrepancy(&DVector::from_vec(r), &bins));
+        }
+        let mean_v = got.iter().map(|d| d.variance).sum::<f64>() / got.len() as f64;
+        let mean_phi = got.iter().map(|d| d.phi).sum::<f64>() / got.len() as f64;
+        assert!((3.0..5.0).contains(&mean_v), "variance {mean_v}");
+        assert!((0.85..0.94).contains(&mean_phi), "phi {mean_phi}");
+    }
+
+    #[test]
+    fn rtf_residuals_split_into_real_and_imaginary_series() {
+        // two pairs, bins 0..3, (re, im) per bin, then a second trial
+        let bins = vec![
+            (0, 0),
+            (0, 0),
+            (0, 1),
+            (0, 1),
+            (0, 2),
+            (0, 2),
+            (0, 0),
+            (0, 0),
+            (0, 2),
+            (0, 2),
+            (1, 5),
+            (1, 6),
+        ];
+        let s = residual_series(&bins);
+        assert_eq!(
+            s,
+            vec![
+                vec![0, 2, 4],
+                vec![1, 3, 5],
+                vec![6, 8],
+                vec![7, 9],
+                vec![10, 11]
+            ]
+        );
+    }
+
+    #[test]
+    fn discrepancy_covariance_of_a_mean_is_the_exponential_kernels_sum() {
+        // J = 1 (the mean of n bins): Var = σ²/n² Σ_ij φ^|i−j|
+        //   = σ²/n² [n (1+φ)/(1−φ) − 2φ(1−φⁿ)/(1−φ)²]
+        let n = 300;
+        let (v, phi) = (2.5, 0.8);
+        let j = DMatrix::from_element(n, 1, 1.0);
+        let bins: Vec<(usize, usize)> = (0..n).map(|b| (0, b)).collect();
+        let c = discrepancy_covariance(&j, &bins, &Discrepancy { variance: v, phi }).unwrap();
+        let nf = n as f64;
+        let want = v / (nf * nf)
+            * (nf * (1.0 + phi) / (1.0 - phi)
+                - 2.0 * phi * (1.0 - phi.powi(n as i32)) / (1.0 - phi).powi(2));
+        assert!(
+            (c[(0, 0)] / want - 1.0).abs() < 1e-6,
+            "{} against {want}",
+            c[(0, 0)]
+        );
+        // no discrepancy, no covariance
+        let z = discrepancy_covariance(
+            &j,
+            &bins,
+            &Discrepancy {
+                variance: 0.0,
+                phi: 0.0,
+            },
+        )
+        .unwrap();
+        assert_eq!(z[(0, 0)], 0.0);
     }
 }

@@ -162,6 +162,9 @@ pub struct FitResult {
     /// The degrees of freedom of the delete-one-band jackknife over frequency
     /// ([`jackknife::band_covariance`]; bands − 1; 0 without one).
     pub band_jackknife_dof: usize,
+    /// The model discrepancy the residuals show, whose covariance joins the misfit-aware one
+    /// ([`covariance::discrepancy`]; variance 0 when none is seen).
+    pub discrepancy: covariance::Discrepancy,
 }
 
 /// The name of a parameter in results: its key path, with `@trial` for per-trial ones.
@@ -380,6 +383,7 @@ fn summarise(
         honest_bandwidth_bins: c.bandwidth_bins,
         jackknife_dof: c.jackknife_dof,
         band_jackknife_dof: c.band_jackknife_dof,
+        discrepancy: c.discrepancy,
     })
 }
 

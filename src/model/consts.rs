@@ -29,6 +29,66 @@ impl Condition {
     }
 }
 
+/// Number of headings of the spreading quadrature over [0°, 90°) (MODEL.md §11.7).
+///
+/// The model is symmetric port–starboard (no roll, sensors on the centre line), so β and −β
+/// give the same transfer functions and each heading carries both sides' share. 24 midpoints
+/// of [0, β_max] (see [`Heading::quadrature_n`]); against 96 the auto-spectra of every sensor
+/// over 1–12 Hz at 45 kn and s = 1 differ by at most 3 % (the panel craft; the bag 0.02 %),
+/// and a narrow spreading reaches the long-crested limit (`tests/short_crested.rs`).
+pub const HEADINGS: usize = 24;
+
+/// One heading of a short-crested sea: the direction β the waves come from relative to the
+/// bow (0 = head sea) [rad], its share of the wave energy (both sides, the shares summing to 1),
+/// and the encounter map at U cos β.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heading {
+    /// Relative heading β [rad], in [0, π/2).
+    pub beta: f64,
+    /// Share of the sea's energy from ±β.
+    pub weight: f64,
+    /// Encounter map ω_e = ω0 + ω0² U cos β / g.
+    pub encounter: Encounter,
+}
+
+impl Heading {
+    /// The [`HEADINGS`]-point quadrature of D(β) ∝ cos^{2s} β on (−π/2, π/2), folded onto
+    /// [0, π/2). Empty when `s` is 0 (long-crested: the head sea alone).
+    pub fn quadrature(s: f64, head: Encounter) -> Vec<Heading> {
+        Heading::quadrature_n(s, head, HEADINGS)
+    }
+
+    /// [`Heading::quadrature`] with `n` midpoints of [0, β_max], β_max = min(π/2, the angle
+    /// where cos^{2s} falls to 1e-8), weights D(β_i) normalised to sum to 1 (the sea's m0 is
+    /// kept exactly). The range shrinks with a narrow spreading, so its few degrees are
+    /// resolved and a large s tends to the head sea. The midpoint rule suits D: even at β = 0
+    /// and, for s ≥ 1, flat where it ends.
+    pub fn quadrature_n(s: f64, head: Encounter, n: usize) -> Vec<Heading> {
+        if s <= 0.0 || n == 0 {
+            return Vec::new();
+        }
+        let beta_max = (1e-8f64).powf(0.5 / s).acos().min(0.5 * PI);
+        let db = beta_max / n as f64;
+        let raw: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let beta = (i as f64 + 0.5) * db;
+                (beta, beta.cos().powf(2.0 * s))
+            })
+            .collect();
+        let total: f64 = raw.iter().map(|r| r.1).sum();
+        raw.into_iter()
+            .map(|(beta, d)| Heading {
+                beta,
+                weight: d / total,
+                encounter: Encounter {
+                    u_mps: head.u_mps * beta.cos(),
+                    g: head.g,
+                },
+            })
+            .collect()
+    }
+}
+
 /// The bag constants of MODEL.md §10 (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BagConsts {
@@ -125,6 +185,10 @@ pub struct Consts {
     pub encounter: Encounter,
     /// Sea spectrum.
     pub sea: Spectrum,
+    /// The headings of a short-crested sea (MODEL.md §11.7); empty for a long-crested one.
+    pub headings: Vec<Heading>,
+    /// Half the sidehulls' centre-line spacing y_h = (b + B_s)/2 [m] (§11.7).
+    pub y_hull: f64,
     /// Whether the modal rows keep only their diagonal (MODEL.md §6.6).
     pub diagonal: bool,
     /// Mean-flow closure.
@@ -199,6 +263,14 @@ impl Consts {
                 g: env.g,
             },
             sea: cond.sea,
+            headings: Heading::quadrature(
+                craft.sea.spreading_s,
+                Encounter {
+                    u_mps: cond.u_mps,
+                    g: env.g,
+                },
+            ),
+            y_hull: 0.5 * (b + craft.sidehulls.beam),
             diagonal: cu.modal_coupling == crate::craft::ModalCoupling::Diagonal,
             closure: craft.mean_flow.closure,
         }

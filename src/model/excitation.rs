@@ -19,13 +19,19 @@ pub fn flutter_norm(band: f64) -> f64 {
 /// An independent excitation and its one-sided spectrum [input²/Hz].
 pub type Excitation = (Input, Box<dyn Fn(f64) -> f64 + Sync + Send>);
 
-/// The independent inputs of a synthetic trial: the sea (when H_s > 0) and the flutter at each
-/// seal whose `[synth] flutter_area_rms` is non-zero.
+/// The independent inputs of a synthetic trial: the sea (when H_s > 0; one input per heading
+/// of a short-crested sea) and the flutter at each seal whose `[synth] flutter_area_rms` is
+/// non-zero.
 pub fn excitations(model: &Model, set: &crate::craft::SynthSettings) -> Vec<Excitation> {
     let mut inputs: Vec<Excitation> = Vec::new();
-    if model.consts.sea.hs > 0.0 {
-        let (enc, sea) = (model.consts.encounter, model.consts.sea);
-        inputs.push((Input::Wave, Box::new(move |f| enc.s_fe(&sea, f))));
+    let k = &model.consts;
+    for input in model.sea_inputs() {
+        let (enc, share) = match input {
+            Input::WaveFrom(i) => (k.headings[i].encounter, k.headings[i].weight),
+            _ => (k.encounter, 1.0),
+        };
+        let sea = k.sea;
+        inputs.push((input, Box::new(move |f| share * enc.s_fe(&sea, f))));
     }
     for e in [AP, FP] {
         let rms = set.flutter_area_rms[e];

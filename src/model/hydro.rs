@@ -103,17 +103,19 @@ impl Hulls {
         }
     }
 
-    /// Wave excitation (F3, F5) per unit wave amplitude at encounter ω_e, wave ω0 and wave
-    /// number k (Froude–Krylov plus the relative-velocity diffraction term, attenuated to the
-    /// keel): f3(x) = e^{−kd}[ρ_w g B_s − ω0 ω_e a33 + i ω0 b33] e^{ikx} per hull.
-    pub fn excitation(&self, we: f64, w0: f64, k: f64) -> (Complex64, Complex64) {
+    /// Wave excitation (F3, F5) per unit wave amplitude at encounter ω_e, wave ω0, wave
+    /// number k and its component along the craft kx (k cos β; k in a head sea) (Froude–Krylov
+    /// plus the relative-velocity diffraction term, attenuated to the keel):
+    /// f3(x) = e^{−kd}[ρ_w g B_s − ω0 ω_e a33 + i ω0 b33] e^{i kx x} per hull. The hulls' lateral
+    /// phase (cos(k y_h sin β), MODEL.md §11.7) is the caller's.
+    pub fn excitation(&self, we: f64, w0: f64, k_wave: f64, k: f64) -> (Complex64, Complex64) {
         if !self.excitation {
             return (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
         }
         let amp = Complex64::new(
             self.rho_w * self.g * self.bs - w0 * we * self.a33_2d(),
             w0 * self.b33_2d(we),
-        ) * (-k * self.d).exp()
+        ) * (-k_wave * self.d).exp()
             * self.n;
         let (x1, x2) = (self.x1, self.x2);
         let i = Complex64::new(0.0, 1.0);
@@ -159,8 +161,8 @@ mod tests {
         // The series and the closed form agree where both are accurate.
         // F5 ∝ k at small k (the hulls are symmetric), F3 → const.
         let (ka, kb) = (2.0e-6, 2.0e-5);
-        let (f3a, f5a) = h.excitation(1.0, 0.9, ka);
-        let (f3b, f5b) = h.excitation(1.0, 0.9, kb);
+        let (f3a, f5a) = h.excitation(1.0, 0.9, ka, ka);
+        let (f3b, f5b) = h.excitation(1.0, 0.9, kb, kb);
         // e^{-kd} alone changes F3 by (kb - ka) d = 1.4e-5 between the two.
         assert!((f3a - f3b).norm() < 3e-5 * f3a.norm());
         assert!((f5a / ka - f5b / kb).norm() < 1e-3 * (f5a / ka).norm());

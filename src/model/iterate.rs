@@ -129,17 +129,18 @@ impl Model {
                 }
                 iterations += 1;
                 let lin = lin_at(sigma)?;
-                let rao = self.rao(&lin, &grid)?;
-                let var = self.gap_variances(&rao);
-                let new = [
-                    var[0].sqrt(),
-                    var[1].sqrt(),
+                // Summed over the sea's independent inputs (the headings of a short-crested sea).
+                let raos = self.sea_raos(&self.freeze(&lin), &grid)?;
+                let mut var = [0.0; 3];
+                for rao in &raos {
+                    let g = self.gap_variances(rao);
+                    var[0] += g[0];
+                    var[1] += g[1];
                     if saturates {
-                        self.vent_command_variance(&rao).sqrt()
-                    } else {
-                        0.0
-                    },
-                ];
+                        var[2] += self.vent_command_variance(rao);
+                    }
+                }
+                let new = [var[0].sqrt(), var[1].sqrt(), var[2].sqrt()];
                 let r = [new[0] - sigma[0], new[1] - sigma[1], new[2] - sigma[2]];
                 let change = (0..3)
                     .filter(|&e| e < 2 || saturates)

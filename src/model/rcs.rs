@@ -223,7 +223,7 @@ impl super::Model {
             .vent_command(rao)
             .iter()
             .zip(&rao.f_hz)
-            .map(|(h, &f)| h.norm_sqr() * self.consts.encounter.s_fe(&self.consts.sea, f))
+            .map(|(h, &f)| h.norm_sqr() * self.sea_spectrum(rao.input, f))
             .collect();
         super::quadrature::trapezoid(&rao.f_hz, &y)
     }

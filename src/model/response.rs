@@ -72,7 +72,7 @@ impl Model {
     pub fn output(&self, out: &Output, x: &[C], wave: &Wave, incident: bool) -> C {
         let zeta = |xp: f64| {
             if incident {
-                C::from_polar(1.0, wave.k * xp)
+                C::from_polar(1.0, wave.kx * xp)
             } else {
                 C::new(0.0, 0.0)
             }
@@ -90,7 +90,8 @@ impl Model {
             Output::Pitch => x[1],
             Output::Gap(e) => {
                 let xe = k.x_seal[e];
-                let mut z = motion(xe) - zeta(xe);
+                // The seal sees the elevation averaged over the cushion beam, as its leakage does.
+                let mut z = motion(xe) - zeta(xe) * wave.beam;
                 if let (true, Some(bag), Some(ib)) = (e == AP, &k.bag, self.i_bag()) {
                     let p_aft: C = (0..=k.n_modes).map(|j| x[MU0 + j]).sum::<C>() * k.p0;
                     z += x[ib] * (bag.dh_dpb * k.p0) + p_aft * bag.dh_dpc;
@@ -132,21 +133,57 @@ impl Model {
         })
     }
 
+    /// The states on `f_hz` for every independent input of the sea ([`Model::sea_inputs`]): one
+    /// head-sea [`Rao`] for a long-crested sea, one per heading for a short-crested one. In calm
+    /// water the head sea's, whose spectrum is zero, so that the sums keep the grid's length.
+    /// Response spectra are the sums over them of [`Model::cross_spectrum`].
+    pub fn sea_raos(&self, fz: &Frozen, f_hz: &[f64]) -> Result<Vec<Rao>, ModelError> {
+        let mut inputs = self.sea_inputs();
+        if inputs.is_empty() {
+            inputs.push(Input::Wave);
+        }
+        inputs
+            .into_iter()
+            .map(|input| self.response(fz, f_hz, input))
+            .collect()
+    }
+
+    /// S_xy of outputs `x`, `y` on `f_hz` driven by the sea, summed over its independent inputs
+    /// (heading by heading in a short-crested sea), each channel's prefilter applied
+    /// [unit_x·unit_y/Hz].
+    pub fn sea_cross_spectrum(
+        &self,
+        raos: &[Rao],
+        x: (&Output, Option<&crate::prefilter::Butterworth>),
+        y: (&Output, Option<&crate::prefilter::Butterworth>),
+    ) -> Vec<C> {
+        let n = raos.first().map_or(0, |r| r.f_hz.len());
+        let mut out = vec![C::new(0.0, 0.0); n];
+        for rao in raos {
+            let (hx, hy) = (self.transfer(rao, x.0), self.transfer(rao, y.0));
+            let s = self.cross_spectrum(rao, &hx, &hy, x.1, y.1);
+            out.iter_mut().zip(s).for_each(|(o, v)| *o += v);
+        }
+        out
+    }
+
     /// The transfer function of `out` on the grid of `rao`.
     pub fn transfer(&self, rao: &Rao, out: &Output) -> Vec<C> {
         rao.states
             .iter()
             .zip(&rao.waves)
-            .map(|(x, w)| self.output(out, x, w, rao.input == Input::Wave))
+            .map(|(x, w)| self.output(out, x, w, rao.input.is_wave()))
             .collect()
     }
 
-    /// σ_e² = ∫|H_z,e|² S^{(f)} df_e on the grid of `rao` (trapezoid), for AP and FP [m²].
+    /// σ_e² = ∫|H_z,e|² S^{(f)} df_e on the grid of `rao` (trapezoid), for AP and FP [m²], with
+    /// the spectrum of the sea input that drives `rao` (one heading's share in a short-crested
+    /// sea: sum over [`Model::sea_raos`] for the whole).
     pub fn gap_variances(&self, rao: &Rao) -> [f64; 2] {
         let s: Vec<f64> = rao
             .f_hz
             .iter()
-            .map(|&f| self.consts.encounter.s_fe(&self.consts.sea, f))
+            .map(|&f| self.sea_spectrum(rao.input, f))
             .collect();
         let mut out = [0.0; 2];
         for e in [AP, FP] {

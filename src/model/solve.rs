@@ -37,15 +37,16 @@ impl Model {
         input: Input,
         ws: &mut Workspace,
     ) -> Result<Wave, ModelError> {
-        let wave = self.wave(f_hz);
+        let wave = self.wave_of(input, f_hz);
         let w_hydro = self
             .hydro_frozen_hz
             .map_or(wave.we, |f| 2.0 * std::f64::consts::PI * f);
         let hy = self.hulls.coeffs(w_hydro, self.consts.encounter.u_mps);
         let s = C::new(0.0, wave.we);
         match input {
-            Input::Wave => {
-                let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k);
+            Input::Wave | Input::WaveFrom(_) => {
+                let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k, wave.kx);
+                let (f3, f5) = (f3 * wave.hull, f5 * wave.hull);
                 self.assemble(fz, s, &hy, Some((wave, f3, f5)), &mut ws.sol);
             }
             Input::Leak(e) => {

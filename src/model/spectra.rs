@@ -20,7 +20,8 @@ pub struct ModelChannel {
 
 impl Model {
     /// S_xy of channels `x`, `y` on the grid of `rao` [unit_x·unit_y/Hz], from the transfer
-    /// functions `hx`, `hy` (per metre of wave).
+    /// functions `hx`, `hy` (per metre of wave), with the spectrum of the sea input that drives
+    /// `rao` ([`Model::sea_spectrum`]; the whole sea when it is long-crested).
     pub fn cross_spectrum(
         &self,
         rao: &Rao,
@@ -33,10 +34,7 @@ impl Model {
             .iter()
             .zip(hx.iter().zip(hy))
             .map(|(&f, (a, b))| {
-                a.conj()
-                    * b
-                    * self.consts.encounter.s_fe(&self.consts.sea, f)
-                    * cross_gain(fx, fy, f)
+                a.conj() * b * self.sea_spectrum(rao.input, f) * cross_gain(fx, fy, f)
             })
             .collect()
     }

@@ -51,6 +51,16 @@ pub enum Input {
     Wave,
     /// A leakage-area variation at seal 0 (stern) or 1 (bow), per m² ("seal flutter").
     Leak(usize),
+    /// The incident wave from heading `i` of a short-crested sea ([`super::consts::Heading`]),
+    /// per metre of amplitude: one of the sea's independent inputs (MODEL.md §11.7).
+    WaveFrom(usize),
+}
+
+impl Input {
+    /// Whether the input is an incident wave (it then appears in the wave and gap outputs).
+    pub fn is_wave(&self) -> bool {
+        matches!(self, Input::Wave | Input::WaveFrom(_))
+    }
 }
 
 /// The wave met at one encounter frequency.
@@ -62,6 +72,28 @@ pub struct Wave {
     pub w0: f64,
     /// Encounter frequency ω_e [rad/s].
     pub we: f64,
+    /// Wave number along the craft k cos β [1/m] (k in a head sea).
+    pub kx: f64,
+    /// Beam average of the elevation across the cushion, sinc(k b sin β/2) (1 in a head sea).
+    pub beam: f64,
+    /// Sidehull factor cos(k y_h sin β): the mean of e^{±i k y_h sin β} over the two hulls (1
+    /// in a head sea).
+    pub hull: f64,
+}
+
+impl Wave {
+    /// The head-sea wave of wave frequency `w0` met at encounter frequency `we` [rad/s].
+    pub fn head(w0: f64, we: f64, g: f64) -> Wave {
+        let k = w0 * w0 / g;
+        Wave {
+            k,
+            w0,
+            we,
+            kx: k,
+            beam: 1.0,
+            hull: 1.0,
+        }
+    }
 }
 
 /// The frequency-independent part of the matrix for one linearisation.
@@ -123,10 +155,57 @@ impl Model {
     pub fn wave(&self, f_hz: f64) -> Wave {
         let we = 2.0 * std::f64::consts::PI * f_hz;
         let w0 = self.consts.encounter.omega_0(we);
+        Wave::head(w0, we, self.consts.encounter.g)
+    }
+
+    /// The wave that `input` brings at encounter frequency `f_hz`: the head sea, or the wave
+    /// from heading i of a short-crested sea (ω0 from the encounter map at U cos β, k cos β
+    /// along the craft, the beam and sidehull factors of MODEL.md §11.7).
+    pub fn wave_of(&self, input: Input, f_hz: f64) -> Wave {
+        let Input::WaveFrom(i) = input else {
+            return self.wave(f_hz);
+        };
+        let h = &self.consts.headings[i];
+        let we = 2.0 * std::f64::consts::PI * f_hz;
+        let w0 = h.encounter.omega_0(we);
+        let k = w0 * w0 / h.encounter.g;
+        let (sin, cos) = h.beta.sin_cos();
+        let u = 0.5 * k * self.consts.b * sin;
         Wave {
-            k: w0 * w0 / self.consts.encounter.g,
+            k,
             w0,
             we,
+            kx: k * cos,
+            beam: if u.abs() < 1e-8 { 1.0 } else { u.sin() / u },
+            hull: (k * self.consts.y_hull * sin).cos(),
+        }
+    }
+
+    /// The sea's independent inputs: the head sea alone for a long-crested sea, one input per
+    /// heading of a short-crested one; none in calm water.
+    pub fn sea_inputs(&self) -> Vec<Input> {
+        let k = &self.consts;
+        if k.sea.hs <= 0.0 {
+            Vec::new()
+        } else if k.headings.is_empty() {
+            vec![Input::Wave]
+        } else {
+            (0..k.headings.len()).map(Input::WaveFrom).collect()
+        }
+    }
+
+    /// The one-sided encounter spectrum [m²/Hz] of sea input `input` at `f_hz`: S^{(f)}(f_e)
+    /// for the head sea, S^{(f)}_β(f_e) times the heading's share for a heading; 0 for a
+    /// leakage input.
+    pub fn sea_spectrum(&self, input: Input, f_hz: f64) -> f64 {
+        let k = &self.consts;
+        match input {
+            Input::Wave => k.encounter.s_fe(&k.sea, f_hz),
+            Input::WaveFrom(i) => {
+                let h = &k.headings[i];
+                h.weight * h.encounter.s_fe(&k.sea, f_hz)
+            }
+            Input::Leak(_) => 0.0,
         }
     }
 
@@ -280,9 +359,9 @@ impl Model {
                     s * (nap * bag.dh_dpb * p0 + k.rho0 * p0 * (s * bag.dvc_dpb - bag.g_cb));
             }
             if let Some((w, _, _)) = wave {
-                let seal = fz.n_e[AP] * rj[AP] * C::from_polar(1.0, w.k * k.x_seal[AP])
-                    + fz.n_e[FP] * rj[FP] * C::from_polar(1.0, w.k * k.x_seal[FP]);
-                sol.b[r] = s * (s * k.rho0 * b * k.j_j(j, w.k) + seal);
+                let seal = fz.n_e[AP] * rj[AP] * C::from_polar(1.0, w.kx * k.x_seal[AP])
+                    + fz.n_e[FP] * rj[FP] * C::from_polar(1.0, w.kx * k.x_seal[FP]);
+                sol.b[r] = s * w.beam * (s * k.rho0 * b * k.j_j(j, w.kx) + seal);
             }
         }
         if let (Some(ib), Some(bag)) = (ib, &k.bag) {

@@ -26,10 +26,9 @@ pub fn model_psd_on_bins(
             (0..sub).map(move |i| (b - 0.5 * df + (i as f64 + 0.5) * df / sub as f64).max(1e-3))
         })
         .collect();
-    let rao = model.rao(lin, &grid)?;
-    let h = model.transfer(&rao, &ch.output);
-    let s: Vec<Complex64> =
-        model.cross_spectrum(&rao, &h, &h, ch.prefilter.as_ref(), ch.prefilter.as_ref());
+    let raos = model.sea_raos(&model.freeze(lin), &grid)?;
+    let p = (&ch.output, ch.prefilter.as_ref());
+    let s: Vec<Complex64> = model.sea_cross_spectrum(&raos, p, p);
     Ok(s.chunks(sub)
         .map(|c| c.iter().map(|v| v.re).sum::<f64>() / sub as f64)
         .collect())

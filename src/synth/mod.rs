@@ -416,6 +416,10 @@ fn metadata(spec: &SynthSpec, model: &Model) -> Metadata {
         "spectrum".into(),
         format!("{:?}", model.consts.sea.kind).to_lowercase(),
     );
+    if c.sea.spreading_s > 0.0 {
+        // a short-crested sea (MODEL.md §11.7): the cos^{2s} exponent of its spreading
+        extra.insert("spreading_s".into(), c.sea.spreading_s.to_string());
+    }
     for (k, v) in &spec.extra {
         extra.insert(k.clone(), v.clone());
     }

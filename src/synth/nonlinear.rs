@@ -62,9 +62,18 @@ impl SeaDrive {
         let n = taps;
         let n_drive = plant.n_drive(extra_x.len());
         let f: Vec<f64> = (1..=n / 2).map(|k| k as f64 * fs / n as f64).collect();
-        let wave: Vec<Vec<Complex64>> = f
+        // Per input, per frequency: the drive channels' transfer functions (empty for flutter).
+        let wave: Vec<Vec<Vec<Complex64>>> = inputs
             .iter()
-            .map(|&fk| wave_transfer(model, plant, extra_x, fk))
+            .map(|(input, _)| {
+                if input.is_wave() {
+                    f.iter()
+                        .map(|&fk| wave_transfer(model, plant, extra_x, fk, *input))
+                        .collect()
+                } else {
+                    Vec::new()
+                }
+            })
             .collect();
         let filters = (0..n_drive)
             .map(|c| {
@@ -74,7 +83,7 @@ impl SeaDrive {
                     let mut g = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
                     for (k, &fk) in f.iter().enumerate() {
                         let t = match input {
-                            Input::Wave => wave[k][c],
+                            Input::Wave | Input::WaveFrom(_) => wave[i][k][c],
                             Input::Leak(e) if c == drive::FLUTTER + e => Complex64::new(1.0, 0.0),
                             Input::Leak(_) => Complex64::new(0.0, 0.0),
                         };
@@ -201,10 +210,13 @@ pub struct TimeDomainSource<'a> {
 
 /// The wave positions `outputs` ask for that are not the seals' (the drive carries ζ there).
 pub fn extra_wave_positions(plant: &Plant, outputs: &[Output]) -> Vec<f64> {
+    let short_crested = !plant.consts.headings.is_empty();
     let mut x: Vec<f64> = outputs
         .iter()
         .filter_map(|o| match o {
-            Output::Wave { x } if !plant.consts.x_seal.contains(x) => Some(*x),
+            // The drive's ζ at a seal is the beam average the seal sees; a wave probe on the
+            // centre line differs from it in a short-crested sea.
+            Output::Wave { x } if !plant.consts.x_seal.contains(x) || short_crested => Some(*x),
             _ => None,
         })
         .collect();
@@ -295,16 +307,14 @@ pub fn against_describing_functions(
     let lin = model.linearise(&craft.solver, None)?;
     // the describing functions' std of p0 μ_0 over the solver grid
     let f = crate::model::df_grid(&craft.solver);
-    let rao = model.rao(&lin, &f)?;
-    let s: Vec<f64> = rao
-        .states
-        .iter()
-        .zip(&f)
-        .map(|(x, &fk)| {
-            (x[crate::model::system::MU0] * model.consts.p0).norm_sqr()
-                * model.consts.encounter.s_fe(&model.consts.sea, fk)
-        })
-        .collect();
+    let raos = model.sea_raos(&model.freeze(&lin), &f)?;
+    let mut s = vec![0.0; f.len()];
+    for rao in &raos {
+        for ((v, x), &fk) in s.iter_mut().zip(&rao.states).zip(&f) {
+            *v += (x[crate::model::system::MU0] * model.consts.p0).norm_sqr()
+                * model.sea_spectrum(rao.input, fk);
+        }
+    }
     let std_pu_df_pa = crate::model::quadrature::trapezoid(&f, &s).sqrt();
     let plant = Plant::new(&craft, &model, &lin)?;
     let inputs = crate::model::excitation::excitations(&model, &craft.synth);

@@ -72,7 +72,7 @@ pub fn assert_structured_equals_dense(
     for &f in freqs {
         let w = m.wave(f);
         let hy = m.hulls.coeffs(w.we, m.consts.encounter.u_mps);
-        let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k);
+        let (f3, f5) = m.hulls.excitation(w.we, w.w0, w.k, w.kx);
         let s = num_complex::Complex64::new(0.0, w.we);
         m.assemble(fz, s, &hy, Some((w, f3, f5)), &mut dense);
         dense.solve().unwrap();

@@ -11,7 +11,7 @@
 use num_complex::Complex64;
 
 use super::plant::{drive, Plant};
-use crate::model::Model;
+use crate::model::{Input, Model};
 
 type C = Complex64;
 
@@ -32,24 +32,33 @@ impl Drive for Calm {
 }
 
 /// The drive channels per metre of incident-wave amplitude at encounter frequency `f_hz`
-/// (crest at x = 0 at t = 0; layout [`drive`], then ζ at each of `extra_x`).
-pub fn wave_transfer(model: &Model, plant: &Plant, extra_x: &[f64], f_hz: f64) -> Vec<C> {
+/// (crest at x = 0 at t = 0; layout [`drive`], then ζ at each of `extra_x`) for the wave that
+/// sea input `input` brings ([`Model::wave_of`]: the head sea, or one heading of a short-crested
+/// sea, whose cushion terms carry the beam average and whose sidehull forces the hulls' lateral
+/// phase, as in the frequency-domain model).
+pub fn wave_transfer(
+    model: &Model,
+    plant: &Plant,
+    extra_x: &[f64],
+    f_hz: f64,
+    input: Input,
+) -> Vec<C> {
     let k = &model.consts;
-    let wave = model.wave(f_hz);
+    let wave = model.wave_of(input, f_hz);
     let mut h = vec![C::new(0.0, 0.0); plant.n_drive(extra_x.len())];
-    h[drive::ZETA_AP] = C::from_polar(1.0, wave.k * k.x_seal[0]);
-    h[drive::ZETA_FP] = C::from_polar(1.0, wave.k * k.x_seal[1]);
-    h[drive::WATER_VOLUME] = k.j_j(0, wave.k) * k.b;
-    let (f3, f5) = model.hulls.excitation(wave.we, wave.w0, wave.k);
-    h[drive::F3] = f3;
-    h[drive::F5] = f5;
+    h[drive::ZETA_AP] = C::from_polar(wave.beam, wave.kx * k.x_seal[0]);
+    h[drive::ZETA_FP] = C::from_polar(wave.beam, wave.kx * k.x_seal[1]);
+    h[drive::WATER_VOLUME] = k.j_j(0, wave.kx) * k.b * wave.beam;
+    let (f3, f5) = model.hulls.excitation(wave.we, wave.w0, wave.k, wave.kx);
+    h[drive::F3] = f3 * wave.hull;
+    h[drive::F5] = f5 * wave.hull;
     let iw = C::new(0.0, wave.we);
     for j in 0..=k.n_modes {
-        h[drive::PUMP + j] = iw * k.b * k.j_j(j, wave.k);
+        h[drive::PUMP + j] = iw * k.b * k.j_j(j, wave.kx) * wave.beam;
     }
     let base = drive::PUMP + k.n_modes + 1;
     for (i, &x) in extra_x.iter().enumerate() {
-        h[base + i] = C::from_polar(1.0, wave.k * x);
+        h[base + i] = C::from_polar(1.0, wave.kx * x);
     }
     h
 }
@@ -69,7 +78,7 @@ impl Sines {
         let comps = waves
             .iter()
             .map(|&(a, f, phase)| {
-                let h = wave_transfer(model, plant, extra_x, f);
+                let h = wave_transfer(model, plant, extra_x, f, Input::Wave);
                 let c = C::from_polar(a, phase);
                 (
                     2.0 * std::f64::consts::PI * f,

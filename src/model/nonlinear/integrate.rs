@@ -183,16 +183,19 @@ impl<'a> Integrator<'a> {
             Output::Pitch => y[PITCH],
             Output::Gap(e) => flows.gap[e] - p.z_m[e],
             Output::Wave { x } => {
-                if x == p.consts.x_seal[0] {
+                // At a seal the drive's ζ is the beam average, the centre-line elevation only in
+                // a long-crested sea (a short-crested one carries the probe among `extra_x`).
+                let centre_line = !p.consts.headings.is_empty();
+                if let Some(i) = self.extra_x.iter().position(|&e| e == x) {
+                    self.w[drive::PUMP + p.n + 1 + i]
+                } else if centre_line {
+                    f64::NAN
+                } else if x == p.consts.x_seal[0] {
                     self.w[drive::ZETA_AP]
                 } else if x == p.consts.x_seal[1] {
                     self.w[drive::ZETA_FP]
                 } else {
-                    let base = drive::PUMP + p.n + 1;
-                    self.extra_x
-                        .iter()
-                        .position(|&e| e == x)
-                        .map_or(f64::NAN, |i| self.w[base + i])
+                    f64::NAN
                 }
             }
         }
