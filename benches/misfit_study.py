@@ -10,10 +10,11 @@ misfit-aware / statistical, the median chi2/dof and how many fits ended with an 
     python3 benches/misfit_study.py [--cobble target/release/cobble] [--seeds 20] [--cases a,b]
 
 The short-crested case synthesises a cos² sea (`sea.spreading_s = 1`, MODEL.md §11.7, 24
-independent headings) and fits the craft file's long-crested model to it.
+independent headings) and fits the craft file's long-crested model to it; the
+short_crested_modelled case fits the model with the same spreading.
 
 Standard library only; the trials and fits go to a temporary folder. About 20 s per fit on two
-cores (six cases of twenty seeds: about 40 minutes).
+cores (seven cases of twenty seeds: about 45 minutes).
 """
 
 import argparse
@@ -50,6 +51,11 @@ CASES = {
         "a short-crested sea in the data (cos², s = 1), a long-crested one in the model",
         ["--set", "sea.spreading_s=1"],
         {},
+    ),
+    "short_crested_modelled": (
+        "the same cos² sea in the data and in the model (sea.spreading_s = 1 in both)",
+        ["--set", "sea.spreading_s=1"],
+        {"spreading_s = 0.0": "spreading_s = 1.0"},
     ),
     "nonlinear": (
         "the nonlinear time-domain engine (exact leakage, adiabatic air, fan curve)",
