@@ -414,3 +414,24 @@ fn small_short_crested_waves_give_the_frequency_domain_spectra_in_the_time_domai
         }
     }
 }
+
+#[test]
+fn the_headings_solved_on_one_assembly_equal_each_solved_alone() {
+    for name in ["ses35_panel", "ses35_bag"] {
+        let c = craft(name, 2.0);
+        let (m, lin) = model(&c, 45.0);
+        let fz = m.freeze(&lin);
+        let f: Vec<f64> = (0..60).map(|i| 0.3 + 0.2 * i as f64).collect();
+        let raos = m.sea_raos(&fz, &f).unwrap();
+        assert_eq!(raos.len(), HEADINGS);
+        for (i, rao) in raos.iter().enumerate() {
+            assert_eq!(rao.input, Input::WaveFrom(i));
+            let alone = m.response(&fz, &f, Input::WaveFrom(i)).unwrap();
+            for (a, b) in rao.states.iter().zip(&alone.states) {
+                for (x, y) in a.iter().zip(b) {
+                    assert!((x - y).norm() <= 1e-10 * y.norm().max(1e-12), "{name} {i}");
+                }
+            }
+        }
+    }
+}

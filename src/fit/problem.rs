@@ -73,12 +73,26 @@ pub fn model_spectra(
         })
         .collect();
     let mut out = vec![vec![Complex64::new(0.0, 0.0); nb]; pairs.len()];
+    // the sea's inputs solved together (one assembly per frequency for all headings)
+    let sea = if model.sea_inputs().is_empty() {
+        Vec::new()
+    } else {
+        model.sea_raos(fz, &fine)?
+    };
     for (input, spec) in crate::model::excitation::excitations(model, &craft.synth) {
-        let rao = model.response(fz, &fine, input)?;
+        let own;
+        let rao = match input {
+            crate::model::Input::WaveFrom(i) => &sea[i],
+            crate::model::Input::Wave => &sea[0],
+            crate::model::Input::Leak(_) => {
+                own = model.response(fz, &fine, input)?;
+                &own
+            }
+        };
         let s: Vec<f64> = fine.iter().map(|&f| spec(f)).collect();
         let mut h: Vec<Vec<Complex64>> = vec![Vec::new(); channels.len()];
         for &c in &used {
-            h[c] = model.transfer(&rao, &channels[c].output);
+            h[c] = model.transfer(rao, &channels[c].output);
         }
         for (pi, &(x, y)) in pairs.iter().enumerate() {
             let g = &gains[pi];

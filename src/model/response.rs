@@ -12,6 +12,9 @@ use super::ModelError;
 
 type C = Complex64;
 
+/// One frequency's solve: the wave met and the state.
+type Solved = (Wave, Vec<C>);
+
 /// A model output.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Output {
@@ -142,10 +145,35 @@ impl Model {
         if inputs.is_empty() {
             inputs.push(Input::Wave);
         }
-        inputs
-            .into_iter()
-            .map(|input| self.response(fz, f_hz, input))
-            .collect()
+        if inputs.len() == 1 {
+            return Ok(vec![self.response(fz, f_hz, inputs[0])?]);
+        }
+        // One assembly per frequency for all headings (they differ only in the forcing).
+        let solved: Result<Vec<Vec<Solved>>, ModelError> = f_hz
+            .par_iter()
+            .map_init(
+                || self.workspace(),
+                |ws, &f| {
+                    let mut out = Vec::with_capacity(inputs.len());
+                    self.solve_waves_at(fz, f, &inputs, ws, &mut out)?;
+                    Ok(out)
+                },
+            )
+            .collect();
+        let solved = solved?;
+        Ok(inputs
+            .iter()
+            .enumerate()
+            .map(|(i, &input)| {
+                let (waves, states) = solved.iter().map(|per_f| per_f[i].clone()).unzip();
+                Rao {
+                    f_hz: f_hz.to_vec(),
+                    waves,
+                    states,
+                    input,
+                }
+            })
+            .collect())
     }
 
     /// S_xy of outputs `x`, `y` on `f_hz` driven by the sea, summed over its independent inputs

@@ -68,6 +68,43 @@ impl Model {
         Ok(wave)
     }
 
+    /// The states at `f_hz` driven by each of `inputs` (waves: the head sea or headings),
+    /// appended to `out` with their waves. The system is assembled once and the structured
+    /// solve run once per input on its right-hand side ([`Model::wave_rhs`]); where it declines,
+    /// that input is re-assembled and solved densely.
+    pub fn solve_waves_at(
+        &self,
+        fz: &Frozen,
+        f_hz: f64,
+        inputs: &[Input],
+        ws: &mut Workspace,
+        out: &mut Vec<(Wave, Vec<C>)>,
+    ) -> Result<(), ModelError> {
+        let we = 2.0 * std::f64::consts::PI * f_hz;
+        let w_hydro = self
+            .hydro_frozen_hz
+            .map_or(we, |f| 2.0 * std::f64::consts::PI * f);
+        let hy = self.hulls.coeffs(w_hydro, self.consts.encounter.u_mps);
+        let s = C::new(0.0, we);
+        self.assemble(fz, s, &hy, None, &mut ws.sol);
+        for &input in inputs {
+            debug_assert!(input.is_wave());
+            let wave = self.wave_of(input, f_hz);
+            let (f3, f5) = self.hulls.excitation(wave.we, wave.w0, wave.k, wave.kx);
+            let f35 = (f3 * wave.hull, f5 * wave.hull);
+            self.wave_rhs(fz, s, &wave, f35, &mut ws.sol.b);
+            if !super::structured::solve(self, fz, s, &mut ws.sol, &mut ws.scratch) {
+                self.solve_input(fz, f_hz, input, ws)?;
+                out.push((wave, ws.sol.b.clone()));
+                // the dense solve factorised the matrix in place: assemble it again
+                self.assemble(fz, s, &hy, None, &mut ws.sol);
+                continue;
+            }
+            out.push((wave, ws.sol.b.clone()));
+        }
+        Ok(())
+    }
+
     /// Buffers for [`Model::solve_at`].
     pub fn workspace(&self) -> Workspace {
         Workspace {

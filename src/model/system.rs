@@ -358,11 +358,6 @@ impl Model {
                 *sol.at(r, ib) =
                     s * (nap * bag.dh_dpb * p0 + k.rho0 * p0 * (s * bag.dvc_dpb - bag.g_cb));
             }
-            if let Some((w, _, _)) = wave {
-                let seal = fz.n_e[AP] * rj[AP] * C::from_polar(1.0, w.kx * k.x_seal[AP])
-                    + fz.n_e[FP] * rj[FP] * C::from_polar(1.0, w.kx * k.x_seal[FP]);
-                sol.b[r] = s * w.beam * (s * k.rho0 * b * k.j_j(j, w.kx) + seal);
-            }
         }
         if let (Some(ib), Some(bag)) = (ib, &k.bag) {
             *sol.at(ib, ib) = p0 * (s * (bag.c_b + bag.dvb_dpb) + bag.g_tot + fz.vent_bag_g);
@@ -371,10 +366,26 @@ impl Model {
             }
         }
         self.assemble_vent_feedback(fz, s, lag, sol);
-        if let Some((_, f3, f5)) = wave {
-            sol.b[0] = f3;
-            sol.b[1] = f5;
+        if let Some((w, f3, f5)) = wave {
+            self.wave_rhs(fz, s, &w, (f3, f5), &mut sol.b);
         }
+    }
+
+    /// Writes the wave forcing of `w` at s into the right-hand side `b` (every other entry
+    /// zero): the sidehull forces `f35` in the heave and pitch rows, and in each continuity row
+    /// (× s) the pumping and the seals' elevation leakage. The matrix does not depend on the
+    /// wave, so the headings of a short-crested sea share one assembled system.
+    pub fn wave_rhs(&self, fz: &Frozen, s: C, w: &Wave, f35: (C, C), b: &mut [C]) {
+        let k = &self.consts;
+        b.iter_mut().for_each(|v| *v = C::new(0.0, 0.0));
+        for j in 0..=k.n_modes {
+            let rj = [k.r(j, k.x_seal[AP]), k.r(j, k.x_seal[FP])];
+            let seal = fz.n_e[AP] * rj[AP] * C::from_polar(1.0, w.kx * k.x_seal[AP])
+                + fz.n_e[FP] * rj[FP] * C::from_polar(1.0, w.kx * k.x_seal[FP]);
+            b[MU0 + j] = s * w.beam * (s * k.rho0 * k.b * k.j_j(j, w.kx) + seal);
+        }
+        b[0] = f35.0;
+        b[1] = f35.1;
     }
 
     /// The vent feedback other than the cushion pressure feedback (which is in `fz.rcs`): the
