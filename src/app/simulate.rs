@@ -202,13 +202,21 @@ pub fn simulate(
     // where the headings' transfer-function ratios differ, MODEL.md §11.7).
     let raos = model.sea_raos(&model.freeze(&lin), &f)?;
     let n = channels.len();
-    let autos: Vec<Vec<Complex64>> = channels
+    let h: Vec<Vec<Vec<Complex64>>> = channels
         .iter()
-        .map(|c| {
-            let p = (&c.output, c.prefilter.as_ref());
-            model.sea_cross_spectrum(&raos, p, p)
-        })
+        .map(|c| model.sea_transfers(&raos, &c.output))
         .collect();
+    let cross = |x: usize, y: usize| {
+        let (cx, cy) = (&channels[x], &channels[y]);
+        model.sea_cross_of(
+            &raos,
+            &h[x],
+            &h[y],
+            cx.prefilter.as_ref(),
+            cy.prefilter.as_ref(),
+        )
+    };
+    let autos: Vec<Vec<Complex64>> = (0..n).map(|c| cross(c, c)).collect();
     let mut rows = Vec::new();
     let pairs = crate::spectral::pair_list(n, &crate::spectral::Pairs::All);
     for (x, y) in pairs {
@@ -216,11 +224,7 @@ pub fn simulate(
         let s = if x == y {
             autos[x].clone()
         } else {
-            model.sea_cross_spectrum(
-                &raos,
-                (&cx.output, cx.prefilter.as_ref()),
-                (&cy.output, cy.prefilter.as_ref()),
-            )
+            cross(x, y)
         };
         let unit = crate::units::spectrum_unit(cx.output.quantity(), cy.output.quantity(), true);
         for (i, v) in s.iter().enumerate() {

@@ -24,14 +24,11 @@ pub type Excitation = (Input, Box<dyn Fn(f64) -> f64 + Sync + Send>);
 /// non-zero.
 pub fn excitations(model: &Model, set: &crate::craft::SynthSettings) -> Vec<Excitation> {
     let mut inputs: Vec<Excitation> = Vec::new();
-    let k = &model.consts;
+    let sea = model.consts.sea;
     for input in model.sea_inputs() {
-        let (enc, share) = match input {
-            Input::WaveFrom(i) => (k.headings[i].encounter, k.headings[i].weight),
-            _ => (k.encounter, 1.0),
-        };
-        let sea = k.sea;
-        inputs.push((input, Box::new(move |f| share * enc.s_fe(&sea, f))));
+        if let Some((enc, share)) = model.sea_share(input) {
+            inputs.push((input, Box::new(move |f| share * enc.s_fe(&sea, f))));
+        }
     }
     for e in [AP, FP] {
         let rms = set.flutter_area_rms[e];

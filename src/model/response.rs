@@ -160,20 +160,22 @@ impl Model {
                 },
             )
             .collect();
-        let solved = solved?;
-        Ok(inputs
+        let mut raos: Vec<Rao> = inputs
             .iter()
-            .enumerate()
-            .map(|(i, &input)| {
-                let (waves, states) = solved.iter().map(|per_f| per_f[i].clone()).unzip();
-                Rao {
-                    f_hz: f_hz.to_vec(),
-                    waves,
-                    states,
-                    input,
-                }
+            .map(|&input| Rao {
+                f_hz: f_hz.to_vec(),
+                waves: Vec::with_capacity(f_hz.len()),
+                states: Vec::with_capacity(f_hz.len()),
+                input,
             })
-            .collect())
+            .collect();
+        for per_f in solved? {
+            for (rao, (wave, state)) in raos.iter_mut().zip(per_f) {
+                rao.waves.push(wave);
+                rao.states.push(state);
+            }
+        }
+        Ok(raos)
     }
 
     /// S_xy of outputs `x`, `y` on `f_hz` driven by the sea, summed over its independent inputs
@@ -185,11 +187,33 @@ impl Model {
         x: (&Output, Option<&crate::prefilter::Butterworth>),
         y: (&Output, Option<&crate::prefilter::Butterworth>),
     ) -> Vec<C> {
+        let hx = self.sea_transfers(raos, x.0);
+        if x.0 == y.0 {
+            return self.sea_cross_of(raos, &hx, &hx, x.1, y.1);
+        }
+        let hy = self.sea_transfers(raos, y.0);
+        self.sea_cross_of(raos, &hx, &hy, x.1, y.1)
+    }
+
+    /// The transfer function of `out` on each of `raos` (one per sea input).
+    pub fn sea_transfers(&self, raos: &[Rao], out: &Output) -> Vec<Vec<C>> {
+        raos.iter().map(|rao| self.transfer(rao, out)).collect()
+    }
+
+    /// [`Model::sea_cross_spectrum`] from transfer functions already formed on each of `raos`
+    /// ([`Model::sea_transfers`]), for callers that pair every channel with every other.
+    pub fn sea_cross_of(
+        &self,
+        raos: &[Rao],
+        hx: &[Vec<C>],
+        hy: &[Vec<C>],
+        fx: Option<&crate::prefilter::Butterworth>,
+        fy: Option<&crate::prefilter::Butterworth>,
+    ) -> Vec<C> {
         let n = raos.first().map_or(0, |r| r.f_hz.len());
         let mut out = vec![C::new(0.0, 0.0); n];
-        for rao in raos {
-            let (hx, hy) = (self.transfer(rao, x.0), self.transfer(rao, y.0));
-            let s = self.cross_spectrum(rao, &hx, &hy, x.1, y.1);
+        for ((rao, hx), hy) in raos.iter().zip(hx).zip(hy) {
+            let s = self.cross_spectrum(rao, hx, hy, fx, fy);
             out.iter_mut().zip(s).for_each(|(o, v)| *o += v);
         }
         out

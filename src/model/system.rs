@@ -198,14 +198,18 @@ impl Model {
     /// for the head sea, S^{(f)}_β(f_e) times the heading's share for a heading; 0 for a
     /// leakage input.
     pub fn sea_spectrum(&self, input: Input, f_hz: f64) -> f64 {
+        self.sea_share(input)
+            .map_or(0.0, |(enc, share)| share * enc.s_fe(&self.consts.sea, f_hz))
+    }
+
+    /// The encounter map of sea input `input` and its share of the sea's energy: the head sea's
+    /// and 1, or heading i's; `None` for a leakage input.
+    pub fn sea_share(&self, input: Input) -> Option<(crate::sea::Encounter, f64)> {
         let k = &self.consts;
         match input {
-            Input::Wave => k.encounter.s_fe(&k.sea, f_hz),
-            Input::WaveFrom(i) => {
-                let h = &k.headings[i];
-                h.weight * h.encounter.s_fe(&k.sea, f_hz)
-            }
-            Input::Leak(_) => 0.0,
+            Input::Wave => Some((k.encounter, 1.0)),
+            Input::WaveFrom(i) => Some((k.headings[i].encounter, k.headings[i].weight)),
+            Input::Leak(_) => None,
         }
     }
 
