@@ -11,7 +11,8 @@ misfit-aware / statistical, the median chi2/dof and how many fits ended with an 
 
 The short-crested case synthesises a cos² sea (`sea.spreading_s = 1`, MODEL.md §11.7, 24
 independent headings) and fits the craft file's long-crested model to it; the
-short_crested_modelled case fits the model with the same spreading.
+short_crested_modelled case fits the model with the same spreading, and short_crested_free the
+long-crested model with `sea.spreading_s` freed (estimated beside the craft parameters).
 
 Standard library only; the trials and fits go to a temporary folder. About 20 s per fit on two
 cores (seven cases of twenty seeds: about 45 minutes).
@@ -29,7 +30,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CRAFT = os.path.join(ROOT, "trials", "crafts", "ses35_bag.toml")
 FREE = ["bag.dvc_dpc", "bag.dvb_dpc", "seals.stern.mean_gap", "mass.pitch_inertia"]
 
-# case -> (what it is, extra synth arguments, craft edits for the fitted model)
+# case -> (what it is, extra synth arguments, craft edits for the fitted model[, extra fit
+# arguments])
 CASES = {
     "well": ("well specified (the reference)", [], {}),
     "nuisance": (
@@ -56,6 +58,12 @@ CASES = {
         "the same cos² sea in the data and in the model (sea.spreading_s = 1 in both)",
         ["--set", "sea.spreading_s=1"],
         {"spreading_s = 0.0": "spreading_s = 1.0"},
+    ),
+    "short_crested_free": (
+        "the same cos² sea in the data, a long-crested model with sea.spreading_s freed",
+        ["--set", "sea.spreading_s=1"],
+        {},
+        ["--free", ",".join(FREE + ["sea.spreading_s"])],
     ),
     "nonlinear": (
         "the nonlinear time-domain engine (exact leakage, adiabatic air, fan curve)",
@@ -104,7 +112,8 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for case in a.cases.split(","):
-            what, synth_args, edits = CASES[case]
+            what, synth_args, edits, *fit_args = CASES[case]
+            fit_args = fit_args[0] if fit_args else []
             model = text
             for old, new in edits.items():
                 assert old in model, old
@@ -117,9 +126,14 @@ def main():
                      "--tp", "2.6", "--seed", str(1000 + seed), "--name", f"{case}_{seed}",
                      *synth_args, "--out", log])
                 out = os.path.join(tmp, f"{case}_{seed}_fit")
-                run([a.cobble, "fit", log, "--craft", craft, "--out", out])
+                run([a.cobble, "fit", log, "--craft", craft, *fit_args, "--out", out])
                 j = json.load(open(os.path.join(out, "fit.json")))
                 for e in j["parameters"]:
+                    if e["path"] not in want:  # a freed nuisance (the spreading): its estimate
+                        print(f"{case} seed {seed}: {e['path']} {e['value']:.3f} "
+                              f"(95 %: {e['honest_ci95'][0]:.3f} … {e['honest_ci95'][1]:.3f})",
+                              file=sys.stderr, flush=True)
+                        continue
                     t = want[e["path"]]
                     rows.append({
                         "case": case, "seed": seed, "path": e["path"], "truth": t,

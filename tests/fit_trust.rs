@@ -528,3 +528,73 @@ fn a_craft_file_that_overstates_the_noise_floor_is_corrected_by_the_data() {
     }
     assert!(j["chi2_per_dof"].as_f64().unwrap() < 1.5);
 }
+
+/// A short-crested trial (cos², s = 1) fitted with the craft file's long-crested model and
+/// `sea.spreading_s` freed: the spreading is estimated beside the stern gap (the parameter a
+/// spreading biases through the seal-gap σ when it is held long-crested) and the sea, both
+/// intervals hold the truth, and fit.json records the spreading as a fitted parameter with
+/// its default bounds.
+#[test]
+fn a_freed_spreading_is_estimated_from_a_short_crested_trial() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("cos2.parquet");
+    cobble()
+        .args(["synth", "--craft", &path("trials/crafts/ses35_bag.toml")])
+        .args([
+            "--speed-kn",
+            "40",
+            "--hs",
+            "0.3",
+            "--tp",
+            "2.6",
+            "--seed",
+            "1001",
+        ])
+        .args(["--set", "sea.spreading_s=1", "--name", "cos2", "--out"])
+        .arg(&log)
+        .assert()
+        .success();
+    let out = dir.path().join("fit");
+    cobble()
+        .arg("fit")
+        .arg(&log)
+        .args(["--craft", &path("trials/crafts/ses35_bag.toml")])
+        .args([
+            "--free",
+            "seals.stern.mean_gap,sea.spreading_s",
+            "--starts",
+            "1",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(0);
+    let j = fit_json(&out);
+    let param = |key: &str| {
+        j["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["path"] == key)
+            .unwrap_or_else(|| panic!("{key} not in {j}"))
+            .clone()
+    };
+    let holds = |key: &str, truth: f64| {
+        let p = param(key);
+        let (lo, hi) = (
+            p["honest_ci95"][0].as_f64().unwrap(),
+            p["honest_ci95"][1].as_f64().unwrap(),
+        );
+        assert!(
+            lo <= truth && truth <= hi,
+            "{key}: {truth} outside {lo}…{hi}"
+        );
+        p["value"].as_f64().unwrap()
+    };
+    let s = holds("sea.spreading_s", 1.0);
+    assert!((0.5..2.0).contains(&s), "spreading {s}");
+    holds("seals.stern.mean_gap", 0.03);
+    // the sea is still estimated beside it (a free spreading is not a free H_s)
+    assert_eq!(j["conditions"][0]["hs_m"]["source"], "estimated");
+    assert_eq!(j["verdict"]["ok"], true, "{}", j["verdict"]);
+}

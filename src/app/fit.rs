@@ -68,10 +68,11 @@ pub struct FitOptions {
 }
 
 impl FitOptions {
-    /// Whether a free parameter is a sea-state one (`sea.hs`, `sea.tp`): the sea is then fitted,
-    /// not estimated beside the fit.
+    /// Whether a free parameter is the sea state's level or period (`sea.hs`, `sea.tp`): the
+    /// sea is then fitted, not estimated beside the fit. A free `sea.spreading_s` is not: the
+    /// sub-fit still estimates H_s and T_p, at the spreading the fit is at.
     pub fn frees_sea(&self) -> bool {
-        self.free.iter().any(|f| f.starts_with("sea."))
+        self.free.iter().any(|f| f == "sea.hs" || f == "sea.tp")
     }
 }
 

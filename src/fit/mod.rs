@@ -91,9 +91,17 @@ pub enum FitError {
     Model(#[from] crate::model::ModelError),
 }
 
-/// Default bounds of a parameter with value v: [v/2, 2v] (mirrored for negative v).
+/// Default bounds of a freed `sea.spreading_s` whatever the craft's value (0 there means a
+/// long-crested sea): from a cos^0.5 spreading, wider than any wind sea's, to cos^100, within
+/// a few percent of the long-crested sea's spectra at speed (`tests/short_crested.rs`).
+pub const SPREADING_BOUNDS: (f64, f64) = (0.25, 50.0);
+
+/// Default bounds of a parameter with value v: [v/2, 2v] (mirrored for negative v);
+/// [`SPREADING_BOUNDS`] for `sea.spreading_s`.
 pub fn default_bounds(path: &str, v: f64) -> Result<(f64, f64), FitError> {
-    if v > 0.0 {
+    if path == "sea.spreading_s" {
+        Ok(SPREADING_BOUNDS)
+    } else if v > 0.0 {
         Ok((0.5 * v, 2.0 * v))
     } else if v < 0.0 {
         Ok((2.0 * v, 0.5 * v))
@@ -445,6 +453,10 @@ pub fn free_choices(seal_type: &str) -> &'static [(&'static str, &'static str)] 
             ),
             ("sea.hs", "with --objective psd (per trial with --joint)"),
             ("sea.tp", "with --objective psd (per trial with --joint)"),
+            (
+                "sea.spreading_s",
+                "short-crested sea cos^2s (0.25…50); 24 headings: minutes, not seconds",
+            ),
         ]
     } else {
         &[
@@ -474,6 +486,10 @@ pub fn free_choices(seal_type: &str) -> &'static [(&'static str, &'static str)] 
             ),
             ("sea.hs", "with --objective psd (per trial with --joint)"),
             ("sea.tp", "with --objective psd (per trial with --joint)"),
+            (
+                "sea.spreading_s",
+                "short-crested sea cos^2s (0.25…50); 24 headings: minutes, not seconds",
+            ),
         ]
     }
 }
