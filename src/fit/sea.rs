@@ -18,6 +18,12 @@
 //! The two fits are not combined into one objective on purpose: the auto-spectra also see what
 //! the rtf objective is free of (the wave spectrum's shape, short-crestedness), and letting them
 //! pull on the craft parameters would bring that misfit in.
+//!
+//! A freed `sea.spreading_s` (a short-crested sea whose spreading nobody measured) is one of the
+//! rtf fit's own parameters, not of the sub-fit: it reaches the rtf residuals through the
+//! describing functions (the headings lower the seal-gap σ) and the multi-input H1, and the
+//! sub-fit estimates H_s and T_p at the spreading the fit is at, so its uncertainty is in the
+//! joint covariance like any craft parameter's.
 
 use nalgebra::DMatrix;
 
