@@ -14,8 +14,9 @@ independent headings) and fits the craft file's long-crested model to it; the
 short_crested_modelled case fits the model with the same spreading, and short_crested_free the
 long-crested model with `sea.spreading_s` freed (estimated beside the craft parameters).
 
-Standard library only; the trials and fits go to a temporary folder. About 20 s per fit on two
-cores (seven cases of twenty seeds: about 45 minutes).
+Standard library only; the trials and fits go to a temporary folder. On two cores a fit takes
+3–30 s with a long-crested model, about a minute with the spreading modelled and 2–7 minutes
+with it freed (the ten short_crested_free seeds: about 40 minutes).
 """
 
 import argparse

@@ -20,6 +20,22 @@ fn fit_json(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("fit.json")).unwrap()).unwrap()
 }
 
+/// Parameter `key` of fit.json `j`.
+fn parameter<'a>(j: &'a serde_json::Value, key: &str) -> &'a serde_json::Value {
+    j["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["path"] == key)
+        .unwrap_or_else(|| panic!("{key} not in {j}"))
+}
+
+/// The interval `which` (`ci95` or `honest_ci95`) of parameter `key` in fit.json `j`.
+fn interval(j: &serde_json::Value, key: &str, which: &str) -> (f64, f64) {
+    let p = parameter(j, key);
+    (p[which][0].as_f64().unwrap(), p[which][1].as_f64().unwrap())
+}
+
 /// The manifest truth of a bundled trial.
 fn truth(trial: &str, key: &str) -> f64 {
     let text = std::fs::read_to_string(path("trials/trials.toml")).unwrap();
@@ -169,16 +185,7 @@ fn a_wrong_sea_biases_an_rtf_fit_that_holds_it_and_not_one_that_estimates_it() {
         (code, j)
     };
     let inside = |j: &serde_json::Value, key: &str| {
-        let p = j["parameters"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["path"] == key)
-            .unwrap();
-        let (lo, hi) = (
-            p["ci95"][0].as_f64().unwrap(),
-            p["ci95"][1].as_f64().unwrap(),
-        );
+        let (lo, hi) = interval(j, key, "ci95");
         let t = truth(trial, key);
         lo <= t && t <= hi
     };
@@ -531,9 +538,8 @@ fn a_craft_file_that_overstates_the_noise_floor_is_corrected_by_the_data() {
 
 /// A short-crested trial (cos², s = 1) fitted with the craft file's long-crested model and
 /// `sea.spreading_s` freed: the spreading is estimated beside the stern gap (the parameter a
-/// spreading biases through the seal-gap σ when it is held long-crested) and the sea, both
-/// intervals hold the truth, and fit.json records the spreading as a fitted parameter with
-/// its default bounds.
+/// spreading biases through the seal-gap σ when it is held long-crested), both intervals hold
+/// the truth, and H_s is still estimated from the auto-spectra.
 #[test]
 fn a_freed_spreading_is_estimated_from_a_short_crested_trial() {
     let dir = tempfile::tempdir().unwrap();
@@ -570,26 +576,13 @@ fn a_freed_spreading_is_estimated_from_a_short_crested_trial() {
         .assert()
         .code(0);
     let j = fit_json(&out);
-    let param = |key: &str| {
-        j["parameters"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["path"] == key)
-            .unwrap_or_else(|| panic!("{key} not in {j}"))
-            .clone()
-    };
     let holds = |key: &str, truth: f64| {
-        let p = param(key);
-        let (lo, hi) = (
-            p["honest_ci95"][0].as_f64().unwrap(),
-            p["honest_ci95"][1].as_f64().unwrap(),
-        );
+        let (lo, hi) = interval(&j, key, "honest_ci95");
         assert!(
             lo <= truth && truth <= hi,
             "{key}: {truth} outside {lo}…{hi}"
         );
-        p["value"].as_f64().unwrap()
+        parameter(&j, key)["value"].as_f64().unwrap()
     };
     let s = holds("sea.spreading_s", 1.0);
     assert!((0.5..2.0).contains(&s), "spreading {s}");
