@@ -290,6 +290,23 @@ fn small_waves_give_the_frequency_domain_spectra() {
 }
 
 #[test]
+fn a_sea_where_the_gaps_shut_at_times_gives_the_frequency_domain_spectra() {
+    // Hs 0.1 m: σ of the gaps ≈ 2.6 cm, so the bag's stern gap (3 cm mean) is shut about 12 % of
+    // the time and the panel's bow gap never, its immersed stern seldom opens. Both crafts stay
+    // inside the χ² interval in 79–93 % of the 1–12 Hz bins and within 20 % over every 1 Hz band
+    // (measured: 0.86–1.20). The bag's largest are 5–9 Hz at the stern, where the Hs 0.2 m
+    // test below finds the band shift growing.
+    for (craft, channel, share, bands) in spectra_within_chi2(0.1) {
+        println!("{craft} {channel}: {share:.3}, band ratios {bands:.3?}");
+        assert!(share >= 0.75, "{craft} {channel}: {share}");
+        assert!(
+            bands.iter().all(|r| (0.8..=1.25).contains(r)),
+            "{craft} {channel}: {bands:?}"
+        );
+    }
+}
+
+#[test]
 fn moderate_seas_give_the_frequency_domain_spectra_for_the_panel_not_band_by_band_for_the_bag() {
     // Hs 0.2 m: the gaps (σ ≈ 5 cm) shut and open. The panel's spectra stay inside the χ²
     // interval in 84–89 % of the bins and within 20 % over every 1 Hz band from 2 to 8 Hz (heave
@@ -506,40 +523,61 @@ fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
     );
 }
 
+/// The describing functions against the time domain over H_s (thesis Chapter 5). Each point is
+/// 1800 s: the std of a shorter record scatters by more than the panel's trend (2.4 % at 300 s,
+/// where an earlier version of this test found "no trend").
 #[test]
 fn the_describing_functions_overpredict_the_uniform_pressure_in_high_seas() {
     use cobble::synth::nonlinear::against_describing_functions;
+    let hs = [0.1, 0.5, 1.0, 1.5];
     for name in ["ses35_panel", "ses35_bag"] {
         let c = craft(name);
+        let rows: Vec<_> = std::thread::scope(|s| {
+            let runs: Vec<_> = hs
+                .iter()
+                .map(|&h| {
+                    let c = &c;
+                    s.spawn(move || {
+                        let mut cond = Condition::of_craft(c);
+                        cond.sea = Spectrum::pm(h, cond.sea.tp);
+                        against_describing_functions(c, &cond, 1800.0, 1).unwrap()
+                    })
+                })
+                .collect();
+            runs.into_iter().map(|r| r.join().unwrap()).collect()
+        });
         let mut ratios = Vec::new();
-        for hs in [0.1, 0.5, 1.0, 1.5] {
-            let mut cond = Condition::of_craft(&c);
-            cond.sea = Spectrum::pm(hs, cond.sea.tp);
-            let r = against_describing_functions(&c, &cond, 120.0, 1).unwrap();
+        for r in &rows {
             let ratio = r.std_pu_td_pa / r.std_pu_df_pa;
             println!(
-                "{name} Hs {hs}: std p_u TD {:.1} DF {:.1} Pa (ratio {ratio:.3}); sigma stern {:.4}/{:.4}, bow {:.4}/{:.4} m",
-                r.std_pu_td_pa, r.std_pu_df_pa, r.sigma_td_m[0], r.sigma_df_m[0], r.sigma_td_m[1], r.sigma_df_m[1]
+                "{name} Hs {}: std p_u TD {:.1} DF {:.1} Pa (ratio {ratio:.3}); sigma stern {:.4}/{:.4}, bow {:.4}/{:.4} m",
+                r.hs_m, r.std_pu_td_pa, r.std_pu_df_pa, r.sigma_td_m[0], r.sigma_df_m[0], r.sigma_td_m[1], r.sigma_df_m[1]
             );
             ratios.push(ratio);
             // both models agree on the rms of each seal gap
             for e in 0..2 {
                 let q = r.sigma_td_m[e] / r.sigma_df_m[e];
-                assert!((q - 1.0).abs() < 0.05, "{name} Hs {hs}: gap {e} ratio {q}");
+                assert!(
+                    (q - 1.0).abs() < 0.03,
+                    "{name} Hs {}: gap {e} ratio {q}",
+                    r.hs_m
+                );
             }
         }
+        // the thesis's finding for both crafts: equal in low seas (within the 1 % scatter of an
+        // 1800 s std), over-predicted by the linearised leakage in high seas
+        assert!((ratios[0] - 1.0).abs() < 0.025, "{name} {ratios:?}");
+        assert!(ratios[3] < 0.99, "{name} {ratios:?}");
+        let peak = ratios.iter().copied().fold(f64::MIN, f64::max);
+        assert!(ratios[3] < peak - 0.04, "{name} {ratios:?}");
         if name == "ses35_bag" {
-            // the thesis's finding: equal in low seas, over-predicted by the linearised leakage
-            // in high seas
-            assert!((ratios[0] - 1.0).abs() < 0.05, "{ratios:?}");
-            assert!(
-                ratios[2] < ratios[0] - 0.05 && ratios[3] < 0.92,
-                "{ratios:?}"
-            );
+            // the bag's stern gap is open in calm water: the ratio falls from the start
+            assert!(ratios.windows(2).all(|w| w[1] < w[0] + 0.01), "{ratios:?}");
+            assert!(ratios[3] < 0.9, "{ratios:?}");
         } else {
-            // the planing panel: no trend beyond ±10 % (its stern gap stays shut in low seas and
-            // both seals cross zero alike in high ones)
-            assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.1), "{ratios:?}");
+            // the panel's immersed stern leaks in bursts at moderate seas: the time domain has
+            // more variance there before the over-prediction takes over
+            assert!(ratios[1] > ratios[0] + 0.02, "{ratios:?}");
         }
     }
 }

@@ -113,8 +113,11 @@ pub enum FiguresCommand {
             default_values = ["trials/crafts/ses35_panel.toml", "trials/crafts/ses35_bag.toml"]
         )]
         craft: Vec<PathBuf>,
-        /// Time-domain record per sea state.
-        #[arg(long, value_name = "S", default_value_t = 300.0, value_parser = parse_positive)]
+        /// Time-domain record per sea state. The std of a record of T s scatters by about
+        /// 1/√(4BT) (B ≈ 1.5 Hz, the uniform pressure's equivalent bandwidth): 1 % at the
+        /// default (measured over 3 seeds: 0.9 %), 2.4 % at 300 s, which hides the panel craft's
+        /// few-percent trend.
+        #[arg(long, value_name = "S", default_value_t = 1800.0, value_parser = parse_positive)]
         duration_s: f64,
         /// Output folder.
         #[arg(long, value_name = "DIR")]

@@ -65,7 +65,10 @@ pub fn chart(crafts: &[(String, Vec<Linearised>)], duration_s: f64) -> Chart {
             format!(
                 "each point: {duration_s} s of the time-domain model (seed 1, sea alone, no flutter) against the frequency-domain model converged for the same sea"
             ),
-            "craft file's speed, Tp and spectrum; Hs varied; the same mean seal gaps in both models".into(),
+            format!(
+                "craft file's speed, Tp and spectrum; Hs varied; the same mean seal gaps in both models; a std scatters by about {:.1} % (1/sqrt(4 B T), B = 1.5 Hz)",
+                100.0 / (4.0 * 1.5 * duration_s).sqrt()
+            ),
         ],
         legend_low: true,
         markers: vec![],

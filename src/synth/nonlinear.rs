@@ -294,6 +294,19 @@ pub struct Linearised {
 /// Runs the time-domain model of `craft` at `cond` under the sea alone (no flutter) for
 /// `duration_s` after the warm-up, and compares it with the describing-function model of the
 /// same sea (the frequency-domain model converged as `simulate` does).
+///
+/// What it finds (1800 s per sea, seeds 1–3; `tests/time_domain.rs`): the gap rms agree within
+/// 2 % at every H_s. The std of p_u, time domain over describing functions, is 1.00 ± 0.01 at
+/// H_s 0.1 m for both reference crafts, and at 1.5 m 0.85 (bag) and 0.98 (panel): the thesis's
+/// over-prediction. The panel's path between differs: 1.04–1.05 at 0.5 m. Its stern panel is
+/// immersed 0.10 m, so at moderate seas the stern gap opens only in short bursts on the wave
+/// crests (P(open) ≈ 0.2). Our reading: the describing function keeps the part of that leakage correlated
+/// with the gap (gain b·P(open)) and drops the rest, which in the time domain is an extra
+/// source of cushion flow, so the time domain has more variance. Once both seals cross zero a
+/// large share of the time, the over-prediction the thesis reports takes over. The bag craft's
+/// stern gap is open in calm water (+0.03 m), so it is in and out of the water from low seas on.
+/// A record of T s scatters the std by about 1/√(4BT) with B ≈ 1.5 Hz: 1 % at 1800 s, 2.4 % at
+/// 300 s.
 pub fn against_describing_functions(
     craft: &crate::craft::Craft,
     cond: &crate::model::Condition,
