@@ -100,6 +100,17 @@ fn non_physical_values_are_rejected_with_the_reason() {
             "dq_dp = -1.427603e-2\ncurve = [[0.0, 230.0], [9000.0, 100.0]]",
             "fans.0.q0",
         ),
+        // a fan bandwidth is a positive frequency
+        (
+            "dq_dp = -1.427603e-2",
+            "dq_dp = -1.427603e-2\nbandwidth_hz = 0.0",
+            "fans.0.bandwidth_hz",
+        ),
+        (
+            "dq_dp = -1.427603e-2",
+            "dq_dp = -1.427603e-2\nbandwidth_hz = -2.0",
+            "fans.0.bandwidth_hz",
+        ),
     ] {
         assert!(base.contains(from), "{from}");
         let e = parse(&base.replacen(from, to, 1)).unwrap_err();
@@ -126,6 +137,14 @@ fn a_fan_curve_with_a_stall_side_loads_and_a_positive_slope_is_accepted() {
     assert_eq!(c.fans[0].curve.as_ref().map(Vec::len), Some(2));
     let round = parse(&c.to_toml()).unwrap();
     assert_eq!(round, c);
+    // a fan with a bandwidth
+    let c = parse(&base.replacen(
+        "dq_dp = -1.427603e-2",
+        "dq_dp = -1.427603e-2\nbandwidth_hz = 2.5",
+        1,
+    ))
+    .unwrap();
+    assert_eq!(c.fans[0].bandwidth_hz, Some(2.5));
     // a fan on the rising (stall) side of its curve: positive slope at p0
     let c = parse(&base.replacen("dq_dp = -1.427603e-2", "dq_dp = 5.0e-3", 1)).unwrap();
     assert_eq!(c.fans[0].dq_dp, 5.0e-3);

@@ -381,6 +381,66 @@ fn r18_11_row_scaling_independence() {
     }
 }
 
+/// A fan bandwidth is a first-order lag on the fan's conductance: far above the band the
+/// response is the quasi-static fan's, and at the corner the fan term is exactly the
+/// quasi-static one times 1/(1 + i) (checked on the fan's share of the assembled matrix).
+#[test]
+fn a_fan_bandwidth_is_a_first_order_lag_on_the_fan_conductance() {
+    use cobble::model::lu::Solver;
+    let c = craft("ses35_panel");
+    let cond = Condition::of_craft(&c);
+    let quasi = Model::new(&c, &cond);
+    let lin = quasi.linearise(&c.solver, None).unwrap();
+    let f = [1.0, 2.0, 5.0, 9.0];
+    let base = quasi.rao(&lin, &f).unwrap();
+    let lagged = |hz: f64| {
+        let mut c = c.clone();
+        c.fans[0].bandwidth_hz = Some(hz);
+        Model::new(&c, &cond)
+    };
+    // far above the band: the quasi-static fan
+    let wide = lagged(1e9).rao(&lin, &f).unwrap();
+    for (a, b) in base.states.iter().zip(&wide.states) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).norm() <= 1e-8 * x.norm().max(1e-12), "{x} vs {y}");
+        }
+    }
+    // at the corner: the continuity rows differ from the fan-free system by the fan term × 1/(1+i)
+    let f_f = 2.0;
+    let s = C::new(0.0, 2.0 * std::f64::consts::PI * f_f);
+    let hy = quasi.hulls.coeffs(s.im, quasi.consts.encounter.u_mps);
+    let n = quasi.n_unknowns();
+    let assembled = |m: &Model, dq: f64| {
+        let mut m = m.clone();
+        m.consts.fans[0].2 = dq;
+        let mut sol = Solver::new(n);
+        m.assemble(&m.freeze(&lin), s, &hy, None, &mut sol);
+        sol.a.clone()
+    };
+    let dq = quasi.consts.fans[0].2;
+    let (q1, q0) = (assembled(&quasi, dq), assembled(&quasi, 0.0));
+    let lag = lagged(f_f);
+    let (l1, l0) = (assembled(&lag, dq), assembled(&lag, 0.0));
+    let mut checked = 0;
+    for i in 0..n * n {
+        let quasi_term = q1[i] - q0[i];
+        if quasi_term.norm() > 1e-9 * q1[i].norm().max(1.0) {
+            let want = quasi_term / C::new(1.0, 1.0);
+            let got = l1[i] - l0[i];
+            assert!(
+                (got - want).norm() <= 1e-9 * want.norm(),
+                "{i}: {got} vs {want}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "{checked}");
+    // and the response between: not the quasi-static one
+    let mid = lagged(f_f).rao(&lin, &f).unwrap();
+    let d = (mid.states[1][2] - base.states[1][2]).norm() / base.states[1][2].norm();
+    assert!(d > 1e-3, "{d}");
+}
+
 /// The structured (diagonal + low-rank, Woodbury + Schur) solve equals the dense LU, for both
 /// crafts, with the vent on (bias and feedback), and where it must decline (diagonal coupling).
 #[test]
@@ -410,6 +470,18 @@ fn structured_solve_equals_dense_lu() {
             &format!("{name} {changes:?}"),
         );
     }
+    // A fan with a bandwidth: its term in the low-rank factors takes the lag 1/(1 + s/ω_F).
+    let mut c = craft("ses35_panel");
+    c.fans[0].bandwidth_hz = Some(2.0);
+    let m = Model::new(&c, &Condition::of_craft(&c));
+    let lin = m.linearise(&c.solver, None).unwrap();
+    common::assert_structured_equals_dense(
+        &m,
+        &m.freeze(&lin),
+        &[0.05, 0.7, 1.9, 4.99, 6.1179, 10.3, 25.0, 39.0],
+        1e-10,
+        "ses35_panel, 2 Hz fan",
+    );
     // Diagonal coupling: the structured solve declines, the dense one is used.
     let c = craft("ses35_panel");
     let mut c2 = c.clone();

@@ -19,6 +19,18 @@ fn craft(name: &str) -> Craft {
     Craft::load(&common::repo(&format!("trials/crafts/{name}.toml"))).unwrap()
 }
 
+/// The reference crafts, and the panel craft with a 2 Hz fan bandwidth (`fans.0.bandwidth_hz`:
+/// an extra state in the time domain, a rational term in the frequency domain).
+fn crafts_and_a_lagged_fan() -> Vec<(&'static str, Craft)> {
+    let mut lagged = craft("ses35_panel");
+    lagged.fans[0].bandwidth_hz = Some(2.0);
+    vec![
+        ("ses35_panel", craft("ses35_panel")),
+        ("ses35_bag", craft("ses35_bag")),
+        ("ses35_panel, 2 Hz fan", lagged),
+    ]
+}
+
 /// The craft at speed `kn` [kn] in calm water: model, linearisation (σ = 0), plant.
 fn calm(c: &Craft, kn: f64) -> (Model, Linearisation, Plant) {
     let mut cond = Condition::of_craft(c);
@@ -115,8 +127,7 @@ fn prony_root(y: &[f64], dt: f64) -> C {
 
 #[test]
 fn a_released_mode_rings_at_the_linear_root() {
-    for name in ["ses35_panel", "ses35_bag"] {
-        let c = craft(name);
+    for (name, c) in crafts_and_a_lagged_fan() {
         let (model, lin, plant) = calm(&c, 45.0);
         let fz = model.freeze(&lin);
         let hy = model
@@ -155,6 +166,16 @@ fn a_released_mode_rings_at_the_linear_root() {
             }
             if let Some(ib) = plant.i_bag() {
                 y[ib] = v[n - 1].re;
+            }
+            // a lagged fan's state: ρ0 ∂Q/∂p times its lagged outlet pressure
+            let k = &model.consts;
+            let mut i_fan = plant.i_fan_lag();
+            for &(xf, _, dq, lag) in &k.fans {
+                if let Some(w) = lag {
+                    let p: C = (0..=k.n_modes).map(|j| v[2 + j] * k.r(j, xf)).sum();
+                    y[i_fan] = (k.rho0 * dq * k.p0 * p / (1.0 + s / w)).re;
+                    i_fan += 1;
+                }
             }
             let dt = max_step(&plant);
             let mut it = Integrator::new(&plant, y, 0.0, dt, &[]);
@@ -349,8 +370,7 @@ fn amplitude(y: &[f64], t0: f64, dt: f64, w: f64) -> C {
 fn regular_small_waves_give_the_transfer_functions() {
     use cobble::model::nonlinear::Sines;
     let freqs = [1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0];
-    for name in ["ses35_panel", "ses35_bag"] {
-        let c = craft(name);
+    for (name, c) in crafts_and_a_lagged_fan() {
         let (model, lin, plant) = calm(&c, 45.0);
         let waves: Vec<(f64, f64, f64)> = freqs
             .iter()
@@ -454,13 +474,10 @@ fn step_halving_converges_through_the_leakage_kink() {
     );
 }
 
-#[test]
-fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
+/// `limit-cycles` of `c` over `axis` at zero speed in calm water: p_aft watched for 60 s, roots
+/// up to 20 Hz.
+fn sweep_at_rest(c: &Craft, axis: &cobble::design::Axis) -> cobble::design::limit_cycles::Study {
     use cobble::design::limit_cycles::{run, Watch};
-    use cobble::design::Axis;
-    use cobble::model::nonlinear::limit_cycle::Outcome;
-    let c = craft("ses35_panel");
-    let axis: Axis = "fans.0.dq_dp=-0.015:0.03:12".parse().unwrap();
     let calm_at_rest = |c: &Craft| {
         let mut cond = Condition::of_craft(c);
         cond.u_mps = 0.0;
@@ -472,7 +489,16 @@ fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
         duration_s: 60.0,
         fmax_hz: 20.0,
     };
-    let study = run(&c, &calm_at_rest, &axis, &watch);
+    run(c, &calm_at_rest, axis, &watch)
+}
+
+#[test]
+fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
+    use cobble::design::Axis;
+    use cobble::model::nonlinear::limit_cycle::Outcome;
+    let c = craft("ses35_panel");
+    let axis: Axis = "fans.0.dq_dp=-0.015:0.03:12".parse().unwrap();
+    let study = sweep_at_rest(&c, &axis);
     for (v, p) in &study.points {
         let p = p.as_ref().unwrap();
         println!(
@@ -521,6 +547,66 @@ fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
         (lin - td).abs() < 0.02 * (axis.hi - axis.lo),
         "onsets {lin} vs {td}"
     );
+}
+
+/// With a fan bandwidth (2 Hz), the stall-side slope no longer feeds the high acoustic modes:
+/// every value whose linear roots (`modes`, the lag as an extra unknown) have a positive real
+/// part grows into a bounded periodic oscillation, over the whole sweep, and the onset is where
+/// the roots cross. (Quasi-static, the 18 Hz mode goes unstable from +0.023 and the oscillation
+/// is irregular: the test above checks only the first values past the onset.)
+#[test]
+fn a_fan_with_a_bandwidth_cycles_wherever_a_root_is_unstable() {
+    use cobble::design::Axis;
+    use cobble::model::nonlinear::limit_cycle::Outcome;
+    let mut c = craft("ses35_panel");
+    c.fans[0].bandwidth_hz = Some(2.0);
+    let axis: Axis = "fans.0.dq_dp=-0.015:0.03:12".parse().unwrap();
+    let study = sweep_at_rest(&c, &axis);
+    let mut unstable = 0;
+    for (v, p) in &study.points {
+        let p = p.as_ref().unwrap();
+        println!(
+            "{v:+.4}: max Re {:+.3} /s at {:.2} Hz; growth {:+.3} /s; {} amp {:?} Pa at {:?} Hz",
+            p.max_re_per_s,
+            p.root_freq_hz,
+            p.run.growth_per_s,
+            p.run.outcome,
+            p.run.amplitude_pa,
+            p.run.freq_hz
+        );
+        if p.max_re_per_s < 0.0 {
+            assert_eq!(p.run.outcome, Outcome::Decays, "{v}");
+            continue;
+        }
+        unstable += 1;
+        assert_eq!(p.run.outcome, Outcome::LimitCycle, "{v}");
+        // the unstable root is the heave–uniform one, and its growth rate is the time domain's
+        assert!(
+            (1.0..3.0).contains(&p.root_freq_hz),
+            "{v}: {}",
+            p.root_freq_hz
+        );
+        if unstable <= 3 {
+            assert!(
+                (p.run.growth_per_s / p.max_re_per_s - 1.0).abs() < 0.1,
+                "{v}: growth {} vs root {}",
+                p.run.growth_per_s,
+                p.max_re_per_s
+            );
+        }
+    }
+    assert!(unstable >= 4, "{unstable}");
+    let (lin, td) = (
+        study.onset_linear.unwrap(),
+        study.onset_time_domain.unwrap(),
+    );
+    println!("onsets: linear {lin}, time domain {td}");
+    assert!(
+        (lin - td).abs() < 0.02 * (axis.hi - axis.lo),
+        "onsets {lin} vs {td}"
+    );
+    // the lag moves the onset up (the lagged conductance is smaller at the cycle's frequency)
+    assert!(lin > 0.0125, "{lin}");
 }
 
 /// The describing functions against the time domain over H_s (thesis Chapter 5). Each point is

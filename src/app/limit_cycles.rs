@@ -213,7 +213,7 @@ pub fn run(opts: &LimitCycleOptions) -> Result<LimitCycleOutcome, Error> {
         "onset_linear": study.onset_linear,
         "onset_linear_from": "the largest real part of the roots with |s| >= 2 pi x 1 Hz (the cushion band), interpolated",
         "onset_time_domain": study.onset_time_domain,
-        "outcome_rule": "decays: rms of the last 20 s more than 2 % below the 20 s before and below the released perturbation's (or below 1e-6 p0); limit_cycle: within 2 %; irregular: bounded, not periodic; diverges: still growing after five times the duration, mean pressure off by more than 5 % of p0, or the integration blew up",
+        "outcome_rule": "decays: rms of the last 20 s more than 2 % below the 20 s before and below the released perturbation's (or below 1e-6 p0); limit_cycle: within 2 %; irregular: bounded, not periodic; diverges: still growing after five times the duration, mean pressure off by more than 5 % of p0 and by more than the rms about it (another equilibrium), or the integration blew up",
         "harmonic_balance": "sinusoidal-input describing functions of the seal gaps, the orifice law and the fan curves; amplitude as std (peak / sqrt 2)",
     });
     let path = folder.file("limit_cycles.json")?;

@@ -171,6 +171,9 @@ pub(super) fn check(c: &Craft, path: &Path) -> Result<(), CraftError> {
         k.inside(&format!("fans.{i}.x"), f.x, half)?;
         k.positive(&format!("fans.{i}.q0"), f.q0)?;
         k.finite(&format!("fans.{i}.dq_dp"), f.dq_dp)?;
+        if let Some(fb) = f.bandwidth_hz {
+            k.positive(&format!("fans.{i}.bandwidth_hz"), fb)?;
+        }
         if let Some(points) = &f.curve {
             check_fan_curve(&k, i, f, points, cu.p0)?;
         }

@@ -162,6 +162,13 @@ pub struct Fan {
     /// slopes beyond them; it must cover p0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub curve: Option<Vec<[f64; 2]>>,
+    /// Bandwidth f_F of the fan's flow response [Hz], optional: the delivered flow follows the
+    /// curve through a first-order lag, Q_d + Q̇_d/(2π f_F) = Q(p), so ∂Q/∂p acts as
+    /// ∂Q/∂p/(1 + s/(2π f_F)) (the impeller's and the duct's air inertia in their simplest form).
+    /// Absent: quasi-static, as MODEL.md. A quasi-static fan on its stall side feeds every
+    /// acoustic mode up to 100 Hz, which no real fan does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bandwidth_hz: Option<f64>,
 }
 
 /// A seal's mean gap: a number [m] or solved from the mean-flow balance.

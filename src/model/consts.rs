@@ -173,8 +173,9 @@ pub struct Consts {
     pub n_modes: usize,
     /// ω_j = jπc/L, j = 0…N [rad/s].
     pub omega_j: Vec<f64>,
-    /// Fans: (x, Q0, ∂Q/∂p).
-    pub fans: Vec<(f64, f64, f64)>,
+    /// Fans: (x [m], Q0 [m³/s], ∂Q/∂p [m³/(s Pa)], the lag's corner 2π f_F [rad/s] when the fan
+    /// has a bandwidth).
+    pub fans: Vec<(f64, f64, f64, Option<f64>)>,
     /// The ride-control vent, when `[rcs]` is enabled (MODEL.md §5.5, [`super::rcs`]).
     pub rcs: Option<super::rcs::RcsConsts>,
     /// Extra modal damping ξ^x.
@@ -254,7 +255,11 @@ impl Consts {
             ],
             n_modes: cu.n_modes,
             omega_j: (0..=cu.n_modes).map(|j| j as f64 * PI * c / l).collect(),
-            fans: craft.fans.iter().map(|f| (f.x, f.q0, f.dq_dp)).collect(),
+            fans: craft
+                .fans
+                .iter()
+                .map(|f| (f.x, f.q0, f.dq_dp, f.bandwidth_hz.map(|h| 2.0 * PI * h)))
+                .collect(),
             rcs: super::rcs::RcsConsts::of_craft(craft, env.rho_air_atm, gamma, pa),
             xi_extra: cu.extra_modal_damping,
             bag,
@@ -350,7 +355,7 @@ impl Consts {
             .map(|r| (0.5 * self.rho_a * r.k2 * vent.mean_area, r.x))
     }
 
-    /// −ρ0 p0 Σ ∂Q/∂p: the fan part of K3 [kg/s].
+    /// −ρ0 p0 Σ ∂Q/∂p: the fan part of K3 [kg/s] (its static value: a fan lag is 1 at s = 0).
     pub fn fan_k3(&self) -> f64 {
         -self.rho0 * self.p0 * self.fans.iter().map(|f| f.2).sum::<f64>()
     }

@@ -131,9 +131,11 @@ pub fn modal_damping(k: &Consts, lin: &Linearisation) -> Vec<f64> {
                 let rr = k.r(j, xr);
                 g += gv * rr * rr;
             }
-            for &(xf, _, dq) in &k.fans {
+            for &(xf, _, dq, lag) in &k.fans {
                 let r = k.r(j, xf);
-                g -= k.rho0 * k.p0 * dq * r * r;
+                // a lagged fan's conductance at ω_j: its real part, 1/(1 + (ω_j/ω_F)²)
+                let share = lag.map_or(1.0, |w| 1.0 / (1.0 + (k.omega_j[j] / w).powi(2)));
+                g -= k.rho0 * k.p0 * dq * r * r * share;
             }
             g / (k.k1 * k.omega_j[j]) + k.xi_extra
         })

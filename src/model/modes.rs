@@ -6,6 +6,9 @@
 //! is a first-order state: with w = sμ_b eliminated through the bag row, the state
 //! z = [x_q, s x_q, μ_b] (q: every unknown but μ_b) obeys s z = A z, a real standard eigenproblem
 //! of size 2n_q + 1, solved after a diagonal balancing by nalgebra's Schur decomposition.
+//! A feeding-back vent or a fan with a bandwidth makes P(s) rational; their lags then become
+//! extra unknowns ([`augmented_polynomial`]) and the quadratic problem is solved as a
+//! generalised one ([`generalized_eigenvalues`]).
 //! For each root: f_d = Im s/2π, f_n = |s|/2π, ζ = −Re s/|s|, and the dominant component from
 //! the null vector of P(s) weighted by energy (kinetic for the motions, compression for the
 //! cushion and the bag).
@@ -125,62 +128,84 @@ pub fn companion(
     a
 }
 
-/// Scale of the vent-area unknown of [`vent_polynomial`] [m²], so that its row and column are of
+/// Scale of the vent-area unknown of [`augmented_polynomial`] [m²], so that its row and column are of
 /// the size of the others before balancing.
 const VENT_AREA_SCALE: f64 = 1e-3;
 
-/// With a feeding-back vent: (M, C, K) of the system augmented by the vent area a = ΔA_R/A_S as
-/// its last unknown, so that a louvre lag and a motion signal stay polynomial of degree ≤ 2
-/// (substituted, they are rational or of degree 3). The vent's row is
-/// (1 + s/ω_a) a − (g N_s/A_S) ŷ(s) = 0; its column the outflow ρ_a K2,R A_S a in the
-/// continuity rows (× s) or (ρ_a/ρ_b) K2,R A_S a in the bag row. `None` without feedback.
-pub fn vent_polynomial(
+/// With a feeding-back vent or a fan with a bandwidth: (M, C, K) of the system augmented by
+/// extra unknowns, so that the lags and a motion signal stay polynomial of degree ≤ 2
+/// (substituted, they are rational or of degree 3). `None` when there is neither.
+///
+/// - The vent area a = ΔA_R/A_S: its row is (1 + s/ω_a) a − (g N_s/A_S) ŷ(s) = 0; its column
+///   the outflow ρ_a K2,R A_S a in the continuity rows (× s) or (ρ_a/ρ_b) K2,R A_S a in the bag
+///   row.
+/// - Per lagged fan, the pressure its flow follows, φ = Σ_c r_c(x_F) μ_c/(1 + s/ω_F): its row
+///   (1 + s/ω_F) φ − Σ_c r_c(x_F) μ_c = 0; its column −ρ0 p0 ∂Q/∂p r_j(x_F) φ in the continuity
+///   rows (× s).
+pub fn augmented_polynomial(
     model: &Model,
     fz: &Frozen,
     hy: &Coeffs,
 ) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
     use crate::craft::{RcsSignal, VentLocation};
     let k = &model.consts;
-    let r = k.rcs.as_ref().filter(|_| fz.vent_gain != 0.0)?;
+    let vent = k.rcs.as_ref().filter(|_| fz.vent_gain != 0.0);
+    if vent.is_none() && fz.fan_lags.is_empty() {
+        return None;
+    }
     let mut open = fz.clone();
     open.rcs.iter_mut().for_each(|v| *v = 0.0);
     open.vent_gain = 0.0;
+    open.fan_lags.clear();
     let (m0, c0, k0) = polynomial(model, &open, hy);
     let n = m0.nrows();
+    let extra = usize::from(vent.is_some()) + fz.fan_lags.len();
     let grow = |a: &DMatrix<f64>| {
-        let mut b = DMatrix::zeros(n + 1, n + 1);
+        let mut b = DMatrix::zeros(n + extra, n + extra);
         b.view_mut((0, 0), (n, n)).copy_from(a);
         b
     };
     let (mut m, mut c, mut kk) = (grow(&m0), grow(&c0), grow(&k0));
-    let a_s = VENT_AREA_SCALE;
-    match (r.location, model.i_bag()) {
-        (VentLocation::Bag, Some(ib)) => kk[(ib, n)] = r.density_ratio * r.k2 * a_s,
-        _ => {
-            for j in 0..=k.n_modes {
-                c[(MU0 + j, n)] = k.r(j, r.x) * k.rho_a * r.k2 * a_s;
+    if let Some(r) = vent {
+        let a_s = VENT_AREA_SCALE;
+        match (r.location, model.i_bag()) {
+            (VentLocation::Bag, Some(ib)) => kk[(ib, n)] = r.density_ratio * r.k2 * a_s,
+            _ => {
+                for j in 0..=k.n_modes {
+                    c[(MU0 + j, n)] = k.r(j, r.x) * k.rho_a * r.k2 * a_s;
+                }
+            }
+        }
+        kk[(n, n)] = 1.0;
+        if let Some(w) = r.omega_a {
+            c[(n, n)] = 1.0 / w;
+        }
+        let g = fz.vent_gain / a_s;
+        let arm = -(r.tap_x + k.x_c);
+        match r.signal {
+            RcsSignal::Pressure => {
+                for l in 0..=k.n_modes {
+                    kk[(n, MU0 + l)] = -g * k.p0 * k.r(l, r.tap_x);
+                }
+            }
+            RcsSignal::Velocity => {
+                c[(n, 0)] = -g;
+                c[(n, 1)] = -g * arm;
+            }
+            RcsSignal::Acceleration => {
+                m[(n, 0)] = -g;
+                m[(n, 1)] = -g * arm;
             }
         }
     }
-    kk[(n, n)] = 1.0;
-    if let Some(w) = r.omega_a {
-        c[(n, n)] = 1.0 / w;
-    }
-    let g = fz.vent_gain / a_s;
-    let arm = -(r.tap_x + k.x_c);
-    match r.signal {
-        RcsSignal::Pressure => {
-            for l in 0..=k.n_modes {
-                kk[(n, MU0 + l)] = -g * k.p0 * k.r(l, r.tap_x);
-            }
-        }
-        RcsSignal::Velocity => {
-            c[(n, 0)] = -g;
-            c[(n, 1)] = -g * arm;
-        }
-        RcsSignal::Acceleration => {
-            m[(n, 0)] = -g;
-            m[(n, 1)] = -g * arm;
+    let first_fan = n + usize::from(vent.is_some());
+    for (q, &(xf, coef, w)) in fz.fan_lags.iter().enumerate() {
+        let i = first_fan + q;
+        kk[(i, i)] = 1.0;
+        c[(i, i)] = 1.0 / w;
+        for j in 0..=k.n_modes {
+            kk[(i, MU0 + j)] = -k.r(j, xf);
+            c[(MU0 + j, i)] = coef * k.r(j, xf);
         }
     }
     Some((m, c, kk))
@@ -311,10 +336,10 @@ pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> 
         2.0 * std::f64::consts::PI * f_ref_hz,
         model.consts.encounter.u_mps,
     );
-    if let Some((m, c, k)) = vent_polynomial(model, fz, &hy) {
+    if let Some((m, c, k)) = augmented_polynomial(model, fz, &hy) {
         // Rounding leaves the infinite eigenvalues of the singular B as huge finite ones: keep
         // only those within 10⁴ × the fastest physical time scale (the highest acoustic mode,
-        // the louvre, 10 Hz).
+        // the louvre, the fans' lags, 10 Hz).
         let kk = &model.consts;
         let fastest = [
             kk.omega_j.last().copied().unwrap_or(0.0),
@@ -322,6 +347,7 @@ pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> 
             2.0 * std::f64::consts::PI * 10.0,
         ]
         .into_iter()
+        .chain(fz.fan_lags.iter().map(|f| f.2))
         .fold(0.0, f64::max);
         return generalized_eigenvalues(&m, &c, &k)
             .into_iter()

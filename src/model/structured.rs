@@ -76,6 +76,9 @@ pub fn solve(model: &Model, fz: &Frozen, s: C, sol: &mut Solver, sc: &mut Scratc
     if let (Some(t), Some(vent)) = (fz.lr_rcs, &k.rcs) {
         coef[t] *= vent.lag(s);
     }
+    for &(t, w) in &fz.lr_fan_lags {
+        coef[t] /= 1.0 + s / w;
+    }
     if let Some(bag) = &k.bag {
         coef[0] +=
             s * (fz.n_e[AP] * bag.dh_dpc * k.p0 + k.rho0 * k.p0 * (s * bag.dvc_dpc + bag.g_cb));

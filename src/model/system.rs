@@ -120,6 +120,13 @@ pub struct Frozen {
     pub lr_w: Vec<f64>,
     /// Coefficients of the rank-one terms [kg/s].
     pub lr_coef: Vec<f64>,
+    /// The fans with a bandwidth, kept out of `g`: (x_F [m], −ρ0 p0 ∂Q/∂p [kg/s], 2π f_F
+    /// [rad/s]); at assembly each adds its term × 1/(1 + s/(2π f_F)) to the continuity rows.
+    /// [`super::modes`] clears it to assemble the system without them (their lags are extra
+    /// unknowns there).
+    pub fan_lags: Vec<(f64, f64, f64)>,
+    /// Index of each lagged fan's term among the low-rank terms, and its 2π f_F [rad/s].
+    pub lr_fan_lags: Vec<(usize, f64)>,
 }
 
 /// A craft at an operating condition: the equations, without I/O.
@@ -239,8 +246,10 @@ impl Model {
                 if let Some((gv, x_r)) = cushion_bias {
                     v += gv * k.r(j, x_r) * k.r(l, x_r);
                 }
-                for &(xf, _, dq) in &k.fans {
-                    v -= k.rho0 * k.p0 * dq * k.r(j, xf) * k.r(l, xf);
+                for &(xf, _, dq, lag) in &k.fans {
+                    if lag.is_none() {
+                        v -= k.rho0 * k.p0 * dq * k.r(j, xf) * k.r(l, xf);
+                    }
                 }
                 g[j * m + l] = v;
                 if let Some((x_r, x_tap, c)) = pressure_fb {
@@ -261,8 +270,14 @@ impl Model {
                 0.5 * k.rho_a * k.k2[FP] * lin.a_bar[FP],
             ),
         ];
-        for &(xf, _, dq) in &k.fans {
+        let mut lr_fan_lags = Vec::new();
+        let mut fan_lags = Vec::new();
+        for &(xf, _, dq, lag) in &k.fans {
             if dq != 0.0 {
+                if let Some(w) = lag {
+                    lr_fan_lags.push((terms.len(), w));
+                    fan_lags.push((xf, -k.rho0 * k.p0 * dq, w));
+                }
                 terms.push((xf, xf, -k.rho0 * k.p0 * dq));
             }
         }
@@ -293,6 +308,8 @@ impl Model {
             lr_u,
             lr_w,
             lr_coef: terms.iter().map(|t| t.2).collect(),
+            fan_lags,
+            lr_fan_lags,
         }
     }
 
@@ -341,6 +358,9 @@ impl Model {
             let xi = if j == 0 { 0.0 } else { k.xi_extra };
             for c in 0..m {
                 let mut v = s * (fz.g[j * m + c] + lag * fz.rcs[j * m + c]);
+                for &(xf, coef, w) in &fz.fan_lags {
+                    v += s * coef * k.r(j, xf) * k.r(c, xf) / (1.0 + s / w);
+                }
                 if c == j {
                     v +=
                         k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);

@@ -190,7 +190,15 @@ where
             } else {
                 8
             })
-            .y_label_formatter(&|v| format!("{:.0}", v * step))
+            // a stepped axis has its ticks on whole steps; a free one (plotters' ticks, e.g.
+            // 0.5 /s) needs the decimals of the primary axis
+            .y_label_formatter(&|v| {
+                if c.y2_step.is_some() {
+                    format!("{:.0}", v * step)
+                } else {
+                    fmt_tick(*v)
+                }
+            })
             .draw()
             .map_err(|x| e(&x))?;
     }

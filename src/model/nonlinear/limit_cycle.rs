@@ -91,7 +91,8 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
             rms_of(&p[p.len() - last..]),
         );
         let mean = p[p.len() - last..].iter().sum::<f64>() / last as f64;
-        if a_last > 1.02 * a_prev && mean.abs() <= 0.05 * plant.consts.p0 {
+        if a_last > 1.02 * a_prev && (mean.abs() <= 0.05 * plant.consts.p0 || mean.abs() <= a_last)
+        {
             target += last;
         } else {
             break;
@@ -131,9 +132,11 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
     let negligible = a_last < 1e-6 * plant.consts.p0;
     let tail = &p[p.len() - last..];
     let mean = tail.iter().sum::<f64>() / tail.len() as f64;
-    // a mean pressure far from p0: the mean state itself was unstable (a real root) and the
-    // craft went to another equilibrium
-    let left = mean.abs() > 0.05 * plant.consts.p0;
+    // a mean pressure far from p0, and larger than the oscillation about it: the mean state
+    // itself was unstable (a real root) and the craft went to another equilibrium. A large
+    // cycle rectified by the orifice law shifts its own mean (by about a tenth of its rms) and
+    // stays a cycle.
+    let left = mean.abs() > 0.05 * plant.consts.p0 && mean.abs() > a_last;
     let a_start = rms_of(&p[(FS as usize)..(2 * FS as usize)]);
     let outcome = if left {
         Outcome::Diverges

@@ -9,8 +9,10 @@
 //! uniform pressure obeys the exact mass balance d(ρ_u V_c)/dt = inflow − outflow with the
 //! adiabatic law ρ_u = ρ0((p_a + p_u)/(p_a + p0))^{1/γ} and the actual cushion volume V_c. The
 //! fans follow their curve Q(p) (`fans.curve`, or the straight line of the frequency-domain
-//! model), as mass flow ρ0 Q(p). The bag has its own mass balance with orifice leaks. The
-//! ride-control vent's area is clamped exactly (below).
+//! model), as mass flow ρ0 Q(p), quasi-static or, with `fans.N.bandwidth_hz`, through a
+//! first-order lag of the delivered flow (one state per fan; the frequency-domain model has the
+//! same lag, so both stay equal for small waves). The bag has its own mass balance with orifice
+//! leaks. The ride-control vent's area is clamped exactly (below).
 //!
 //! **What stays linear.** The acoustic modes j ≥ 1 keep the linear acoustics of MODEL.md §4
 //! (compliance K1/2, frequency ω_j) with the nonlinear sources projected on each mode; the
@@ -19,7 +21,8 @@
 //! geometry is quasi-static and linear in the pressures (§10.2); the sea is linear (the drive,
 //! [`forcing`]).
 //!
-//! **State** `y = [η3, η5, η̇3, η̇5, μ_0 … μ_N, ψ_1 … ψ_N, (μ_b)]`, with ψ_j = ∫μ_j dt, so that the
+//! **State** `y = [η3, η5, η̇3, η̇5, μ_0 … μ_N, ψ_1 … ψ_N, (μ_b), (radiation filter: 4), (louvre
+//! lag), (per lagged fan: its delivered mass flow less ρ0 Q0)]`, with ψ_j = ∫μ_j dt, so that the
 //! modal rows of §4, K1,j(μ̇_j + ω_j²ψ_j + 2ξ^x_j ω_j μ_j) + M_j = 0, need no time derivative of
 //! the (non-smooth) flows. At rest ψ_j holds the steady flow from the fans to the seals
 //! ([`plant::Plant::rest`]).
@@ -33,7 +36,8 @@
 //!    bag), areas and orifice flows as above;
 //! 3. bag flows: feed Q_cb = c_cb sgn(Δp)√|Δp|, bag fan Q_bf0 − G_bf(p_b − p_b0), bag leak
 //!    c_bl sgn(p_b)√|p_b| (orifices whose slopes at the mean state are MODEL.md's G_cb and G_bl);
-//!    the vent's area and flow; fans ṁ_i = ρ0 Q_i(p0(1 + Σ r_k(x_i)μ_k));
+//!    the vent's area and flow; fans ṁ_i = ρ0 Q_i(p0(1 + Σ r_k(x_i)μ_k)), or with a bandwidth
+//!    ṁ_i = ρ0 Q0,i + y_i, ẏ_i = 2π f_F,i (ρ0 Q_i(p) − ρ0 Q0,i − y_i);
 //! 4. row right-hand sides: r_0 = Σṁ_i − Σṁ_e − ṁ_cb − ρ_u(b∫ṡ dx − b∫ζ̇ dx);
 //!    r_j = −(Σ r_j(x_e)ṁ_e + ṁ_cb − Σ r_j(x_i)ṁ_i) − ρ0(b∫r_j ṡ dx − b∫r_j ζ̇ dx)
 //!    − K1,j(ω_j²ψ_j + 2ξ^x ω_j μ_j); bag: r_b = Q_bf + ṁ_cb/ρ_b − Q_bl;

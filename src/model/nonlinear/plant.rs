@@ -41,11 +41,13 @@ pub mod drive {
     pub const PUMP: usize = 7;
 }
 
-/// One lift fan: position, r_k at its outlet, its curve.
+/// One lift fan: r_k at its outlet, its curve, and the corner 2π f_F of its flow lag [rad/s]
+/// when it has a bandwidth.
 #[derive(Debug, Clone)]
 struct FanTerm {
     r: Vec<f64>,
     curve: FanCurve,
+    lag: Option<f64>,
 }
 
 /// The bag's constants in the form the nonlinear bag row needs.
@@ -169,6 +171,7 @@ impl Plant {
                     r: (0..=n).map(|j| k.r(j, f.x)).collect(),
                     curve: FanCurve::of_fan(f, k.p0)
                         .map_err(|e| ModelError::Unsupported(format!("fans.{i}.curve: {e}")))?,
+                    lag: f.bandwidth_hz.map(|h| 2.0 * std::f64::consts::PI * h),
                 })
             })
             .collect::<Result<Vec<_>, ModelError>>()?;
@@ -248,13 +251,16 @@ impl Plant {
     }
 
     /// Length of the state vector: η3, η5, η̇3, η̇5, μ_0…μ_N, ψ_1…ψ_N (+ μ_b) (+ the four
-    /// radiation-filter states x3, ẋ3, x5, ẋ5) (+ the louvre's lagged area).
+    /// radiation-filter states x3, ẋ3, x5, ẋ5) (+ the louvre's lagged area) (+ per fan with a
+    /// bandwidth, its delivered mass flow less ρ0 Q0).
     pub fn n_state(&self) -> usize {
-        MU + 2 * self.n
-            + 1
-            + usize::from(self.bag.is_some())
-            + if self.radiation.is_some() { 4 } else { 0 }
-            + usize::from(self.vent.as_ref().is_some_and(|v| v.omega_a.is_some()))
+        self.i_fan_lag() + self.fans.iter().filter(|f| f.lag.is_some()).count()
+    }
+
+    /// Index of the first fan-lag state (one per fan with a bandwidth, in the craft's fan order:
+    /// its delivered mass flow less ρ0 Q0 [kg/s]).
+    pub fn i_fan_lag(&self) -> usize {
+        self.i_lag() + usize::from(self.vent.as_ref().is_some_and(|v| v.omega_a.is_some()))
     }
 
     /// Index of the louvre-lag state (the lagged commanded area ΔA [m²]).
@@ -474,9 +480,17 @@ impl Plant {
                 dy[MU + j] += v.r[j] * vent_out;
             }
         }
+        let mut i_lag = self.i_fan_lag();
         for f in &self.fans {
             let p = p0 * (1.0 + dot(&f.r, &y[MU..=MU + n]));
-            let m = k.rho0 * f.curve.eval(p).0;
+            let mut m = k.rho0 * f.curve.eval(p).0;
+            if let Some(w) = f.lag {
+                // the delivered flow lags the curve: ẏ = ω_F (ρ0 Q(p) − ρ0 Q0 − y)
+                let m0 = k.rho0 * f.curve.eval(p0).0;
+                dy[i_lag] = w * (m - m0 - y[i_lag]);
+                m = m0 + y[i_lag];
+                i_lag += 1;
+            }
             fan_total += m;
             for j in 0..=n {
                 dy[MU + j] -= f.r[j] * m;
