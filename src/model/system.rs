@@ -358,9 +358,6 @@ impl Model {
             let xi = if j == 0 { 0.0 } else { k.xi_extra };
             for c in 0..m {
                 let mut v = s * (fz.g[j * m + c] + lag * fz.rcs[j * m + c]);
-                for &(xf, coef, w) in &fz.fan_lags {
-                    v += s * coef * k.r(j, xf) * k.r(c, xf) / (1.0 + s / w);
-                }
                 if c == j {
                     v +=
                         k.k1j(j) * (s2 + k.omega_j[j] * k.omega_j[j] + 2.0 * xi * k.omega_j[j] * s);
@@ -381,6 +378,17 @@ impl Model {
             if let (Some(ib), Some(bag)) = (ib, &k.bag) {
                 *sol.at(r, ib) =
                     s * (nap * bag.dh_dpb * p0 + k.rho0 * p0 * (s * bag.dvc_dpb - bag.g_cb));
+            }
+        }
+        // the lagged fans, kept out of G: their term × s/(1 + s/ω_F), with G's couplings
+        for &(xf, coef, w) in &fz.fan_lags {
+            let t = s * coef / (1.0 + s / w);
+            for j in 0..m {
+                for c in 0..m {
+                    if !(k.diagonal && j >= 1 && c >= 1 && c != j) {
+                        *sol.at(MU0 + j, MU0 + c) += t * (k.r(j, xf) * k.r(c, xf));
+                    }
+                }
             }
         }
         if let (Some(ib), Some(bag)) = (ib, &k.bag) {

@@ -71,6 +71,11 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
     let last = (20.0 * FS) as usize;
     // integrate the duration, then on in 20 s pieces while the oscillation is still growing
     // (slow growth just past the onset), up to five times the duration
+    // a mean pressure far from p0, and larger than the oscillation about it: the mean state
+    // itself was unstable (a real root) and the craft went to another equilibrium. A large
+    // cycle rectified by the orifice law shifts its own mean (by about a tenth of its rms) and
+    // stays a cycle.
+    let left = |mean: f64, rms: f64| mean.abs() > 0.05 * plant.consts.p0 && mean.abs() > rms;
     let mut target = n;
     loop {
         while p.len() < target && !blew_up {
@@ -91,8 +96,7 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
             rms_of(&p[p.len() - last..]),
         );
         let mean = p[p.len() - last..].iter().sum::<f64>() / last as f64;
-        if a_last > 1.02 * a_prev && (mean.abs() <= 0.05 * plant.consts.p0 || mean.abs() <= a_last)
-        {
+        if a_last > 1.02 * a_prev && !left(mean, a_last) {
             target += last;
         } else {
             break;
@@ -132,13 +136,9 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
     let negligible = a_last < 1e-6 * plant.consts.p0;
     let tail = &p[p.len() - last..];
     let mean = tail.iter().sum::<f64>() / tail.len() as f64;
-    // a mean pressure far from p0, and larger than the oscillation about it: the mean state
-    // itself was unstable (a real root) and the craft went to another equilibrium. A large
-    // cycle rectified by the orifice law shifts its own mean (by about a tenth of its rms) and
-    // stays a cycle.
-    let left = mean.abs() > 0.05 * plant.consts.p0 && mean.abs() > a_last;
+    let elsewhere = left(mean, a_last);
     let a_start = rms_of(&p[(FS as usize)..(2 * FS as usize)]);
-    let outcome = if left {
+    let outcome = if elsewhere {
         Outcome::Diverges
     } else if negligible || (a_last < 0.98 * a_prev && a_last < a_start) {
         Outcome::Decays

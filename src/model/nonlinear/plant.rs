@@ -41,13 +41,13 @@ pub mod drive {
     pub const PUMP: usize = 7;
 }
 
-/// One lift fan: r_k at its outlet, its curve, and the corner 2π f_F of its flow lag [rad/s]
-/// when it has a bandwidth.
+/// One lift fan: r_k at its outlet, its curve, and when it has a bandwidth the corner 2π f_F of
+/// its flow lag [rad/s] with the mass flow ρ0 Q(p0) it lags about [kg/s].
 #[derive(Debug, Clone)]
 struct FanTerm {
     r: Vec<f64>,
     curve: FanCurve,
-    lag: Option<f64>,
+    lag: Option<(f64, f64)>,
 }
 
 /// The bag's constants in the form the nonlinear bag row needs.
@@ -167,11 +167,13 @@ impl Plant {
             .iter()
             .enumerate()
             .map(|(i, f)| {
+                let curve = FanCurve::of_fan(f, k.p0)
+                    .map_err(|e| ModelError::Unsupported(format!("fans.{i}.curve: {e}")))?;
+                let m0 = k.rho0 * curve.eval(k.p0).0;
                 Ok(FanTerm {
                     r: (0..=n).map(|j| k.r(j, f.x)).collect(),
-                    curve: FanCurve::of_fan(f, k.p0)
-                        .map_err(|e| ModelError::Unsupported(format!("fans.{i}.curve: {e}")))?,
-                    lag: f.bandwidth_hz.map(|h| 2.0 * std::f64::consts::PI * h),
+                    lag: f.bandwidth_hz.map(|h| (2.0 * std::f64::consts::PI * h, m0)),
+                    curve,
                 })
             })
             .collect::<Result<Vec<_>, ModelError>>()?;
@@ -484,9 +486,8 @@ impl Plant {
         for f in &self.fans {
             let p = p0 * (1.0 + dot(&f.r, &y[MU..=MU + n]));
             let mut m = k.rho0 * f.curve.eval(p).0;
-            if let Some(w) = f.lag {
+            if let Some((w, m0)) = f.lag {
                 // the delivered flow lags the curve: ẏ = ω_F (ρ0 Q(p) − ρ0 Q0 − y)
-                let m0 = k.rho0 * f.curve.eval(p0).0;
                 dy[i_lag] = w * (m - m0 - y[i_lag]);
                 m = m0 + y[i_lag];
                 i_lag += 1;
