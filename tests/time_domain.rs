@@ -727,3 +727,58 @@ fn the_optimised_ride_control_gives_the_predicted_improvement_in_the_time_domain
         "time domain {td} vs predicted {predicted}"
     );
 }
+
+/// The thesis's zero-speed panel trial pitched about a point near the stern (the bow
+/// acceleration much larger than the stern's, in phase); the reference craft, fore–aft
+/// symmetric with its cushion centre at the CG, cycles in heave. Moving the cushion centre
+/// forward of the CG (x_c > 0) gives the uniform pressure a pitch moment, and the same
+/// stall-side limit cycle pitches in phase with its heave, its node aft: the mechanism the
+/// thesis's observation implies (figures/README.md, fig2_26).
+#[test]
+fn a_cushion_centre_forward_of_the_cg_pitches_the_zero_speed_cycle_about_a_point_aft() {
+    use cobble::model::nonlinear::step_for_rate;
+    let fs = 100.0;
+    let mut ratios = Vec::new();
+    for x_c in [0.0, 2.0, 5.0] {
+        let mut c = craft("ses35_panel");
+        cobble::craft::set_in_place(&mut c, "fans.0.dq_dp", 0.011).unwrap();
+        cobble::craft::set_in_place(&mut c, "cushion.x_centre_from_cg", x_c).unwrap();
+        let (_, _, plant) = calm(&c, 0.0);
+        let (dt, per) = step_for_rate(fs, max_step(&plant));
+        let mut y = plant.rest();
+        y[MU] += 1e-3;
+        let mut it = Integrator::new(&plant, y, 0.0, dt, &[]);
+        let mut drive = Calm;
+        // 100 s: the cycle has grown and settled; the last 20 s are measured
+        let (mut bow, mut stern, mut pu) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..(100.0 * fs) as usize {
+            if k >= (80.0 * fs) as usize {
+                bow.push(it.output(&mut drive, &Output::Acceleration { x: 14.0 }));
+                stern.push(it.output(&mut drive, &Output::Acceleration { x: -14.0 }));
+                pu.push(it.state()[MU]);
+            }
+            for _ in 0..per {
+                it.step(&mut drive).unwrap();
+            }
+        }
+        let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+        let corr = bow.iter().zip(&stern).map(|(a, b)| a * b).sum::<f64>()
+            / (bow.len() as f64 * rms(&bow) * rms(&stern));
+        let r = rms(&stern) / rms(&bow);
+        println!(
+            "x_c {x_c} m: bow {:.3} m/s², stern/bow {r:.3}, correlation {corr:.3}, μ_u rms {:.4}",
+            rms(&bow),
+            rms(&pu)
+        );
+        // a cycle, not a decay, in every case; bow and stern in phase
+        assert!(rms(&pu) > 0.01, "x_c {x_c}: μ_u rms {}", rms(&pu));
+        assert!(corr > 0.9, "x_c {x_c}: correlation {corr}");
+        ratios.push(r);
+    }
+    // symmetric: heave, bow and stern alike; forward: the stern moves less and less
+    assert!((ratios[0] - 1.0).abs() < 0.1, "{ratios:?}");
+    assert!(
+        ratios[1] < 0.7 && ratios[2] < 0.4 && ratios[2] < ratios[1],
+        "{ratios:?}"
+    );
+}

@@ -8,7 +8,7 @@ use crate::craft::Craft;
 use crate::ingest::Manifest;
 use crate::ingest::TrialRef;
 use crate::model::{Condition, Model};
-use crate::plot::catalogue::chapter2 as catalogue;
+use crate::plot::catalogue::{chapter2 as catalogue, why_not};
 use crate::plot::chapter2::{chart, evaluate, is_synthetic, TrialSpectra};
 use crate::plot::{overlay, render};
 use crate::spectral::{estimate, Pairs, WelchConfig};
@@ -107,8 +107,8 @@ pub fn chapter2(manifest_path: &Path, out: &Path) -> Result<Chapter2Outcome, Err
         readme,
         "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` {source}. Each figure is a PNG \
 (for reading) and an SVG (for print). For every figure: what the thesis says about it, and what cobble's figure shows, \
-read off the computed spectra. A claim marked *not reproduced* is one these trials do not show; the figure says so on \
-its card. The test `tests/figures.rs` recomputes these values and checks them.\n",
+read off the computed spectra. A claim marked *not reproduced* is one these trials do not show; the row and the figure's \
+card say so, and why. The test `tests/figures.rs` recomputes these values and checks them.\n",
         manifest_path.display(),
         out.display()
     );
@@ -152,11 +152,14 @@ its card. The test `tests/figures.rs` recomputes these values and checks them.\n
             .map(|(_, m)| m.as_str())
             .collect();
         if !missed.is_empty() {
+            // the thesis's words are in the title's README row; the card keeps to one line each
             c.card.push(format!(
-                "not reproduced: the thesis shows {}; these data: {}",
-                e.thesis_says,
+                "not reproduced: these data show {}",
                 missed.join("; ")
             ));
+            if let Some(why) = why_not(e.id) {
+                c.card.push(why.to_string());
+            }
         }
         for ext in ["png", "svg"] {
             render(&c, &folder.file(&format!("{}.{ext}", e.id))?)?;
@@ -173,6 +176,9 @@ its card. The test `tests/figures.rs` recomputes these values and checks them.\n
                 outcome.surprises.push(format!("{}: {measured}", e.id));
             }
             shows.push(format!("{measured} {mark}"));
+        }
+        if let Some(why) = why_not(e.id) {
+            shows.push(format!("*{why}*"));
         }
         let _ = writeln!(
             readme,

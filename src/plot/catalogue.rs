@@ -91,9 +91,45 @@ pub fn chapter2() -> Vec<Entry> {
         Entry { id: "fig2_23", thesis: "2.23", caption: "Cushion pressure at the stern, panel craft, 45 kn", trial: panel, kind: Psd("p_aft"), x_max: 10.0, thesis_says: "energy around 6 Hz; greater at the stern than at the bow and the middle", claims: vec![(PeakIn("p_aft", 5.0, 6.8), true), (WeakerThan("p_fwd", "p_aft", 0.5, 10.0, 1.0), true)] },
         Entry { id: "fig2_24", thesis: "2.24", caption: "Cross spectrum of the cushion pressure at the stern and at the bow, panel craft, 45 kn", trial: panel, kind: Cross("p_aft", "p_fwd"), x_max: 10.0, thesis_says: "energy around 6 Hz; small phase difference below 4 Hz, rising from 0° to 180° between 4 and 5.5 Hz, about 180° from 5.5 to 10 Hz", claims: vec![(PeakIn("cross", 5.4, 6.8), true), (Phase(1.0, 3.5, 0.0, 40.0), true), (Phase(5.5, 9.0, 180.0, 35.0), true)] },
         Entry { id: "fig2_25", thesis: "2.25", caption: "Coherence of the cushion pressure at the stern and at the bow, panel craft, 45 kn", trial: panel, kind: Coherence("p_aft", "p_fwd"), x_max: 10.0, thesis_says: "almost coherent from 1 to 4 Hz and from 5.5 to 10 Hz", claims: vec![(MeanCoherence(5.5, 9.0, 0.85), true), (CoherentIn(1.0, 4.0, 0.9), true)] },
-        Entry { id: "fig2_26", thesis: "2.26", caption: "Vertical acceleration at bow and stern and their phase, panel craft, zero speed, calm water", trial: panel0, kind: PsdPairPhase("acc_bow", "acc_stern"), x_max: 10.0, thesis_says: "a narrow peak at 2 Hz with zero phase difference (a self-excited oscillation), almost no energy elsewhere", claims: vec![(DominantIn("acc_bow", 1.5, 2.5), true), (Phase(1.5, 2.5, 0.0, 30.0), true)] },
+        Entry { id: "fig2_26", thesis: "2.26", caption: "Vertical acceleration at bow and stern and their phase, panel craft, zero speed, calm water", trial: panel0, kind: PsdPairPhase("acc_bow", "acc_stern"), x_max: 10.0, thesis_says: "a narrow peak at 2 Hz with zero phase difference (a self-excited oscillation), almost no energy elsewhere; much larger at the bow than at the stern (pitch about a point near the stern)", claims: vec![(DominantIn("acc_bow", 1.5, 2.5), true), (Phase(1.5, 2.5, 0.0, 30.0), true), (WeakerThan("acc_stern", "acc_bow", 1.5, 2.5, 0.5), false)] },
         Entry { id: "fig2_27", thesis: "2.27", caption: "Cross spectrum of the cushion pressure at the bow and the stern, panel craft, zero speed", trial: panel0, kind: Cross("p_aft", "p_fwd"), x_max: 10.0, thesis_says: "a narrow peak at 2 Hz with zero phase difference", claims: vec![(Phase(1.5, 2.5, 0.0, 30.0), true), (DominantIn("cross", 1.5, 2.5), true)] },
         Entry { id: "fig2_28", thesis: "2.28", caption: "Coherence of the cushion pressure at the bow and the stern, panel craft, zero speed", trial: panel0, kind: Coherence("p_aft", "p_fwd"), x_max: 10.0, thesis_says: "one around 2 Hz, less elsewhere, a coherence peak around 6 Hz", claims: vec![(CoherentIn(1.5, 2.5, 0.95), true), (CoherentIn(5.5, 6.5, 0.9), true)] },
     ]);
     v
+}
+
+/// Why the stand-in trials do not show a figure's statements that are marked not reproduced
+/// (one line, for the figure's card and `figures/README.md`); `None` for a figure whose
+/// statements all hold. The numbers are measured: trials/README.md and the tests named give how.
+pub fn why_not(id: &str) -> Option<&'static str> {
+    match id {
+        // the bag pressure's ratio β(ω) to p_aft has one corner, G_tot/(2π(C_b + ∂V_b/∂p_b)) =
+        // 0.37 Hz, so its phase above 2 Hz is atan(0.37/f): 4° at 5 Hz. A 30° lead at 4–6 Hz
+        // from the same relation needs a corner near 2.9 Hz: a bag leak of 22 m³/s instead of
+        // 1 m³/s (measured: 31° at 4–6 Hz, 28° at 10 Hz, but 59° and a std ratio 0.68 at 2 Hz).
+        "fig2_16" => Some(
+            "why: the model's bag is quasi-static (MODEL.md §10), so above 2 Hz its pressure is \
+             within atan(0.37 Hz/f) of p_aft; 30° needs bag dynamics it leaves out",
+        ),
+        // the reference panel craft has its cushion centre at the CG, so the uniform pressure
+        // has no pitch moment (tests/time_domain.rs moves it forward and measures the node)
+        "fig2_26" => Some(
+            "why: the reference craft is fore–aft symmetric (x_c = 0), so its 2 Hz cycle is \
+             heave; a cushion centre 2 m forward of the CG gives stern/bow 0.55",
+        ),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_figure_with_a_statement_not_reproduced_says_why_and_no_other_does() {
+        for e in chapter2() {
+            let missed = e.claims.iter().any(|(_, holds)| !holds);
+            assert_eq!(missed, why_not(e.id).is_some(), "{}", e.id);
+        }
+    }
 }
