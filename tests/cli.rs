@@ -275,6 +275,52 @@ fn modes_lists_the_resonances_and_the_describing_functions() {
         .any(|r| (r["f_d_hz"].as_f64().unwrap() - 5.95).abs() < 0.01));
 }
 
+/// A fan far up its stall side gives a real positive root (the mean state leaves without
+/// oscillating): `modes` lists the real roots beside the resonances and flags it, which the
+/// resonance table alone cannot show. The reference slope has none.
+#[test]
+fn modes_lists_the_real_roots_and_flags_a_positive_one() {
+    let reference = cobble()
+        .args(["modes", "--craft", PANEL, "--speed-kn", "0", "--hs", "0"])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&reference.get_output().stdout).to_string();
+    let line = text
+        .lines()
+        .find(|l| l.contains("real roots [1/s]"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(!line.contains("UNSTABLE"), "{line}");
+    let dir = tempfile::tempdir().unwrap();
+    let steep = std::fs::read_to_string(PANEL)
+        .unwrap()
+        .replace("dq_dp = -1.427603e-2 ", "dq_dp = 0.08 ");
+    let p = dir.path().join("steep.toml");
+    std::fs::write(&p, steep).unwrap();
+    let out = cobble()
+        .args(["modes", "--speed-kn", "0", "--hs", "0", "--craft"])
+        .arg(&p)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    let line = text
+        .lines()
+        .find(|l| l.contains("real roots [1/s]"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let positive: Vec<f64> = line
+        .split(':')
+        .nth(1)
+        .unwrap()
+        .split("UNSTABLE")
+        .next()
+        .unwrap()
+        .split(',')
+        .filter_map(|v| v.trim().parse::<f64>().ok())
+        .filter(|v| *v > 0.0)
+        .collect();
+    assert_eq!(positive.len(), 1, "{line}");
+    assert!(line.contains("UNSTABLE"), "{line}");
+}
+
 #[test]
 fn bad_craft_files_exit_2_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();

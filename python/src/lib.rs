@@ -365,7 +365,7 @@ fn craft_modes(
 ) -> PyResult<String> {
     py.detach(move || {
         let craft = craft_of(&toml, &source)?;
-        let (_, _, roots) = cobble::app::simulate::roots(&craft, &conditions.args(), fmax)
+        let (_, _, roots, _) = cobble::app::simulate::roots(&craft, &conditions.args(), fmax)
             .map_err(|e| e.in_craft(std::path::Path::new(&source)))?;
         serde_json::to_string(&roots).map_err(|e| Error::Internal(e.to_string()))
     })

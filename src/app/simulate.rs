@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use crate::craft::Craft;
 use crate::ingest::TrialRef;
 use crate::model::channels::trial_channels;
-use crate::model::modes::{resonances, Root, F_REF_HZ};
+use crate::model::modes::{eigenvalues, real_roots, resonances_of, Root, F_REF_HZ};
 use crate::model::{mean_flow, Linearisation, Model};
 use crate::sea::MPS_PER_KNOT;
 use crate::spectral::WelchConfig;
@@ -363,15 +363,18 @@ pub fn describe_state(model: &Model, lin: &Linearisation) -> String {
 
 /// The linear roots of `craft` at its condition with the overrides `cond`, up to `fmax_hz`
 /// (damped), with the sidehull coefficients frozen (MODEL.md §14), and the converged model
-/// with its linearisation.
+/// with its linearisation: the resonances and the real roots [1/s].
 pub fn roots(
     craft: &Craft,
     cond: &ConditionArgs,
     fmax_hz: f64,
-) -> Result<(Model, Linearisation, Vec<Root>), Error> {
+) -> Result<(Model, Linearisation, Vec<Root>, Vec<f64>), Error> {
     let (model, lin) = converge(craft, cond)?;
-    let roots = resonances(&model, &model.freeze(&lin), fmax_hz);
-    Ok((model, lin, roots))
+    let fz = model.freeze(&lin);
+    let eig = eigenvalues(&model, &fz, F_REF_HZ);
+    let roots = resonances_of(&model, &fz, &eig, fmax_hz);
+    let real = real_roots(&eig, fmax_hz);
+    Ok((model, lin, roots, real))
 }
 
 /// What `cobble modes` found for a craft: the table it prints and the roots (`--json`).
@@ -381,6 +384,8 @@ pub struct ModesOutcome {
     pub text: String,
     /// The roots ([`roots`]).
     pub roots: Vec<Root>,
+    /// The real roots [1/s] ([`real_roots`]).
+    pub real_roots_per_s: Vec<f64>,
 }
 
 impl std::fmt::Display for ModesOutcome {
@@ -398,7 +403,8 @@ pub fn modes(
     fmax_hz: f64,
 ) -> Result<ModesOutcome, Error> {
     let craft = Craft::load(craft_path)?;
-    let (model, lin, roots) = roots(&craft, cond, fmax_hz).map_err(|e| e.in_craft(craft_path))?;
+    let (model, lin, roots, real) =
+        roots(&craft, cond, fmax_hz).map_err(|e| e.in_craft(craft_path))?;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -431,6 +437,34 @@ pub fn modes(
             }
         );
     }
+    let fmt_real = |v: &[f64]| {
+        v.iter()
+            .map(|r| format!("{r:+.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let unstable: Vec<f64> = real.iter().copied().filter(|r| *r > 0.0).collect();
+    let _ = writeln!(
+        s,
+        "  real roots [1/s] (non-oscillatory, up to {fmax_hz} Hz): {}{}",
+        if real.is_empty() {
+            "none".to_string()
+        } else {
+            fmt_real(&real)
+        },
+        if unstable.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "  UNSTABLE ({}: the mean state leaves without oscillating)",
+                fmt_real(&unstable)
+            )
+        }
+    );
     s.push_str(&describe_state(&model, &lin));
-    Ok(ModesOutcome { text: s, roots })
+    Ok(ModesOutcome {
+        text: s,
+        roots,
+        real_roots_per_s: real,
+    })
 }

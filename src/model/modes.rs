@@ -360,6 +360,22 @@ pub fn eigenvalues(model: &Model, fz: &Frozen, f_ref_hz: f64) -> Vec<Complex64> 
     a.complex_eigenvalues().iter().copied().collect()
 }
 
+/// The real (non-oscillatory) roots among `eig` with |s| ≤ 2π`f_max_hz`, the structural root
+/// at s = 0 left out, in increasing order [1/s]. A positive one is a static instability: the
+/// mean state leaves without oscillating (another equilibrium), which [`resonances`] cannot
+/// show.
+pub fn real_roots(eig: &[Complex64], f_max_hz: f64) -> Vec<f64> {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut r: Vec<f64> = without_structural_root(eig.to_vec())
+        .iter()
+        .filter(|s| s.re.is_finite() && s.im.abs() <= 1e-9 * s.norm().max(1.0))
+        .filter(|s| s.norm() <= two_pi * f_max_hz)
+        .map(|s| s.re)
+        .collect();
+    r.sort_by(f64::total_cmp);
+    r
+}
+
 /// `eig` without the structural root at s = 0 that scaling the continuity rows by s adds (the
 /// smallest root, when below 10⁻⁶ 1/s).
 pub fn without_structural_root(mut eig: Vec<Complex64>) -> Vec<Complex64> {
