@@ -591,3 +591,95 @@ fn a_freed_spreading_is_estimated_from_a_short_crested_trial() {
     assert_eq!(j["conditions"][0]["hs_m"]["source"], "estimated");
     assert_eq!(j["verdict"]["ok"], true, "{}", j["verdict"]);
 }
+
+/// A model with too few acoustic modes (6, on a trial synthesised with the craft's 24) puts its
+/// first acoustic mode in the wrong place, and the bag compliance and the stern gap make up for
+/// it: a bias no residual-based interval sees (the statistical interval of the compliance misses
+/// the truth). The fit recomputes its residuals with twice the modes: the refined model
+/// describes the data far better, so the verdict says the model is not converged, and the
+/// misfit-aware intervals carry the shift and hold the truth. With the craft's own 24 modes the
+/// refined model is no better, and nothing changes.
+#[test]
+fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
+    let dir = tempfile::tempdir().unwrap();
+    let craft = path("trials/crafts/ses35_bag.toml");
+    let log = dir.path().join("t.parquet");
+    cobble()
+        .args([
+            "synth",
+            "--craft",
+            &craft,
+            "--speed-kn",
+            "40",
+            "--hs",
+            "0.3",
+        ])
+        .args(["--tp", "2.6", "--seed", "1001", "--name", "t", "--out"])
+        .arg(&log)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&craft).unwrap();
+    assert!(text.contains("n_modes = 24"));
+    let six = dir.path().join("six.toml");
+    std::fs::write(&six, text.replace("n_modes = 24", "n_modes = 6")).unwrap();
+    let fit = |craft: &std::path::Path, out: &str, code: i32| {
+        let out = dir.path().join(out);
+        cobble()
+            .arg("fit")
+            .arg(&log)
+            .arg("--craft")
+            .arg(craft)
+            .args(["--starts", "1", "--out"])
+            .arg(&out)
+            .assert()
+            .code(code);
+        fit_json(&out)
+    };
+    let truths = [
+        ("bag.dvc_dpc", 7.109e-4),
+        ("bag.dvb_dpc", -1.697310e-4),
+        ("seals.stern.mean_gap", 0.03),
+        ("mass.pitch_inertia", 10.7e6),
+    ];
+    let j = fit(&six, "six", 4);
+    let m = refinement(&j, "cushion.n_modes");
+    assert_eq!(
+        (m["from"].as_f64(), m["to"].as_f64()),
+        (Some(6.0), Some(12.0))
+    );
+    assert_eq!(m["material"], true, "{m}");
+    assert!(
+        m["chi2_per_dof_refined"].as_f64().unwrap() < 0.5 * m["chi2_per_dof"].as_f64().unwrap()
+    );
+    assert!(j["verdict"]["concerns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c["kind"] == "too_simple" && c["key"] == "cushion.n_modes"));
+    let (lo, hi) = interval(&j, "bag.dvc_dpc", "ci95");
+    assert!(!(lo..=hi).contains(&7.109e-4), "{lo}…{hi}");
+    for (key, t) in truths {
+        let (lo, hi) = interval(&j, key, "honest_ci95");
+        assert!(lo <= t && t <= hi, "6 modes, {key}: {t} outside {lo}…{hi}");
+    }
+    let j = fit(std::path::Path::new(&craft), "own", 0);
+    for key in ["cushion.n_modes", "sea.spreading_s"] {
+        let m = refinement(&j, key);
+        assert_eq!(m["material"], false, "{m}");
+        assert!(
+            m["chi2_per_dof_refined"].as_f64().unwrap()
+                > 0.95 * m["chi2_per_dof"].as_f64().unwrap()
+        );
+    }
+    assert_eq!(j["verdict"]["ok"], true, "{}", j["verdict"]);
+}
+
+/// The refinement check `key` of fit.json `j`.
+fn refinement<'a>(j: &'a serde_json::Value, key: &str) -> &'a serde_json::Value {
+    j["refinements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["key"] == key)
+        .unwrap_or_else(|| panic!("no refinement {key} in {}", j["refinements"]))
+}

@@ -12,6 +12,7 @@ pub mod fan_curve;
 mod paths;
 mod setter;
 
+pub use check::MAX_N_MODES;
 pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};
 #[cfg(test)]
 pub(crate) use setter::is_typed;

@@ -22,6 +22,7 @@ pub mod data;
 pub mod jackknife;
 pub mod noise;
 pub mod problem;
+pub mod refine;
 pub mod sea;
 pub mod sea_map;
 pub mod validate;
@@ -173,6 +174,14 @@ pub struct FitResult {
     /// The model discrepancy the residuals show, whose covariance joins the misfit-aware one
     /// ([`covariance::discrepancy`]; variance 0 when none is seen).
     pub discrepancy: covariance::Discrepancy,
+    /// What the richer models do at the optimum ([`refine`]: twice the acoustic modes, a
+    /// short-crested sea); empty in a fit.json written before the checks.
+    #[serde(default)]
+    pub refinements: Vec<refine::Refinement>,
+    /// The unscaled total Jacobian of the residuals at the optimum, for the checks made after
+    /// the fit ([`sea::fit_with_sea`]'s short-crested one); not written.
+    #[serde(skip)]
+    pub jacobian: Option<DMatrix<f64>>,
 }
 
 /// The name of a parameter in results: its key path, with `@trial` for per-trial ones.
@@ -367,16 +376,18 @@ fn summarise(
     let c = Covariances::at(problem, free, p, &jp, &r, &bins, &per_trial)?;
     let (n, k) = (r.len(), free.len());
     let dof = n.saturating_sub(k).max(1);
+    let refinements = refine::check(trials, free, p, &jp, &r, dof)?;
+    let honest = c.honest.map(|h| refine::widen(h, &refinements));
     let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
     let (parameters, correlation) =
-        estimates(free, &names, p, c.statistical.as_ref(), c.honest.as_ref());
+        estimates(free, &names, p, c.statistical.as_ref(), honest.as_ref());
     let at_best = chis
         .iter()
         .filter(|&&x| x <= best.chi2 * 1.001 + 1e-9)
         .count();
     let chi2_per_dof = best.chi2 / dof as f64;
     let bases: Vec<&Craft> = trials.iter().map(|t| &t.base).collect();
-    let verdict = verdict::judge(&parameters, free, &bases, chi2_per_dof);
+    let verdict = verdict::judge(&parameters, free, &bases, chi2_per_dof, &refinements);
     Ok(FitResult {
         parameters,
         correlation,
@@ -392,6 +403,8 @@ fn summarise(
         jackknife_dof: c.jackknife_dof,
         band_jackknife_dof: c.band_jackknife_dof,
         discrepancy: c.discrepancy,
+        refinements,
+        jacobian: Some(jp),
     })
 }
 

@@ -25,6 +25,7 @@
 //! sub-fit estimates H_s and T_p at the spreading the fit is at, so its uncertainty is in the
 //! joint covariance like any craft parameter's.
 
+use super::refine;
 use nalgebra::DMatrix;
 
 use super::{
@@ -247,6 +248,13 @@ pub fn fit_with_sea(
     }
     let mut result = result.ok_or_else(|| FitError::Data("nothing to fit".into()))?;
     (result.evaluations, result.starts, result.starts_at_best) = first;
+    // the short-crested alternative, with its own sea estimate (super::refine)
+    if refine::suspect_sea(&trials, free, result.chi2_per_dof) {
+        if let Some(m) = short_crested(rtf, psd, &trials, free, &p, &result)? {
+            let bases: Vec<&crate::craft::Craft> = trials.iter().map(|t| &t.base).collect();
+            refine::apply(&mut result, m, free, &bases);
+        }
+    }
     // the sea where the last map put it, written in; the maps cleared for the covariance
     for (t, s) in seas.iter_mut().enumerate() {
         let (Some(s), Some(map)) = (s.as_mut(), trials[t].sea_map.take()) else {
@@ -269,6 +277,53 @@ pub fn fit_with_sea(
 /// C_p + G C_s Gᵀ with G = −A_pp⁻¹ J_pᵀ J_s; with it, a direction that both objectives leave
 /// free (a fan flow, a discharge coefficient and H_s moving together) shows as a huge
 /// variance instead of a confident wrong value. Everything in parameters scaled by |value|.
+/// The short-crested alternative ([`refine::SHORT_CRESTED_S`]) of the rtf fit `result` at `p`
+/// over `trials` (the rtf trials with their sea maps): each trial's sea re-estimated from its
+/// auto-spectra (`psd`) with the alternative's spreading, then compared at `p`.
+fn short_crested(
+    rtf: &[FitTrial],
+    psd: &[Option<FitTrial>],
+    trials: &[FitTrial],
+    free: &[FreeParam],
+    p: &[f64],
+    result: &FitResult,
+) -> Result<Option<refine::Refinement>, FitError> {
+    let Some(jp) = result.jacobian.as_ref() else {
+        return Ok(None);
+    };
+    let to = refine::SHORT_CRESTED_S;
+    let mut richer = Vec::new();
+    for (t, rt) in rtf.iter().enumerate() {
+        let alt = FitTrial {
+            base: refine::refined(&rt.base, "sea.spreading_s", to),
+            sea_map: None,
+            jackknife: Vec::new(),
+            ..rt.clone()
+        };
+        richer.push(match &psd[t] {
+            Some(ps) => {
+                let craft = super::problem::craft_of(&alt, free, t, p)
+                    .map_err(|e| FitError::Data(format!("{}: {e}", ps.name)))?;
+                let (s, _) = estimate(&FitTrial {
+                    base: craft,
+                    sea_map: None,
+                    ..ps.clone()
+                })?;
+                with_sea(&alt, &s)?
+            }
+            None => alt,
+        });
+    }
+    let mut warm = vec![None; trials.len()];
+    let sigma = converge_sigma(trials, free, p, &mut warm)?;
+    let problem = Problem::new(trials, free, sigma, p);
+    let r = problem
+        .residuals_at(p)
+        .ok_or_else(|| FitError::Data(problem.last_failure().unwrap_or_default()))?;
+    let dof = r.len().saturating_sub(free.len()).max(1);
+    refine::compare(&richer, ("sea.spreading_s", 0.0, to), free, p, jp, &r, dof)
+}
+
 fn propagate(
     result: &mut FitResult,
     trials: &[FitTrial],
@@ -371,7 +426,13 @@ fn propagate(
     let names: Vec<String> = result.parameters.iter().map(|e| e.path.clone()).collect();
     let (parameters, correlation) = estimates(free, &names, &p[..k], Some(&cov), Some(&honest));
     let bases: Vec<&crate::craft::Craft> = trials.iter().map(|t| &t.base).collect();
-    result.verdict = verdict::judge(&parameters, free, &bases, result.chi2_per_dof);
+    result.verdict = verdict::judge(
+        &parameters,
+        free,
+        &bases,
+        result.chi2_per_dof,
+        &result.refinements,
+    );
     result.parameters = parameters;
     result.correlation = correlation;
     Ok(())

@@ -2,6 +2,8 @@
 //! report's status column). A fit is `ok` only when none of these holds:
 //! - a gross misfit: χ²/dof above [`GROSS_MISFIT_CHI2`] (the model does not describe the data;
 //!   its intervals, scaled by χ², no longer mean what they say);
+//! - a model too simple for the data: a richer one (twice the acoustic modes, a short-crested
+//!   sea) describes them materially better ([`super::refine`]);
 //! - a parameter at one of its bounds (the optimum is the bound's, not the data's);
 //! - a (misfit-aware) 95 % interval that reaches outside physics: a value there would be refused by the craft
 //!   checks (negative inertia, area or compliance…) or puts a seal's mean gap below −draft;
@@ -10,6 +12,7 @@
 
 use std::fmt;
 
+use super::refine::Refinement;
 use super::{Estimate, FreeParam};
 use crate::craft::{set_number, Craft};
 
@@ -50,6 +53,23 @@ pub enum Concern {
         /// Parameter (display name).
         parameter: String,
     },
+    /// A richer model describes the data materially better ([`super::refine`]: twice the
+    /// acoustic modes, a short-crested sea): the fitted one is too simple for them, and the
+    /// misfit-aware intervals carry the difference.
+    TooSimple {
+        /// The craft key the richer model changes.
+        key: String,
+        /// Its value in the fitted model.
+        from: f64,
+        /// Its value in the richer one.
+        to: f64,
+        /// χ²/dof of the fit.
+        chi2_per_dof: f64,
+        /// χ²/dof the richer model reaches.
+        chi2_per_dof_refined: f64,
+        /// What to do about it.
+        advice: String,
+    },
     /// The data determine a combination of the parameters, not each.
     Correlated {
         /// Parameter (display name).
@@ -79,6 +99,18 @@ impl fmt::Display for Concern {
             } => write!(
                 f,
                 "the 95 % interval of {parameter} reaches {end:.6e}, outside physics ({why})"
+            ),
+            Concern::TooSimple {
+                key,
+                from,
+                to,
+                chi2_per_dof,
+                chi2_per_dof_refined,
+                advice,
+            } => write!(
+                f,
+                "the model is too simple for these data (chi2/dof {chi2_per_dof:.2} with {key} = \
+                 {from}, {chi2_per_dof_refined:.2} with {to}: {advice})"
             ),
             Concern::NotIdentifiable { parameter } => {
                 write!(f, "{parameter} not identifiable from these data")
@@ -176,12 +208,23 @@ pub fn judge(
     free: &[FreeParam],
     bases: &[&Craft],
     chi2_per_dof: f64,
+    refinements: &[Refinement],
 ) -> Verdict {
     let mut concerns = Vec::new();
     if chi2_per_dof.is_nan() || chi2_per_dof > GROSS_MISFIT_CHI2 {
         concerns.push(Concern::GrossMisfit {
             chi2_per_dof,
             threshold: GROSS_MISFIT_CHI2,
+        });
+    }
+    for m in refinements.iter().filter(|m| m.material) {
+        concerns.push(Concern::TooSimple {
+            key: m.key.clone(),
+            from: m.from,
+            to: m.to,
+            chi2_per_dof: m.chi2_per_dof,
+            chi2_per_dof_refined: m.chi2_per_dof_refined,
+            advice: m.advice().to_string(),
         });
     }
     for (e, f) in estimates.iter().zip(free) {
@@ -269,7 +312,7 @@ mod tests {
     fn a_clean_fit_is_ok_and_says_so() {
         let c = craft();
         let e = [est("mass.pitch_inertia", 1.0e7, (0.9e7, 1.1e7))];
-        let v = judge(&e, &[free("mass.pitch_inertia", 5e6, 2e7)], &[&c], 1.1);
+        let v = judge(&e, &[free("mass.pitch_inertia", 5e6, 2e7)], &[&c], 1.1, &[]);
         assert!(v.is_ok());
         assert_eq!(v.to_string(), "ok");
     }
@@ -294,7 +337,7 @@ mod tests {
             free("seals.stern.mean_gap", -1.0, 1.0),
             free("seals.bow.constant_area", 0.0, 1.0),
         ];
-        let v = judge(&e, &fr, &[&c], 1.0);
+        let v = judge(&e, &fr, &[&c], 1.0, &[]);
         let outside: Vec<&str> = v
             .concerns
             .iter()
@@ -326,7 +369,7 @@ mod tests {
             free("mass.pitch_inertia", 5e6, 2e7),
             free("bag.dvc_dpc", 1e-4, 1e-3),
         ];
-        let v = judge(&[a, b], &fr, &[&c], 9292.0);
+        let v = judge(&[a, b], &fr, &[&c], 9292.0, &[]);
         let kinds: Vec<String> = v
             .concerns
             .iter()
@@ -344,7 +387,30 @@ mod tests {
         );
         assert!(matches!(v.concerns[1], Concern::AtBound { bound, .. } if bound == 2e7));
         // a χ² that is not a number is no pass either
-        assert!(!judge(&[], &[], &[&c], f64::NAN).is_ok());
-        assert!(judge(&[], &[], &[&c], GROSS_MISFIT_CHI2).is_ok());
+        assert!(!judge(&[], &[], &[&c], f64::NAN, &[]).is_ok());
+        assert!(judge(&[], &[], &[&c], GROSS_MISFIT_CHI2, &[]).is_ok());
+    }
+
+    #[test]
+    fn a_model_too_simple_for_the_data_is_no_pass_and_one_that_is_not_passes() {
+        let c = craft();
+        let check = |material| Refinement {
+            key: "cushion.n_modes".into(),
+            from: 6.0,
+            to: 12.0,
+            chi2_per_dof: 2.5,
+            chi2_per_dof_refined: 1.1,
+            shift: vec![],
+            material,
+        };
+        let v = judge(&[], &[], &[&c], 2.5, &[check(false), check(true)]);
+        assert_eq!(v.concerns.len(), 1);
+        let text = v.to_string();
+        assert!(text.contains("too simple"), "{text}");
+        assert!(
+            text.contains("cushion.n_modes = 6, 1.10 with 12: fit with more modes"),
+            "{text}"
+        );
+        assert!(judge(&[], &[], &[&c], 2.5, &[check(false)]).is_ok());
     }
 }
