@@ -663,14 +663,14 @@ fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
         assert!(lo <= t && t <= hi, "6 modes, {key}: {t} outside {lo}…{hi}");
     }
     let j = fit(std::path::Path::new(&craft), "own", 0);
-    for key in ["cushion.n_modes", "sea.spreading_s"] {
-        let m = refinement(&j, key);
-        assert_eq!(m["material"], false, "{m}");
-        assert!(
-            m["chi2_per_dof_refined"].as_f64().unwrap()
-                > 0.95 * m["chi2_per_dof"].as_f64().unwrap()
-        );
-    }
+    let m = refinement(&j, "cushion.n_modes");
+    assert_eq!(m["material"], false, "{m}");
+    assert!(
+        m["chi2_per_dof_refined"].as_f64().unwrap() > 0.95 * m["chi2_per_dof"].as_f64().unwrap()
+    );
+    // χ²/dof near 1: the short-crested alternative is not even tried (it is for χ²/dof > 1.3)
+    assert!(j["chi2_per_dof"].as_f64().unwrap() < 1.3);
+    assert_eq!(j["refinements"].as_array().unwrap().len(), 1);
     assert_eq!(j["verdict"]["ok"], true, "{}", j["verdict"]);
 }
 

@@ -205,29 +205,6 @@ fn gauss_newton(
     Ok((shift, (r2 + &js * &step).norm_squared()))
 }
 
-/// Adds a refinement checked after the fit to `result`: a material one widens each
-/// misfit-aware standard error by its shift (in quadrature) and joins the verdict (re-judged
-/// over the craft `bases` of the trials).
-pub fn apply(result: &mut super::FitResult, m: Refinement, free: &[FreeParam], bases: &[&Craft]) {
-    if m.material {
-        for (e, d) in result.parameters.iter_mut().zip(&m.shift) {
-            e.honest_std_error = e.honest_std_error.hypot(*d);
-            e.honest_ci95 = (
-                e.value - 1.96 * e.honest_std_error,
-                e.value + 1.96 * e.honest_std_error,
-            );
-        }
-    }
-    result.refinements.push(m);
-    result.verdict = super::verdict::judge(
-        &result.parameters,
-        free,
-        bases,
-        result.chi2_per_dof,
-        &result.refinements,
-    );
-}
-
 /// `honest` with each material refinement's shift added as a covariance δp δpᵀ.
 pub fn widen(honest: DMatrix<f64>, checks: &[Refinement]) -> DMatrix<f64> {
     checks.iter().filter(|m| m.material).fold(honest, |h, m| {

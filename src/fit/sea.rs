@@ -252,7 +252,7 @@ pub fn fit_with_sea(
     if refine::suspect_sea(&trials, free, result.chi2_per_dof) {
         if let Some(m) = short_crested(rtf, psd, &trials, free, &p, &result)? {
             let bases: Vec<&crate::craft::Craft> = trials.iter().map(|t| &t.base).collect();
-            refine::apply(&mut result, m, free, &bases);
+            apply_refinement(&mut result, m, free, &bases);
         }
     }
     // the sea where the last map put it, written in; the maps cleared for the covariance
@@ -277,6 +277,34 @@ pub fn fit_with_sea(
 /// C_p + G C_s Gᵀ with G = −A_pp⁻¹ J_pᵀ J_s; with it, a direction that both objectives leave
 /// free (a fan flow, a discharge coefficient and H_s moving together) shows as a huge
 /// variance instead of a confident wrong value. Everything in parameters scaled by |value|.
+/// Adds a refinement checked after the fit to `result`: a material one widens each
+/// misfit-aware standard error by its shift (in quadrature) and joins the verdict (re-judged
+/// over the craft `bases` of the trials).
+fn apply_refinement(
+    result: &mut FitResult,
+    m: refine::Refinement,
+    free: &[FreeParam],
+    bases: &[&crate::craft::Craft],
+) {
+    if m.material {
+        for (e, d) in result.parameters.iter_mut().zip(&m.shift) {
+            e.honest_std_error = e.honest_std_error.hypot(*d);
+            e.honest_ci95 = (
+                e.value - 1.96 * e.honest_std_error,
+                e.value + 1.96 * e.honest_std_error,
+            );
+        }
+    }
+    result.refinements.push(m);
+    result.verdict = verdict::judge(
+        &result.parameters,
+        free,
+        bases,
+        result.chi2_per_dof,
+        &result.refinements,
+    );
+}
+
 /// The short-crested alternative ([`refine::SHORT_CRESTED_S`]) of the rtf fit `result` at `p`
 /// over `trials` (the rtf trials with their sea maps): each trial's sea re-estimated from its
 /// auto-spectra (`psd`) with the alternative's spreading, then compared at `p`.

@@ -110,7 +110,7 @@ impl fmt::Display for Concern {
             } => write!(
                 f,
                 "the model is too simple for these data (chi2/dof {chi2_per_dof:.2} with {key} = \
-                 {from}, {chi2_per_dof_refined:.2} with {to}: {advice})"
+                 {from} and {chi2_per_dof_refined:.2} with {to}: {advice})"
             ),
             Concern::NotIdentifiable { parameter } => {
                 write!(f, "{parameter} not identifiable from these data")
@@ -408,9 +408,11 @@ mod tests {
         let text = v.to_string();
         assert!(text.contains("too simple"), "{text}");
         assert!(
-            text.contains("cushion.n_modes = 6, 1.10 with 12: fit with more modes"),
+            text.contains("cushion.n_modes = 6 and 1.10 with 12: fit with more modes"),
             "{text}"
         );
+        // no comma: a report's CSV keeps the reasons in one unquoted field
+        assert!(!text.contains(','), "{text}");
         assert!(judge(&[], &[], &[&c], 2.5, &[check(false)]).is_ok());
     }
 }
