@@ -267,16 +267,6 @@ pub fn fit_with_sea(
     Ok((result, seas))
 }
 
-/// The joint covariance of the craft parameters p and the seas s (module doc, step 3) written
-/// into `result`'s intervals, flags and verdict (`psd_jacobians`: each estimated trial's psd
-/// Jacobian over [p, its sea], [`psd_jacobian`]). The two fits solve the estimating equations
-/// g_p = J_pᵀ r_rtf(p, s) = 0 and g_s = K_sᵀ r_psd(p, s) = 0; their sandwich covariance is
-/// A⁻¹ B A⁻ᵀ with the Gauss–Newton A = [[J_pᵀJ_p, J_pᵀJ_s], [K_sᵀK_p, K_sᵀK_s]] and B the
-/// covariance of the scores, block-diagonal from each fit's own covariance (B_p = A_pp C_p A_pp,
-/// B_s = A_ss C_s A_ss). Without the cross-term K_p (auto-spectra free of p) the p-block is
-/// C_p + G C_s Gᵀ with G = −A_pp⁻¹ J_pᵀ J_s; with it, a direction that both objectives leave
-/// free (a fan flow, a discharge coefficient and H_s moving together) shows as a huge
-/// variance instead of a confident wrong value. Everything in parameters scaled by |value|.
 /// Adds a refinement checked after the fit to `result`: a material one widens each
 /// misfit-aware standard error by its shift (in quadrature) and joins the verdict (re-judged
 /// over the craft `bases` of the trials).
@@ -352,6 +342,16 @@ fn short_crested(
     refine::compare(&richer, ("sea.spreading_s", 0.0, to), free, p, jp, &r, dof)
 }
 
+/// The joint covariance of the craft parameters p and the seas s (module doc, step 3) written
+/// into `result`'s intervals, flags and verdict (`psd_jacobians`: each estimated trial's psd
+/// Jacobian over [p, its sea], [`psd_jacobian`]). The two fits solve the estimating equations
+/// g_p = J_pᵀ r_rtf(p, s) = 0 and g_s = K_sᵀ r_psd(p, s) = 0; their sandwich covariance is
+/// A⁻¹ B A⁻ᵀ with the Gauss–Newton A = [[J_pᵀJ_p, J_pᵀJ_s], [K_sᵀK_p, K_sᵀK_s]] and B the
+/// covariance of the scores, block-diagonal from each fit's own covariance (B_p = A_pp C_p A_pp,
+/// B_s = A_ss C_s A_ss). Without the cross-term K_p (auto-spectra free of p) the p-block is
+/// C_p + G C_s Gᵀ with G = −A_pp⁻¹ J_pᵀ J_s; with it, a direction that both objectives leave
+/// free (a fan flow, a discharge coefficient and H_s moving together) shows as a huge
+/// variance instead of a confident wrong value. Everything in parameters scaled by |value|.
 fn propagate(
     result: &mut FitResult,
     trials: &[FitTrial],
