@@ -13,8 +13,10 @@
 //!
 //! Each check asks the model itself. At the optimum the residuals are recomputed with the richer
 //! model (twice the modes; the ITTC's standard short-crested spreading, cos², `sea.spreading_s`
-//! = 1, when the model's sea is long-crested and its spreading is not free), σ re-converged,
-//! and one Gauss–Newton step on the optimum's Jacobian gives the shift δp of the estimates and
+//! = 1, when the model's sea is long-crested, not calm and its spreading not free, and χ²/dof
+//! is above [`SUSPECT_CHI2`]; with the sea estimated from the auto-spectra, each trial's sea is
+//! re-estimated under cos² first, in [`super::sea::fit_with_sea`]), σ re-converged, and one
+//! Gauss–Newton step on the optimum's Jacobian gives the shift δp of the estimates and
 //! the χ² the richer model would reach. When it describes the data materially better (χ² lower
 //! by more than [`MATERIAL_DROP`] of the fit's and by more than three standard deviations of a
 //! χ² with the fit's degrees of freedom), the verdict says so, and δp δpᵀ joins the
