@@ -280,15 +280,20 @@ fn modes_lists_the_resonances_and_the_describing_functions() {
 /// resonance table alone cannot show. The reference slope has none.
 #[test]
 fn modes_lists_the_real_roots_and_flags_a_positive_one() {
-    let reference = cobble()
-        .args(["modes", "--craft", PANEL, "--speed-kn", "0", "--hs", "0"])
-        .assert()
-        .success();
-    let text = String::from_utf8_lossy(&reference.get_output().stdout).to_string();
-    let line = text
-        .lines()
-        .find(|l| l.contains("real roots [1/s]"))
-        .unwrap_or_else(|| panic!("{text}"));
+    // the real-roots line of `cobble modes` of `craft` at rest
+    let real_roots_line = |craft: &std::path::Path| -> String {
+        let out = cobble()
+            .args(["modes", "--speed-kn", "0", "--hs", "0", "--craft"])
+            .arg(craft)
+            .assert()
+            .success();
+        let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+        text.lines()
+            .find(|l| l.contains("real roots [1/s]"))
+            .unwrap_or_else(|| panic!("{text}"))
+            .to_string()
+    };
+    let line = real_roots_line(std::path::Path::new(PANEL));
     assert!(!line.contains("UNSTABLE"), "{line}");
     let dir = tempfile::tempdir().unwrap();
     let steep = std::fs::read_to_string(PANEL)
@@ -296,16 +301,7 @@ fn modes_lists_the_real_roots_and_flags_a_positive_one() {
         .replace("dq_dp = -1.427603e-2 ", "dq_dp = 0.08 ");
     let p = dir.path().join("steep.toml");
     std::fs::write(&p, steep).unwrap();
-    let out = cobble()
-        .args(["modes", "--speed-kn", "0", "--hs", "0", "--craft"])
-        .arg(&p)
-        .assert()
-        .success();
-    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
-    let line = text
-        .lines()
-        .find(|l| l.contains("real roots [1/s]"))
-        .unwrap_or_else(|| panic!("{text}"));
+    let line = real_roots_line(&p);
     let positive: Vec<f64> = line
         .split(':')
         .nth(1)
