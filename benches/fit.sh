@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Times a 4-parameter rtf fit of one 120 s trial with three starts (issue 6 target: under 5 s),
+# Times a 4-parameter rtf fit of one 120 s trial with three starts, the misfit-aware intervals
+# included (issue 13 target: under 30 s; 12 s on 2 cores in session 17),
 # on the bundled calibration trial cal_bag_03, and the same fit with the psd objective and H_s.
 # Needs GNU time. Usage: benches/fit.sh
 set -euo pipefail

@@ -289,12 +289,18 @@ fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
     let mut widest = [0.0f64; 4];
     let mut z2 = [0.0f64; 4];
     let mut z1 = [0.0f64; 4];
+    // Σ of the block jackknife's variance (without its t) and of the sandwich's
+    let (mut jack_var, mut sandwich_var) = ([0.0f64; 4], [0.0f64; 4]);
     for seed in 0..20 {
         let log = synth(dir.path(), &truth_craft, 1000 + seed, 120.0);
         let r = fit(dir.path(), &[log], &truth_craft, &setup);
-        assert!(r.jackknife_dof >= 3, "a 120 s trial has a jackknife");
+        assert_eq!(r.jackknife_dof, 10, "a 120 s trial has 11 blocks");
+        let t = cobble::fit::jackknife::t975(r.jackknife_dof) / 1.96;
         for (i, &(k, want)) in truth.iter().enumerate() {
             let e = est(&r, k);
+            let c = e.honest_candidates.expect("the misfit-aware candidates");
+            jack_var[i] += (c.block_jackknife.expect("a block jackknife") / t).powi(2);
+            sandwich_var[i] += c.sandwich.powi(2);
             if e.ci95.0 <= want && want <= e.ci95.1 {
                 inside[i] += 1;
             }
@@ -308,12 +314,13 @@ fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
     }
     for (i, &(k, _)) in truth.iter().enumerate() {
         eprintln!(
-            "{k}: truth inside the 95 % interval {}/20 (misfit-aware {}/20, at most {:.2} × as wide), mean z {:.2}, mean z² {:.2}",
+            "{k}: truth inside the 95 % interval {}/20 (misfit-aware {}/20, at most {:.2} × as wide), mean z {:.2}, mean z² {:.2}, block jackknife / sandwich variance {:.2}",
             inside[i],
             honest_inside[i],
             widest[i],
             z1[i] / 20.0,
-            z2[i] / 20.0
+            z2[i] / 20.0,
+            jack_var[i] / sandwich_var[i]
         );
     }
     for (i, &(k, _)) in truth.iter().enumerate() {
@@ -322,7 +329,21 @@ fn intervals_hold_the_truth_in_at_least_17_of_20_seeds() {
         // trials no more than 3 × the statistical one (issue 13)
         assert!(honest_inside[i] >= inside[i], "{k}");
         assert!(widest[i] <= 3.0, "{k}: {:.2} × as wide", widest[i]);
+        // where the model is the data's, the block jackknife estimates about the variance the
+        // sandwich does (measured 0.9–1.5; the stern gap's sandwich is itself low, mean z² 1.5)
+        let v = jack_var[i] / sandwich_var[i];
+        assert!(
+            (0.5..1.8).contains(&v),
+            "{k}: block jackknife / sandwich {v:.2}"
+        );
     }
+    // blocks that each ran their own Welch lost the segments straddling their boundaries and
+    // put these ratios 1.3–1.9 × higher (the compliance's at 2.1 in the misfit study's seeds)
+    let mean = (0..4).map(|i| jack_var[i] / sandwich_var[i]).sum::<f64>() / 4.0;
+    assert!(
+        mean < 1.45,
+        "block jackknife / sandwich variance, mean {mean:.2}"
+    );
 }
 
 #[test]

@@ -540,8 +540,11 @@ fn a_craft_file_that_overstates_the_noise_floor_is_corrected_by_the_data() {
 /// `sea.spreading_s` freed: the spreading is estimated beside the stern gap (the parameter a
 /// spreading biases through the seal-gap σ when it is held long-crested), both intervals hold
 /// the truth, and H_s is still estimated from the auto-spectra.
+/// A short-crested trial (cos², s = 1): a freed spreading is estimated beside the craft
+/// parameters and the fit is `ok`; with the spreading held long-crested the fit says the model is
+/// too simple, whether the sea is estimated or given.
 #[test]
-fn a_freed_spreading_is_estimated_from_a_short_crested_trial() {
+fn a_short_crested_trial_is_described_by_a_freed_spreading_and_flagged_by_a_held_one() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("cos2.parquet");
     cobble()
@@ -590,7 +593,62 @@ fn a_freed_spreading_is_estimated_from_a_short_crested_trial() {
     // the sea is still estimated beside it (a free spreading is not a free H_s)
     assert_eq!(j["conditions"][0]["hs_m"]["source"], "estimated");
     assert_eq!(j["verdict"]["ok"], true, "{}", j["verdict"]);
+
+    // the craft file's long-crested model, the spreading held: the fit asks the ITTC's cos²,
+    // finds it materially better, says so (exit 4) and carries the shift into the misfit-aware
+    // intervals, with the sea estimated from the auto-spectra (the default) or given exactly
+    for (name, sea) in [
+        ("estimated", vec![]),
+        (
+            "given",
+            vec!["--sea", "given", "--hs", "0.3", "--tp", "2.6"],
+        ),
+    ] {
+        let out = dir.path().join(name);
+        cobble()
+            .arg("fit")
+            .arg(&log)
+            .args([
+                "--craft",
+                &path("trials/crafts/ses35_bag.toml"),
+                "--starts",
+                "1",
+            ])
+            .args(&sea)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(4);
+        let j = fit_json(&out);
+        let m = refinement(&j, "sea.spreading_s");
+        assert_eq!(m["material"], true, "{name}: {m}");
+        assert!(
+            m["chi2_per_dof_refined"].as_f64().unwrap() < 0.7 * m["chi2_per_dof"].as_f64().unwrap(),
+            "{name}: {m}"
+        );
+        assert!(j["verdict"]["concerns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c["kind"] == "too_simple" && c["key"] == "sea.spreading_s"));
+        for (key, t) in BAG_TRUTHS {
+            let (lo, hi) = interval(&j, key, "honest_ci95");
+            assert!(
+                lo <= t && t <= hi,
+                "{name} sea, {key}: {t} outside {lo}…{hi}"
+            );
+        }
+    }
 }
+
+/// The bag craft file's values of the four default free parameters: the truth of trials
+/// synthesised from it.
+const BAG_TRUTHS: [(&str, f64); 4] = [
+    ("bag.dvc_dpc", 7.109e-4),
+    ("bag.dvb_dpc", -1.697310e-4),
+    ("seals.stern.mean_gap", 0.03),
+    ("mass.pitch_inertia", 10.7e6),
+];
 
 /// A model with too few acoustic modes (6, on a trial synthesised with the craft's 24) puts its
 /// first acoustic mode in the wrong place, and the bag compliance and the stern gap make up for
@@ -635,12 +693,6 @@ fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
             .code(code);
         fit_json(&out)
     };
-    let truths = [
-        ("bag.dvc_dpc", 7.109e-4),
-        ("bag.dvb_dpc", -1.697310e-4),
-        ("seals.stern.mean_gap", 0.03),
-        ("mass.pitch_inertia", 10.7e6),
-    ];
     let j = fit(&six, "six", 4);
     let m = refinement(&j, "cushion.n_modes");
     assert_eq!(
@@ -658,7 +710,7 @@ fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
         .any(|c| c["kind"] == "too_simple" && c["key"] == "cushion.n_modes"));
     let (lo, hi) = interval(&j, "bag.dvc_dpc", "ci95");
     assert!(!(lo..=hi).contains(&7.109e-4), "{lo}…{hi}");
-    for (key, t) in truths {
+    for (key, t) in BAG_TRUTHS {
         let (lo, hi) = interval(&j, key, "honest_ci95");
         assert!(lo <= t && t <= hi, "6 modes, {key}: {t} outside {lo}…{hi}");
     }

@@ -253,24 +253,25 @@ fn too_short_is_an_error_not_a_guess() {
 }
 
 #[test]
-fn pooled_time_blocks_equal_the_whole_when_segments_tile_the_record() {
-    // with no overlap and a record of whole segments, the blocks' segments are the whole
-    // record's: pooling the blocks' spectra (the block jackknife's delete-none case) is the
-    // whole estimate
+fn pooled_time_blocks_are_the_whole_estimate() {
+    // the blocks share out the whole record's overlapping segments (none lost at a block
+    // boundary, none counted twice, whatever the record's length): pooling them (the block
+    // jackknife's delete-none case) is the whole estimate
     let mut g = Gauss::new(11);
-    let (a, b) = (g.vec(8 * 1024), g.vec(8 * 1024));
+    let n = 8 * 1024 + 300;
+    let (a, b) = (g.vec(n), g.vec(n));
     let y: Vec<f64> = a.iter().zip(&b).map(|(a, b)| 0.5 * a + b).collect();
     let t = trial(100.0, vec![("x", a), ("y", y)]);
     let mut cfg = WelchConfig::new(100.0);
     cfg.nperseg = 256;
-    cfg.noverlap = Some(0);
     let whole = estimate(&t, &cfg, &Pairs::All).unwrap();
+    assert_eq!(whole.n_segments, (n - 256) / 128 + 1);
     let blocks = cobble::spectral::estimate_blocks(&t, &cfg, &Pairs::All, 4).unwrap();
-    assert!(blocks.iter().all(|s| s.n_segments == 8));
+    let counts: Vec<usize> = blocks.iter().map(|s| s.n_segments).collect();
+    assert_eq!(counts, [16, 16, 16, 17]);
     let pooled =
         cobble::spectral::CrossSpectra::pooled(&blocks.iter().collect::<Vec<_>>()).unwrap();
     assert_eq!(pooled.n_segments, whole.n_segments);
-    assert!((pooled.edof - whole.edof).abs() < 1e-9 * whole.edof);
     for (p, w) in pooled.values.iter().zip(&whole.values) {
         for (u, v) in p.iter().zip(w) {
             assert!((u - v).norm() <= 1e-12 * v.norm().max(1e-300), "{u} vs {v}");
@@ -279,5 +280,7 @@ fn pooled_time_blocks_equal_the_whole_when_segments_tile_the_record() {
     // leaving a block out pools the other three
     let others = cobble::fit::jackknife::delete_one(&blocks);
     assert_eq!(others.len(), 4);
-    assert_eq!(others[0].n_segments, 24);
+    assert_eq!(others[0].n_segments, 49);
+    // more blocks than segments is an error, not empty blocks
+    assert!(cobble::spectral::estimate_blocks(&t, &cfg, &Pairs::All, 70).is_err());
 }

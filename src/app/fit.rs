@@ -158,8 +158,18 @@ impl std::fmt::Display for FitOutcome {
             )?;
             writeln!(
                 f,
-                "{:<28} {:>13} ± {:.2e} (95 %: {:.6e} … {:.6e}) misfit-aware",
-                "", "", p.honest_std_error, p.honest_ci95.0, p.honest_ci95.1
+                "{:<28} {:>13} ± {:.2e} (95 %: {:.6e} … {:.6e}) misfit-aware ({}{})",
+                "",
+                "",
+                p.honest_std_error,
+                p.honest_ci95.0,
+                p.honest_ci95.1,
+                p.honest_source(),
+                if r.refinements.iter().any(|x| x.material) {
+                    " + the richer model's shift"
+                } else {
+                    ""
+                }
             )?;
             if !p.correlated_with.is_empty() {
                 writeln!(
@@ -314,7 +324,7 @@ fn prepare(
     let mut parts = BlockWelch::new(&trial.source, &config, ids, &which, n, blocks)?;
     super::second_pass(tref.open_stream(&how)?, n, |cols, first, starts| {
         welch.push_runs(cols, first, starts)?;
-        parts.push(cols, first)?;
+        parts.push_runs(cols, first, starts)?;
         Ok(())
     })?;
     let spectra = welch.finish()?;

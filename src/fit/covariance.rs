@@ -318,6 +318,9 @@ pub struct Covariances {
     pub singular_values: Vec<f64>,
     /// The model discrepancy the residuals show ([`discrepancy`]).
     pub discrepancy: Discrepancy,
+    /// Per parameter, the standard errors the misfit-aware one is the widest of (empty
+    /// without a misfit-aware covariance).
+    pub candidates: Vec<Candidates>,
 }
 
 /// Degrees of freedom given to the statistical-plus-discrepancy covariance in [`widest`]: many
@@ -348,20 +351,22 @@ impl Covariances {
         let bands = jackknife::band_covariance(&scaled, r, bins, per_trial)
             .map(|(m, dof)| (unscale(m), dof));
         // the statistical covariance plus the discrepancy's (no t inflation: its size is
-        // assumed, not estimated from a few blocks)
+        // assumed, not estimated from a few blocks); none when no discrepancy is seen (it
+        // would be the statistical one, which the misfit-aware one never falls below anyway)
         let disc = discrepancy(r, bins);
         let with_disc = statistical
             .as_ref()
+            .filter(|_| disc.variance > 0.0)
             .zip(discrepancy_covariance(&scaled, bins, &disc).map(unscale))
             .map(|(s, d)| (s + d, DISCREPANCY_DOF));
+        let hac = hac.map(|(m, lag)| (unscale(m), lag));
+        let candidates = hac.as_ref().map_or_else(Vec::new, |(h, _)| {
+            Candidates::of(h, jack.as_ref(), bands.as_ref(), with_disc.as_ref())
+        });
         Ok(Covariances {
             bandwidth_bins: hac.as_ref().map_or(LAG, |h| h.1),
-            honest: hac.map(|h| {
-                widest(
-                    &unscale(h.0),
-                    &[jack.as_ref(), bands.as_ref(), with_disc.as_ref()],
-                )
-            }),
+            honest: hac.map(|(h, _)| widest(&h, &candidates)),
+            candidates,
             discrepancy: disc,
             statistical,
             jackknife_dof: jack.map_or(0, |j| j.1),
@@ -376,20 +381,70 @@ impl Covariances {
     }
 }
 
-/// Per parameter the widest of the sandwich `hac` and the `jackknives` (covariance, dof), each
-/// jackknife's standard deviation inflated by t₀.₉₇₅(dof)/1.96 so that ±1.96 of it is the t
-/// interval; the correlations are the sandwich's (a non-finite one, from a zero variance, is 0).
-pub fn widest(hac: &DMatrix<f64>, jackknives: &[Option<&(DMatrix<f64>, usize)>]) -> DMatrix<f64> {
-    let k = hac.nrows();
-    let sd: Vec<f64> = (0..k)
-        .map(|c| {
-            jackknives
-                .iter()
-                .flatten()
-                .map(|(m, dof)| m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96)
-                .fold(hac[(c, c)].max(0.0).sqrt(), f64::max)
+/// The standard errors a parameter's misfit-aware one is the widest of ([`widest`]), each in
+/// the parameter's units and, for a jackknife, through t₀.₉₇₅(dof)/1.96 so that ±1.96 of it is
+/// the t interval; `None` where that estimate was not made. Before the sea's share
+/// ([`crate::fit::sea`]) and a richer model's shift ([`crate::fit::refine`]) are added.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Candidates {
+    /// The sandwich with the data's bandwidth ([`honest_covariance`]).
+    pub sandwich: f64,
+    /// The delete-one block jackknife over time ([`jackknife::covariance`]).
+    pub block_jackknife: Option<f64>,
+    /// The delete-one-band jackknife over frequency ([`jackknife::band_covariance`]).
+    pub band_jackknife: Option<f64>,
+    /// The statistical standard error with the residuals' discrepancy added ([`discrepancy`]);
+    /// `None` when the residuals show none.
+    pub discrepancy: Option<f64>,
+}
+
+impl Candidates {
+    /// The candidates of each parameter from the sandwich `hac` and the (covariance, dof) of
+    /// the block and band jackknives and of the statistical-plus-discrepancy covariance.
+    pub fn of(
+        hac: &DMatrix<f64>,
+        block: Option<&(DMatrix<f64>, usize)>,
+        band: Option<&(DMatrix<f64>, usize)>,
+        discrepancy: Option<&(DMatrix<f64>, usize)>,
+    ) -> Vec<Candidates> {
+        let sd = |m: Option<&(DMatrix<f64>, usize)>, c: usize| {
+            m.map(|(m, dof)| m[(c, c)].max(0.0).sqrt() * jackknife::t975(*dof) / 1.96)
+        };
+        (0..hac.nrows())
+            .map(|c| Candidates {
+                sandwich: hac[(c, c)].max(0.0).sqrt(),
+                block_jackknife: sd(block, c),
+                band_jackknife: sd(band, c),
+                discrepancy: sd(discrepancy, c),
+            })
+            .collect()
+    }
+
+    /// The widest standard error and its name (`sandwich`, `block jackknife`, `band
+    /// jackknife`, `discrepancy`; the earlier one of equals).
+    pub fn widest(&self) -> (f64, &'static str) {
+        [
+            (self.block_jackknife, "block jackknife"),
+            (self.band_jackknife, "band jackknife"),
+            (self.discrepancy, "discrepancy"),
+        ]
+        .into_iter()
+        .filter_map(|(v, name)| v.filter(|v| v.is_finite()).map(|v| (v, name)))
+        .fold((self.sandwich, "sandwich"), |best, c| {
+            if c.0 > best.0 {
+                c
+            } else {
+                best
+            }
         })
-        .collect();
+    }
+}
+
+/// The misfit-aware covariance: per parameter the widest of its `candidates`, with the
+/// sandwich `hac`'s correlations (a non-finite one, from a zero variance, is 0).
+pub fn widest(hac: &DMatrix<f64>, candidates: &[Candidates]) -> DMatrix<f64> {
+    let k = hac.nrows();
+    let sd: Vec<f64> = candidates.iter().map(|c| c.widest().0).collect();
     DMatrix::from_fn(k, k, |i, j| {
         let rho = hac[(i, j)] / (hac[(i, i)] * hac[(j, j)]).sqrt();
         let rho = if i == j || !rho.is_finite() {
@@ -458,24 +513,43 @@ mod tests {
     }
 
     /// The widest standard deviation per parameter, a jackknife's through t(dof)/1.96; the
-    /// sandwich's correlation kept.
+    /// sandwich's correlation kept; the source named.
     #[test]
     fn widest_takes_each_parameters_widest_deviation_and_the_sandwichs_correlation() {
         // sandwich: sd 1 and 2, correlation 0.5
         let hac = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 4.0]);
         // a block jackknife wider for the first (sd 3), narrower for the second (sd 1)
         let jack = (DMatrix::from_row_slice(2, 2, &[9.0, 0.0, 0.0, 1.0]), 8);
-        let w = widest(&hac, &[Some(&jack), None]);
+        let c = Candidates::of(&hac, Some(&jack), None, None);
+        let w = widest(&hac, &c);
         let t = jackknife::t975(8) / 1.96;
         assert!(t > 1.1);
         assert!((w[(0, 0)].sqrt() - 3.0 * t).abs() < 1e-12);
         assert!((w[(1, 1)].sqrt() - 2.0).abs() < 1e-12);
+        assert_eq!(c[0].widest().1, "block jackknife");
+        assert_eq!(c[1].widest().1, "sandwich");
+        assert_eq!(c[1].band_jackknife, None);
         let rho = w[(0, 1)] / (w[(0, 0)] * w[(1, 1)]).sqrt();
         assert!((rho - 0.5).abs() < 1e-12 && (w[(0, 1)] - w[(1, 0)]).abs() < 1e-12);
         // no jackknife: the sandwich itself; a zero variance gives no NaN correlation
-        assert_eq!(widest(&hac, &[None, None]), hac);
+        assert_eq!(widest(&hac, &Candidates::of(&hac, None, None, None)), hac);
         let flat = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 4.0]);
-        assert!(widest(&flat, &[]).iter().all(|v| v.is_finite()));
+        let w = widest(&flat, &Candidates::of(&flat, None, None, None));
+        assert!(w.iter().all(|v| v.is_finite()));
+        // a band jackknife and a discrepancy: the widest named, a NaN one ignored
+        let band = (DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 25.0]), 1000);
+        let nan = (
+            DMatrix::from_row_slice(2, 2, &[f64::NAN, 0.0, 0.0, 1.0]),
+            1000,
+        );
+        let c = Candidates::of(&hac, None, Some(&band), Some(&nan));
+        let (sd, from) = c[1].widest();
+        assert!(
+            (sd - 5.0).abs() < 1e-12 && from == "band jackknife",
+            "{sd} {from}"
+        );
+        // t(1000) is the normal quantile: the band's 1 ties the sandwich's, which is named
+        assert_eq!(c[0].widest().1, "sandwich");
     }
 
     /// An AR(1) sequence of `n` values with stationary variance `var` and lag-one correlation

@@ -2,7 +2,8 @@
 //! and one over frequency bands ([`band_covariance`]).
 //!
 //! The record is cut into B contiguous blocks (at most [`MAX_BLOCKS`], each with at least
-//! [`MIN_SEGMENTS`] Welch segments), each block's spectra estimated on their own, and for each
+//! [`MIN_SEGMENTS`] Welch segments), each holding its share of the whole estimate's segments
+//! ([`crate::spectral::BlockWelch`]: pooled, the blocks are the whole estimate), and for each
 //! block the data are re-formed from the other B − 1 (their segments pooled). The fit is
 //! re-solved on each delete-one data set by one Gauss–Newton step from the optimum,
 //! Δ_b = −(JᵀJ)⁻¹ Jᵀ (r_b − r̂), with the model side, its Jacobian J, the gap rms σ and the
@@ -14,7 +15,8 @@
 //! a joint fit), as a variance from B pseudo-values must.
 //!
 //! Assumptions: blocks are long against the cushion's correlation times (seconds), so they
-//! are nearly independent; the optimum moves little when one block is left out (the linear
+//! are nearly independent (neighbours share the half segment where their boundary segments
+//! overlap, as all the estimate's segments do); the optimum moves little when one block is left out (the linear
 //! step); a discrepancy that biases every block alike is invisible to any resampling of one
 //! trial (the cross-validation and the verdict's χ² are for that).
 
@@ -24,8 +26,12 @@ use super::data::Measured;
 use super::{FitError, FitTrial, FreeParam, Problem};
 use crate::spectral::CrossSpectra;
 
-/// The most blocks of the jackknife.
-pub const MAX_BLOCKS: usize = 8;
+/// The most blocks of the jackknife: a 120 s record of 512-sample segments at 100 Hz (45
+/// segments) gets 11 of about 13 s, each still several of the cushion's correlation times.
+/// More blocks make the jackknife's variance less noisy (B − 1 degrees of freedom) and its t
+/// quantile smaller (2.365 at 8 blocks, 2.228 at 11), so that on well-specified data the
+/// misfit-aware interval stays near the statistical one.
+pub const MAX_BLOCKS: usize = 16;
 /// The fewest Welch segments in a block.
 pub const MIN_SEGMENTS: usize = 4;
 /// The fewest blocks for a jackknife at all (with fewer, the honest interval is the

@@ -130,6 +130,10 @@ pub struct Estimate {
     pub honest_std_error: f64,
     /// The misfit-aware 95 % interval: the one reports show.
     pub honest_ci95: (f64, f64),
+    /// The standard errors the misfit-aware one is the widest of, which say where it came
+    /// from ([`covariance::Candidates`]); none in a fit.json written before them.
+    #[serde(default)]
+    pub honest_candidates: Option<covariance::Candidates>,
     /// Whether the value sits within 0.1 % of a bound.
     pub at_bound: bool,
     /// Whether the data cannot determine it: a standard error above 50 % of the value (a
@@ -138,6 +142,14 @@ pub struct Estimate {
     /// Parameters it is correlated with beyond |ρ| = 0.95: the data fix a combination, not
     /// each (e.g. Q0 with c_n, the stern gap with H_s).
     pub correlated_with: Vec<String>,
+}
+
+impl Estimate {
+    /// Which estimate set the misfit-aware standard error ([`covariance::Candidates::widest`];
+    /// `sandwich` when the candidates are not known).
+    pub fn honest_source(&self) -> &'static str {
+        self.honest_candidates.map_or("sandwich", |c| c.widest().1)
+    }
 }
 
 /// The outcome of a fit.
@@ -335,6 +347,7 @@ pub fn estimates(
                 ci95: (p[c] - 1.96 * se, p[c] + 1.96 * se),
                 honest_std_error: hse,
                 honest_ci95: (p[c] - 1.96 * hse, p[c] + 1.96 * hse),
+                honest_candidates: None,
                 at_bound: (p[c] - f.lo).abs() < 1e-3 * (f.hi - f.lo)
                     || (f.hi - p[c]).abs() < 1e-3 * (f.hi - f.lo),
                 not_identifiable: !se.is_finite() || se > 0.5 * p[c].abs(),
@@ -379,8 +392,11 @@ fn summarise(
     let refinements = refine::check(trials, free, p, &jp, &r, dof)?;
     let honest = c.honest.map(|h| refine::widen(h, &refinements));
     let names: Vec<String> = free.iter().map(|f| display_name(f, trials)).collect();
-    let (parameters, correlation) =
+    let (mut parameters, correlation) =
         estimates(free, &names, p, c.statistical.as_ref(), honest.as_ref());
+    for (e, cand) in parameters.iter_mut().zip(&c.candidates) {
+        e.honest_candidates = Some(*cand);
+    }
     let at_best = chis
         .iter()
         .filter(|&&x| x <= best.chi2 * 1.001 + 1e-9)

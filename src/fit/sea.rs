@@ -452,7 +452,10 @@ fn propagate(
         return Ok(());
     };
     let names: Vec<String> = result.parameters.iter().map(|e| e.path.clone()).collect();
-    let (parameters, correlation) = estimates(free, &names, &p[..k], Some(&cov), Some(&honest));
+    let (mut parameters, correlation) = estimates(free, &names, &p[..k], Some(&cov), Some(&honest));
+    for (e, old) in parameters.iter_mut().zip(&result.parameters) {
+        e.honest_candidates = old.honest_candidates;
+    }
     let bases: Vec<&crate::craft::Craft> = trials.iter().map(|t| &t.base).collect();
     result.verdict = verdict::judge(
         &parameters,

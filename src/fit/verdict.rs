@@ -292,6 +292,7 @@ mod tests {
             std_error: (ci.1 - ci.0) / 3.92,
             ci95: ci,
             honest_std_error: (ci.1 - ci.0) / 3.92,
+            honest_candidates: None,
             honest_ci95: ci,
             at_bound: false,
             not_identifiable: false,

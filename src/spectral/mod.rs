@@ -15,6 +15,7 @@
 //! - Coherence γ² = |Pxy|²/(Pxx·Pyy) from the same averaged matrix: each channel is transformed
 //!   once per segment, however many pairs it is in (scipy transforms it again for every call).
 
+mod blocks;
 mod ci;
 mod config;
 mod detrend;
@@ -23,6 +24,7 @@ pub mod stats;
 mod welch;
 mod window;
 
+pub use blocks::{estimate_blocks, BlockWelch};
 pub use ci::{chi2_interval_factors, coherence_significance, welch_edof};
 pub use config::{Average, Card, Scaling, WelchConfig};
 pub use detrend::Detrend;
@@ -102,90 +104,4 @@ pub fn estimate(
         });
     }
     w.finish()
-}
-
-/// The spectra of `n_blocks` contiguous, equal time blocks of `trial`, each its own Welch
-/// estimate (segments do not cross a block boundary): the parts of a block jackknife, which
-/// [`CrossSpectra::pooled`] recombines. Blocks shorter than one segment are an error.
-pub fn estimate_blocks(
-    trial: &Trial,
-    config: &WelchConfig,
-    pairs: &Pairs,
-    n_blocks: usize,
-) -> Result<Vec<CrossSpectra>, SpectralError> {
-    let n = trial.n_samples();
-    let ids = ChannelId::of_trial(trial);
-    let mut w = BlockWelch::new(&trial.source, config, ids, pairs, n, n_blocks)?;
-    for (start, chunk) in trial.blocks(BLOCK_ROWS) {
-        w.push(&chunk, start)?;
-    }
-    w.finish()
-}
-
-/// [`estimate_blocks`] fed block by block (a streamed record of known length): sample t goes
-/// to the Welch sums of time block ⌊t / len⌋, len = n / n_blocks; the samples after the last
-/// whole block are left out, as there.
-pub struct BlockWelch {
-    parts: Vec<Welch>,
-    len: usize,
-}
-
-impl BlockWelch {
-    /// The blocks of a record of `n` samples per channel of `ids` from `path`.
-    ///
-    /// # Errors
-    /// A block shorter than one segment, or a bad configuration.
-    pub fn new(
-        path: &std::path::Path,
-        config: &WelchConfig,
-        ids: Vec<ChannelId>,
-        pairs: &Pairs,
-        n: usize,
-        n_blocks: usize,
-    ) -> Result<BlockWelch, SpectralError> {
-        let len = n / n_blocks.max(1);
-        if n_blocks > 0 && len < config.nperseg {
-            return Err(SpectralError::ShortTrial {
-                path: path.to_path_buf(),
-                samples: len,
-                nperseg: config.nperseg,
-            });
-        }
-        let parts = (0..n_blocks)
-            .map(|_| Welch::new(config.clone(), ids.clone(), pairs))
-            .collect::<Result<_, _>>()?;
-        Ok(BlockWelch { parts, len })
-    }
-
-    /// Feeds `chunk` (one slice per channel) whose first sample is sample `first`.
-    ///
-    /// # Errors
-    /// As [`Welch::push`].
-    pub fn push(&mut self, chunk: &[&[f64]], first: usize) -> Result<(), SpectralError> {
-        if self.parts.is_empty() {
-            return Ok(());
-        }
-        let n = chunk.first().map_or(0, |c| c.len());
-        let mut at = 0;
-        while at < n {
-            let t = first + at;
-            let b = t / self.len;
-            let Some(w) = self.parts.get_mut(b) else {
-                break;
-            };
-            let end = ((b + 1) * self.len - first).min(n);
-            let part: Vec<&[f64]> = chunk.iter().map(|c| &c[at..end]).collect();
-            w.push(&part)?;
-            at = end;
-        }
-        Ok(())
-    }
-
-    /// The blocks' estimates.
-    ///
-    /// # Errors
-    /// As [`Welch::finish`].
-    pub fn finish(self) -> Result<Vec<CrossSpectra>, SpectralError> {
-        self.parts.into_iter().map(Welch::finish).collect()
-    }
 }
