@@ -195,7 +195,9 @@ mod tests {
 
     #[test]
     fn block_counts_and_t_quantiles() {
-        assert_eq!(n_blocks(45), 8);
+        // 120 s at 100 Hz, 512-sample segments: 45 segments, 11 blocks of 4 or more
+        assert_eq!(n_blocks(45), 11);
+        assert_eq!(n_blocks(100), MAX_BLOCKS);
         assert_eq!(n_blocks(20), 5);
         assert_eq!(n_blocks(15), 0);
         assert_eq!(t975(7), 2.365);
