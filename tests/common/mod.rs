@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+pub mod calibration;
+
 /// Path of a committed fixture in tests/data.
 pub fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -151,4 +153,37 @@ pub fn bundled_manifest(dir: &std::path::Path, names: &[&str], extra: &str) -> P
     let p = dir.join("trials.toml");
     std::fs::write(&p, text).unwrap();
     p
+}
+
+/// The `cobble` binary built for these tests, as an `assert_cmd` command with the hang guard:
+/// a run that has not ended after [`HANG_GUARD`] is killed and fails its test (a guard against
+/// a hang, not a timing).
+pub fn cobble() -> assert_cmd::Command {
+    let mut c = assert_cmd::Command::new(env!("CARGO_BIN_EXE_cobble"));
+    c.timeout(HANG_GUARD);
+    c
+}
+
+/// How long one run of the binary may take before it is taken for a hang (the slowest single
+/// run in the suite, a calibrated report over a few trials, takes well under a minute).
+pub const HANG_GUARD: std::time::Duration = std::time::Duration::from_secs(600);
+
+/// Path of the reference craft `name` (`trials/crafts/NAME.toml`).
+pub fn craft_path(name: &str) -> PathBuf {
+    repo(&format!("trials/crafts/{name}.toml"))
+}
+
+/// The reference craft `name`, loaded.
+pub fn craft(name: &str) -> cobble::craft::Craft {
+    cobble::craft::Craft::load(&craft_path(name)).unwrap()
+}
+
+/// A fresh temporary folder, removed when dropped.
+pub fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+/// The path of the reference craft `name` as a command-line argument.
+pub fn craft_arg(name: &str) -> String {
+    craft_path(name).display().to_string()
 }

@@ -4,7 +4,7 @@
 //! the cosine sums, to the window's own image leakage, below 1e-3, for the others) and a
 //! 'density' whose integral is A²/2 (to 1e-3 in the rms).
 
-mod common;
+use crate::common;
 
 use cobble::spectral::{estimate, Pairs, Scaling, WelchConfig, Window};
 use cobble::trial::{Channel, Metadata, Trial};

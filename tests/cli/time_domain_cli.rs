@@ -1,23 +1,21 @@
 //! The time-domain commands from the command line: `simulate --time-domain`, `synth --engine
 //! nonlinear`, `limit-cycles`, and their bad-input paths (one line, exit 2, no output file).
 
-use assert_cmd::Command;
+use crate::common;
+
 use predicates::prelude::*;
-
-fn cobble() -> Command {
-    Command::cargo_bin("cobble").unwrap()
-}
-
-fn craft(name: &str) -> String {
-    format!("{}/trials/crafts/{name}.toml", env!("CARGO_MANIFEST_DIR"))
-}
 
 #[test]
 fn simulate_time_domain_writes_a_log_in_si_units_that_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("td.parquet");
-    cobble()
-        .args(["simulate", "--time-domain", "--craft", &craft("ses35_bag")])
+    common::cobble()
+        .args([
+            "simulate",
+            "--time-domain",
+            "--craft",
+            &common::craft_arg("ses35_bag"),
+        ])
         .args(["--duration-s", "20", "--seed", "3", "--out"])
         .arg(&out)
         .assert()
@@ -51,8 +49,13 @@ fn simulate_time_domain_writes_a_log_in_si_units_that_reads_back() {
 fn a_step_too_long_stops_with_one_line_naming_time_and_state() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("td.csv");
-    let a = cobble()
-        .args(["simulate", "--time-domain", "--craft", &craft("ses35_bag")])
+    let a = common::cobble()
+        .args([
+            "simulate",
+            "--time-domain",
+            "--craft",
+            &common::craft_arg("ses35_bag"),
+        ])
         .args(["--duration-s", "10", "--dt-s", "0.005", "--out"])
         .arg(&out)
         .assert()
@@ -80,8 +83,14 @@ fn synth_with_the_nonlinear_engine_meets_the_same_waves_as_the_linear_one() {
     let dir = tempfile::tempdir().unwrap();
     let run = |engine: &str| {
         let out = dir.path().join(format!("{engine}.csv"));
-        cobble()
-            .args(["synth", "--craft", &craft("ses35_bag"), "--engine", engine])
+        common::cobble()
+            .args([
+                "synth",
+                "--craft",
+                &common::craft_arg("ses35_bag"),
+                "--engine",
+                engine,
+            ])
             .args(["--hs", "0.02", "--duration-s", "60", "--out"])
             .arg(&out)
             .assert()
@@ -113,11 +122,11 @@ fn synth_with_the_nonlinear_engine_meets_the_same_waves_as_the_linear_one() {
             a.name
         );
     }
-    cobble()
+    common::cobble()
         .args([
             "synth",
             "--craft",
-            &craft("ses35_bag"),
+            &common::craft_arg("ses35_bag"),
             "--engine",
             "quadratic",
         ])
@@ -132,8 +141,8 @@ fn synth_with_the_nonlinear_engine_meets_the_same_waves_as_the_linear_one() {
 fn limit_cycles_writes_the_table_and_the_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("lc");
-    cobble()
-        .args(["limit-cycles", "--craft", &craft("ses35_panel")])
+    common::cobble()
+        .args(["limit-cycles", "--craft", &common::craft_arg("ses35_panel")])
         .args(["--speed-kn", "0", "--hs", "0", "--duration-s", "40"])
         .args(["--sweep", "fans.0.dq_dp=-0.01:0.016:4", "--out"])
         .arg(&out)
@@ -160,11 +169,11 @@ fn limit_cycles_writes_the_table_and_the_figure() {
         assert!(out.join(f).metadata().unwrap().len() > 100, "{f}");
     }
     // a sea is refused: the perturbation is released in calm water
-    cobble()
+    common::cobble()
         .args([
             "limit-cycles",
             "--craft",
-            &craft("ses35_panel"),
+            &common::craft_arg("ses35_panel"),
             "--hs",
             "0.2",
         ])

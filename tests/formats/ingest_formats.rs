@@ -1,7 +1,7 @@
 //! Every reader gives the same trial for the same data; files written by other tools (pyarrow,
 //! the Python mcap package) read correctly; cobble's writers round-trip; damage is reported.
 
-mod common;
+use crate::common;
 
 use cobble::ingest::{read_trial, thesis_units, write_trial, IngestError, IngestOptions, Location};
 use cobble::trial::{PrefilterSpec, SealType, Trial};

@@ -1,7 +1,7 @@
 //! Welch / csd / coherence parity with scipy.signal (fixture tests/data/welch_scipy.json, made
 //! by tests/fixtures/generate.py from tests/data/welch_input.csv): 1e-9 relative to the maximum.
 
-mod common;
+use crate::common;
 
 use cobble::ingest::{read_trial, IngestOptions};
 use cobble::spectral::{estimate, Average, Detrend, Pairs, Scaling, WelchConfig, Window};

@@ -1,6 +1,6 @@
 //! Physical invariants of the Welch engine, independent of scipy.
 
-mod common;
+use crate::common;
 
 use cobble::spectral::{
     estimate, pair_list, Average, ChannelId, Pairs, Scaling, Welch, WelchConfig, Window,

@@ -1,6 +1,6 @@
 //! The verification tests of MODEL.md §18, one test each.
 
-mod common;
+use crate::common;
 
 use cobble::craft::{set_number, Craft};
 use cobble::model::lu::Solver;
@@ -8,12 +8,6 @@ use cobble::model::modes::{eigenvalues, F_REF_HZ};
 use cobble::model::{mean_flow, Condition, Linearisation, Model, Output, AP, FP};
 use num_complex::Complex64 as C;
 use std::f64::consts::PI;
-use std::path::PathBuf;
-
-fn craft(name: &str) -> Craft {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("trials/crafts/{name}.toml"));
-    Craft::load(&p).unwrap()
-}
 
 fn with(c: &Craft, changes: &[(&str, f64)]) -> Craft {
     changes.iter().fold(c.clone(), |c, (k, v)| {
@@ -37,7 +31,7 @@ fn lossless() -> Linearisation {
 }
 
 fn converged(name: &str) -> (Craft, Model, Linearisation) {
-    let c = craft(name);
+    let c = common::craft(name);
     let m = Model::new(&c, &Condition::of_craft(&c));
     let lin = m.linearise(&c.solver, None).unwrap();
     (c, m, lin)
@@ -95,54 +89,63 @@ fn bow_source_peaks(m: &Model, lin: &Linearisation, grid: &[f64]) -> Vec<f64> {
 }
 
 /// §18.1: with the hull contouring the wave and no pressure, every continuity row balances to
-/// O(k²L²).
+/// O(k²L²): for the craft as given and with its cushion centre moved off the CG (a non-zero x_c
+/// exercises the pitch terms).
 #[test]
 fn r18_1_follow_the_wave_invariance() {
     for name in ["ses35_panel", "ses35_bag"] {
         let (c, m, lin) = converged(name);
-        let c = with(&c, &[("cushion.x_centre_from_cg", 1.3)]); // a non-zero x_c exercises the pitch terms
-        let m2 = Model::new(&c, &Condition::of_craft(&c));
-        let _ = m;
-        let fz = m2.freeze(&lin);
-        let n = m2.n_unknowns();
-        let mut sol = Solver::new(n);
-        let mut last = f64::INFINITY;
-        for k in [3e-4f64, 3e-5, 3e-6] {
-            let w0 = (9.81 * k).sqrt();
-            let we = m2.consts.encounter.omega_e(w0);
-            let wave = cobble::model::Wave::head(w0, we, 9.81);
-            let hy = m2.hulls.coeffs(we, m2.consts.encounter.u_mps);
-            m2.assemble(
-                &fz,
-                C::new(0.0, we),
-                &hy,
-                Some((wave, C::new(0.0, 0.0), C::new(0.0, 0.0))),
-                &mut sol,
-            );
-            let mut x = vec![C::new(0.0, 0.0); n];
-            x[0] = C::new(1.0, -k * m2.consts.x_c);
-            x[1] = C::new(0.0, -k);
-            let mut worst: f64 = 0.0;
-            for r in 2..n {
-                let ax: C = (0..n).map(|cc| sol.a[r * n + cc] * x[cc]).sum();
-                let f = sol.b[r];
-                let scale = f.norm().max(
-                    (0..n)
-                        .map(|cc| (sol.a[r * n + cc] * x[cc]).norm())
-                        .fold(0.0, f64::max),
-                );
-                if scale > 0.0 {
-                    worst = worst.max((ax - f).norm() / scale);
-                }
-            }
-            let kl2 = (k * m2.consts.l).powi(2);
-            assert!(
-                worst < 5.0 * kl2,
-                "{name} k={k}: residual {worst:e} vs (kL)² {kl2:e}"
-            );
-            assert!(worst < last, "{name}: residual must shrink with k");
-            last = worst;
+        let moved = with(&c, &[("cushion.x_centre_from_cg", 1.3)]);
+        let m2 = Model::new(&moved, &Condition::of_craft(&moved));
+        assert!(m2.consts.x_c != m.consts.x_c, "{name}: x_c moved");
+        for (label, model) in [("as given", &m), ("x_c moved", &m2)] {
+            follow_the_wave_balances(model, &lin, &format!("{name}, {label}"));
         }
+    }
+}
+
+/// Asserts the §18.1 balance of every continuity row of `m` for k = 3e-4, 3e-5, 3e-6 1/m: the
+/// residual below 5 (kL)² and shrinking with k.
+fn follow_the_wave_balances(m: &Model, lin: &Linearisation, name: &str) {
+    let fz = m.freeze(lin);
+    let n = m.n_unknowns();
+    let mut sol = Solver::new(n);
+    let mut last = f64::INFINITY;
+    for k in [3e-4f64, 3e-5, 3e-6] {
+        let w0 = (9.81 * k).sqrt();
+        let we = m.consts.encounter.omega_e(w0);
+        let wave = cobble::model::Wave::head(w0, we, 9.81);
+        let hy = m.hulls.coeffs(we, m.consts.encounter.u_mps);
+        m.assemble(
+            &fz,
+            C::new(0.0, we),
+            &hy,
+            Some((wave, C::new(0.0, 0.0), C::new(0.0, 0.0))),
+            &mut sol,
+        );
+        let mut x = vec![C::new(0.0, 0.0); n];
+        x[0] = C::new(1.0, -k * m.consts.x_c);
+        x[1] = C::new(0.0, -k);
+        let mut worst: f64 = 0.0;
+        for r in 2..n {
+            let ax: C = (0..n).map(|cc| sol.a[r * n + cc] * x[cc]).sum();
+            let f = sol.b[r];
+            let scale = f.norm().max(
+                (0..n)
+                    .map(|cc| (sol.a[r * n + cc] * x[cc]).norm())
+                    .fold(0.0, f64::max),
+            );
+            if scale > 0.0 {
+                worst = worst.max((ax - f).norm() / scale);
+            }
+        }
+        let kl2 = (k * m.consts.l).powi(2);
+        assert!(
+            worst < 5.0 * kl2,
+            "{name} k={k}: residual {worst:e} vs (kL)² {kl2:e}"
+        );
+        assert!(worst < last, "{name}: residual must shrink with k");
+        last = worst;
     }
 }
 
@@ -151,7 +154,7 @@ fn r18_1_follow_the_wave_invariance() {
 #[test]
 fn r18_2_rigid_lossless_modes() {
     let c = with(
-        &craft("ses35_panel"),
+        &common::craft("ses35_panel"),
         &[
             ("mass.mass", 1e15),
             ("mass.pitch_inertia", 1e18),
@@ -172,7 +175,7 @@ fn r18_2_rigid_lossless_modes() {
 /// §18.3: pitch excites only odd modes; heave excites no acoustic mode by volume.
 #[test]
 fn r18_3_parity() {
-    let base = with(&craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
+    let base = with(&common::craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
     for (clamp, drive, odd_only) in [
         ("mass.mass", 1usize, true),
         ("mass.pitch_inertia", 0, false),
@@ -213,7 +216,7 @@ fn r18_3_parity() {
 /// the modal resonances converge with N to the roots of tan(κL) = −εκL.
 #[test]
 fn r18_4_bag_oracle() {
-    let base = craft("ses35_bag");
+    let base = common::craft("ses35_bag");
     let c_air = {
         let m = Model::new(&base, &Condition::of_craft(&base));
         m.consts.v0 / (1.4 * (101325.0 + m.consts.p0))
@@ -270,7 +273,7 @@ fn r18_4_bag_oracle() {
 /// §18.5: the lossless panel mode-1 root equals √(ω1² + κ/(I55 + A55))/2π within 0.5 %.
 #[test]
 fn r18_5_pitch_coupling() {
-    let c = with(&craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
+    let c = with(&common::craft("ses35_panel"), &[("fans.0.dq_dp", 0.0)]);
     let m = Model::new(&c, &Condition::of_craft(&c));
     let k = &m.consts;
     let hy = m.hulls.coeffs(2.0 * PI * F_REF_HZ, k.encounter.u_mps);
@@ -387,7 +390,7 @@ fn r18_11_row_scaling_independence() {
 #[test]
 fn a_fan_bandwidth_is_a_first_order_lag_on_the_fan_conductance() {
     use cobble::model::lu::Solver;
-    let c = craft("ses35_panel");
+    let c = common::craft("ses35_panel");
     let cond = Condition::of_craft(&c);
     let quasi = Model::new(&c, &cond);
     let lin = quasi.linearise(&c.solver, None).unwrap();
@@ -453,7 +456,7 @@ fn structured_solve_equals_dense_lu() {
             vec![("rcs.bias_area", 0.3), ("rcs.gain", 2e-5)],
         ),
     ] {
-        let mut c = craft(name);
+        let mut c = common::craft(name);
         if !changes.is_empty() {
             c.rcs.enabled = true;
         }
@@ -471,7 +474,7 @@ fn structured_solve_equals_dense_lu() {
         );
     }
     // A fan with a bandwidth: its term in the low-rank factors takes the lag 1/(1 + s/ω_F).
-    let mut c = craft("ses35_panel");
+    let mut c = common::craft("ses35_panel");
     c.fans[0].bandwidth_hz = Some(2.0);
     let m = Model::new(&c, &Condition::of_craft(&c));
     let lin = m.linearise(&c.solver, None).unwrap();
@@ -483,7 +486,7 @@ fn structured_solve_equals_dense_lu() {
         "ses35_panel, 2 Hz fan",
     );
     // Diagonal coupling: the structured solve declines, the dense one is used.
-    let c = craft("ses35_panel");
+    let c = common::craft("ses35_panel");
     let mut c2 = c.clone();
     c2.cushion.modal_coupling = cobble::craft::ModalCoupling::Diagonal;
     let m = Model::new(&c2, &Condition::of_craft(&c2));

@@ -2,7 +2,7 @@
 //! reduce to: the rest state, air-mass conservation, free decay at the linear roots, small-wave
 //! transfer functions, and the convergence order of the integration through the leakage kink.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 
@@ -15,18 +15,14 @@ use cobble::model::{Condition, Linearisation, Model, Output};
 use cobble::sea::Spectrum;
 use num_complex::Complex64 as C;
 
-fn craft(name: &str) -> Craft {
-    Craft::load(&common::repo(&format!("trials/crafts/{name}.toml"))).unwrap()
-}
-
 /// The reference crafts, and the panel craft with a 2 Hz fan bandwidth (`fans.0.bandwidth_hz`:
 /// an extra state in the time domain, a rational term in the frequency domain).
 fn crafts_and_a_lagged_fan() -> Vec<(&'static str, Craft)> {
-    let mut lagged = craft("ses35_panel");
+    let mut lagged = common::craft("ses35_panel");
     lagged.fans[0].bandwidth_hz = Some(2.0);
     vec![
-        ("ses35_panel", craft("ses35_panel")),
-        ("ses35_bag", craft("ses35_bag")),
+        ("ses35_panel", common::craft("ses35_panel")),
+        ("ses35_bag", common::craft("ses35_bag")),
         ("ses35_panel, 2 Hz fan", lagged),
     ]
 }
@@ -45,7 +41,7 @@ fn calm(c: &Craft, kn: f64) -> (Model, Linearisation, Plant) {
 #[test]
 fn rest_is_an_equilibrium_of_the_nonlinear_equations() {
     for name in ["ses35_panel", "ses35_bag"] {
-        let c = craft(name);
+        let c = common::craft(name);
         let (model, _, plant) = calm(&c, 45.0);
         let y = plant.rest();
         let mut dy = vec![0.0; y.len()];
@@ -67,7 +63,7 @@ fn rest_is_an_equilibrium_of_the_nonlinear_equations() {
 #[test]
 fn a_sealed_cushion_conserves_its_air_mass() {
     for name in ["ses35_panel", "ses35_bag"] {
-        let c = craft(name);
+        let c = common::craft(name);
         let (_, _, plant) = calm(&c, 0.0);
         let sealed = plant.sealed();
         let mut y0 = sealed.rest();
@@ -252,7 +248,7 @@ fn spectra_within_chi2(hs: f64) -> Vec<(String, String, f64, Vec<f64>)> {
     let mut out = Vec::new();
     use cobble::spectral::{chi2_interval_factors, estimate, Pairs, WelchConfig};
     for name in ["ses35_panel", "ses35_bag"] {
-        let c = craft(name);
+        let c = common::craft(name);
         let (trial, spec) = simulated_trial(&c, hs, 300.0, 1);
         let mut cfg = WelchConfig::new(trial.fs_hz);
         cfg.nperseg = 2048;
@@ -426,7 +422,7 @@ fn regular_small_waves_give_the_transfer_functions() {
 #[test]
 fn step_halving_converges_through_the_leakage_kink() {
     use cobble::model::nonlinear::Sines;
-    let c = craft("ses35_panel");
+    let c = common::craft("ses35_panel");
     let (model, _, plant) = calm(&c, 45.0);
     // waves that open the planing stern's gap (mean −0.10 m) for part of every cycle, with the
     // cushion staying above ambient (the orifice's √p is smooth there)
@@ -496,7 +492,7 @@ fn sweep_at_rest(c: &Craft, axis: &cobble::design::Axis) -> cobble::design::limi
 fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
     use cobble::design::Axis;
     use cobble::model::nonlinear::limit_cycle::Outcome;
-    let c = craft("ses35_panel");
+    let c = common::craft("ses35_panel");
     let axis: Axis = "fans.0.dq_dp=-0.015:0.03:12".parse().unwrap();
     let study = sweep_at_rest(&c, &axis);
     for (v, p) in &study.points {
@@ -558,7 +554,7 @@ fn an_unstable_fan_slope_grows_into_a_limit_cycle_at_the_linear_onset() {
 fn a_fan_with_a_bandwidth_cycles_wherever_a_root_is_unstable() {
     use cobble::design::Axis;
     use cobble::model::nonlinear::limit_cycle::Outcome;
-    let mut c = craft("ses35_panel");
+    let mut c = common::craft("ses35_panel");
     c.fans[0].bandwidth_hz = Some(2.0);
     let axis: Axis = "fans.0.dq_dp=-0.015:0.03:12".parse().unwrap();
     let study = sweep_at_rest(&c, &axis);
@@ -617,7 +613,7 @@ fn the_describing_functions_overpredict_the_uniform_pressure_in_high_seas() {
     use cobble::synth::nonlinear::against_describing_functions;
     let hs = [0.1, 0.5, 1.0, 1.5];
     for name in ["ses35_panel", "ses35_bag"] {
-        let c = craft(name);
+        let c = common::craft(name);
         let rows: Vec<_> = std::thread::scope(|s| {
             let runs: Vec<_> = hs
                 .iter()
@@ -684,7 +680,7 @@ fn the_optimised_ride_control_gives_the_predicted_improvement_in_the_time_domain
     // the bag craft with a 20 Hz louvre at the aft pressure tap, fed back the pressure there;
     // a bias opening of 1 m² and a 2 m² louvre, so the area neither shuts nor runs away (the
     // frequency-domain model takes the clamp by its describing function, the time domain as it is)
-    let mut c = craft("ses35_bag");
+    let mut c = common::craft("ses35_bag");
     c.rcs.enabled = true;
     c.rcs.x = -12.0;
     c.rcs.tap_x = Some(-12.0);
@@ -740,7 +736,7 @@ fn a_cushion_centre_forward_of_the_cg_pitches_the_zero_speed_cycle_about_a_point
     let fs = 100.0;
     let mut ratios = Vec::new();
     for x_c in [0.0, 2.0, 5.0] {
-        let mut c = craft("ses35_panel");
+        let mut c = common::craft("ses35_panel");
         cobble::craft::set_in_place(&mut c, "fans.0.dq_dp", 0.011).unwrap();
         cobble::craft::set_in_place(&mut c, "cushion.x_centre_from_cg", x_c).unwrap();
         let (_, _, plant) = calm(&c, 0.0);

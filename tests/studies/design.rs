@@ -6,10 +6,9 @@
 //! opening is a bag leak G_bl; zero gain is no vent. The design commands are checked for the
 //! properties the issue lists (monotone root, ignored key, optimum against a brute-force sweep).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
-use std::process::Command;
 
 use cobble::craft::{set_number, Craft, RcsSignal, VentLocation};
 use cobble::design::optimise::{optimise, Objective, Problem};
@@ -20,14 +19,9 @@ use cobble::model::{Condition, Model};
 use nalgebra::DMatrix;
 use num_complex::Complex64 as C;
 
-fn craft(name: &str) -> Craft {
-    Craft::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("trials/crafts/{name}.toml")))
-        .unwrap()
-}
-
 /// The bag craft with a vent at the aft pressure tap (collocated pressure feedback).
 fn aft_vent(gain: f64, bandwidth_hz: Option<f64>) -> Craft {
-    let mut c = craft("ses35_bag");
+    let mut c = common::craft("ses35_bag");
     c.rcs.enabled = true;
     c.rcs.x = -12.0;
     c.rcs.tap_x = Some(-12.0);
@@ -38,10 +32,6 @@ fn aft_vent(gain: f64, bandwidth_hz: Option<f64>) -> Craft {
 
 fn cond(c: &Craft) -> Condition {
     Condition::of_craft(c)
-}
-
-fn cobble() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cobble"))
 }
 
 /// Vent variants that exercise every branch of the assembly.
@@ -98,7 +88,7 @@ fn variants() -> Vec<(String, Craft)> {
             -14.0,
         ),
     ] {
-        let mut c = craft("ses35_bag");
+        let mut c = common::craft("ses35_bag");
         c.rcs.enabled = true;
         c.rcs.signal = signal;
         c.rcs.location = loc;
@@ -207,7 +197,7 @@ fn shift_and_invert_roots_equal_the_companion_roots_for_an_ideal_pressure_vent()
 
 #[test]
 fn zero_gain_equals_no_vent_for_every_signal_and_lag() {
-    let base = craft("ses35_bag");
+    let base = common::craft("ses35_bag");
     let e0 = evaluate(&base, &cond(&base), None, 20.0).unwrap();
     for (label, mut c) in variants() {
         c.rcs.gain = 0.0;
@@ -230,7 +220,7 @@ fn zero_gain_equals_no_vent_for_every_signal_and_lag() {
 fn a_bag_vent_bias_is_a_bag_leak() {
     // An open bag vent of area A passes (ρa/ρb) K2 A/(2 p_b0) m³/(s Pa): the same as raising
     // the bag's leak conductance G_bl by that much (MODEL.md §10.5).
-    let mut vent = craft("ses35_bag");
+    let mut vent = common::craft("ses35_bag");
     vent.rcs.enabled = true;
     vent.rcs.location = VentLocation::Bag;
     vent.rcs.bias_area = 0.08;
@@ -242,7 +232,7 @@ fn a_bag_vent_bias_is_a_bag_leak() {
     );
     let ratio = ((pa + bag.mean_pressure) / pa).powf(-1.0 / gamma);
     let k2 = vent.rcs.discharge_coefficient * (2.0 * bag.mean_pressure / rho_a).sqrt();
-    let mut leak = craft("ses35_bag");
+    let mut leak = common::craft("ses35_bag");
     leak.bag.as_mut().unwrap().g_bag_leak += ratio * k2 * 0.08 / (2.0 * bag.mean_pressure);
     let (a, b) = (
         evaluate(&vent, &cond(&vent), None, 20.0).unwrap(),
@@ -257,7 +247,7 @@ fn a_bag_vent_bias_is_a_bag_leak() {
             y.std
         );
     }
-    let p0 = evaluate(&craft("ses35_bag"), &cond(&vent), None, 20.0).unwrap();
+    let p0 = evaluate(&common::craft("ses35_bag"), &cond(&vent), None, 20.0).unwrap();
     assert!(a.sensor("p_bag").unwrap().std < p0.sensor("p_bag").unwrap().std);
 }
 
@@ -329,7 +319,10 @@ fn a_saturating_louvre_improves_less_as_its_describing_function_says() {
         // the commanded rms σ_c is the fixed point: recomputed from the converged response
         let rao = e
             .model
-            .rao(&e.lin, &cobble::model::df_grid(&craft("ses35_bag").solver))
+            .rao(
+                &e.lin,
+                &cobble::model::df_grid(&common::craft("ses35_bag").solver),
+            )
             .unwrap();
         let sc = e.model.vent_command_variance(&rao).sqrt();
         assert!(
@@ -400,7 +393,7 @@ fn sweep_csv(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
 fn sweep_of_the_bag_compliance_moves_the_first_acoustic_root_monotonically() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s");
-    let st = cobble()
+    let st = common::cobble()
         .args(["sweep", "--craft", "trials/crafts/ses35_bag.toml", "--vary"])
         .arg("bag.dvc_dpc=2e-4:8e-4:7")
         .arg("--out")
@@ -421,7 +414,7 @@ fn sweep_of_the_bag_compliance_moves_the_first_acoustic_root_monotonically() {
         .collect();
     assert!(f.windows(2).all(|w| w[1] < w[0]), "{f:?}");
     // each row is the model at that value: the same as `cobble modes` of the changed craft
-    let c = set_number(&craft("ses35_bag"), "bag.dvc_dpc", 5e-4).unwrap();
+    let c = set_number(&common::craft("ses35_bag"), "bag.dvc_dpc", 5e-4).unwrap();
     let e = evaluate(&c, &cond(&c), None, 20.0).unwrap();
     let mid: f64 = rows[3]["mode1_f_hz"].parse().unwrap();
     assert!(
@@ -439,7 +432,7 @@ fn sweep_of_the_bag_compliance_moves_the_first_acoustic_root_monotonically() {
     }
     // two keys: a map per statistic
     let out2 = dir.path().join("s2");
-    let st = cobble()
+    let st = common::cobble()
         .args(["sweep", "--craft", "trials/crafts/ses35_panel.toml"])
         .args([
             "--vary",
@@ -464,7 +457,7 @@ fn sweep_of_the_bag_compliance_moves_the_first_acoustic_root_monotonically() {
 #[test]
 fn a_key_the_model_ignores_gives_constant_outputs() {
     // The sweep's statistics are the true signals: the recording chain's prefilter is not in them.
-    let c = craft("ses35_panel");
+    let c = common::craft("ses35_panel");
     let axes = vec!["prefilter.cutoff_hz=20:60:3".parse::<Axis>().unwrap()];
     let grid = cobble::design::sweep::crafts(&c, &axes).unwrap();
     let condition = |c: &Craft| Ok::<_, String>(Condition::of_craft(c));
@@ -553,7 +546,7 @@ fn bad_design_input_is_a_one_line_error_exit_2() {
         ),
     ];
     for (args, expect) in cases {
-        let o = cobble()
+        let o = common::cobble()
             .args(&args[..])
             .args(["--craft", "trials/crafts/ses35_bag.toml", "--out"])
             .arg(&out)

@@ -2,7 +2,7 @@
 //! expected recorded spectrum; the recording chain folds what it should; same seed, same bytes;
 //! the bundled trials show the thesis's Chapter 2 signatures.
 
-mod common;
+use crate::common;
 
 use cobble::craft::Craft;
 use cobble::ingest::{read_trial, IngestOptions, Manifest};

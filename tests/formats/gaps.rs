@@ -2,8 +2,6 @@
 //! `--gaps split` the Welch estimate is made over the contiguous runs only, equal to the pooled
 //! Welch sums of the runs estimated one by one.
 
-mod common;
-
 use std::io::Write;
 use std::process::Command;
 

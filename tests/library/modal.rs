@@ -3,6 +3,8 @@
 //! (broadband, as SSI assumes), identified with the default settings. Issue 13 point 7:
 //! natural frequency within 2 %, damping ratio within 20 %.
 
+use crate::common;
+
 use std::path::PathBuf;
 
 use cobble::craft::Craft;
@@ -158,10 +160,6 @@ fn the_report_takes_f2_from_the_identified_mode_or_says_it_is_a_peak() {
         .any(|x| (x.f_n_hz - 10.6).abs() < 0.2 && x.antiphase() == Some(false)));
 }
 
-fn cobble() -> assert_cmd::Command {
-    assert_cmd::Command::cargo_bin("cobble").unwrap()
-}
-
 /// `cobble modes --trial`: the JSON names the modes with their errors and the model's roots at
 /// the trial's condition; the diagram is written; a record too short to identify is a bad-input
 /// error naming the file, and no diagram is left.
@@ -169,7 +167,7 @@ fn cobble() -> assert_cmd::Command {
 fn modes_of_a_trial_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
     let svg = dir.path().join("stab.svg");
-    let out = cobble()
+    let out = common::cobble()
         .current_dir(root())
         .args([
             "modes",
@@ -208,7 +206,7 @@ fn modes_of_a_trial_from_the_command_line() {
     let head = lines.iter().take_while(|l| l.starts_with('#')).count() + 1;
     std::fs::write(&short, lines[..head + 2000].join("\n") + "\n").unwrap();
     let png = dir.path().join("never.png");
-    let out = cobble()
+    let out = common::cobble()
         .args(["modes", "--trial"])
         .arg(&short)
         .arg("--diagram")
@@ -222,7 +220,7 @@ fn modes_of_a_trial_from_the_command_line() {
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!png.exists());
-    cobble()
+    common::cobble()
         .args([
             "modes",
             "--diagram",

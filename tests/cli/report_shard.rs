@@ -3,18 +3,17 @@
 //! column of a calibrated report), the summary's Parquet dataset partitioned by craft, and the
 //! parts that cannot make one report refused with what is wrong.
 
-mod common;
+use crate::common;
 
-use assert_cmd::Command;
 use std::path::{Path, PathBuf};
-
-fn cobble() -> Command {
-    Command::cargo_bin("cobble").unwrap()
-}
 
 /// `cobble report ARGS…`, asserted to exit with `code`; its stderr.
 fn report(args: &[&str], code: i32) -> String {
-    let a = cobble().arg("report").args(args).assert().code(code);
+    let a = common::cobble()
+        .arg("report")
+        .args(args)
+        .assert()
+        .code(code);
     String::from_utf8_lossy(&a.get_output().stderr).to_string()
 }
 

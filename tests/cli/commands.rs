@@ -1,13 +1,8 @@
 //! The `cobble` binary as a user runs it: outputs, exit codes, one-line errors, no half files.
 
-mod common;
+use crate::common;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
-
-fn cobble() -> Command {
-    Command::cargo_bin("cobble").unwrap()
-}
 
 const DEMO: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -16,7 +11,7 @@ const DEMO: &str = concat!(
 
 #[test]
 fn info_describes_the_trial() {
-    cobble()
+    common::cobble()
         .args(["info", DEMO])
         .assert()
         .success()
@@ -29,7 +24,7 @@ fn info_describes_the_trial() {
 fn spectra_writes_the_tidy_table() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.csv");
-    let assert = cobble()
+    let assert = common::cobble()
         .args(["spectra", DEMO, "--json", "--out"])
         .arg(&out)
         .assert()
@@ -74,7 +69,7 @@ fn spectra_writes_the_tidy_table() {
 fn pairs_and_parquet_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.parquet");
-    cobble()
+    common::cobble()
         .args([
             "spectra",
             DEMO,
@@ -101,7 +96,7 @@ fn pairs_and_parquet_output() {
 fn prefilter_correction_is_refused_near_nyquist() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("c.csv");
-    cobble()
+    common::cobble()
         .args([
             "spectra",
             DEMO,
@@ -115,7 +110,7 @@ fn prefilter_correction_is_refused_near_nyquist() {
         .code(2)
         .stderr(predicate::str::contains("refused").and(predicate::str::contains("40 Hz")));
     assert!(!out.exists(), "nothing written on refusal");
-    cobble()
+    common::cobble()
         .args([
             "spectra",
             DEMO,
@@ -139,7 +134,7 @@ fn bad_input_exits_2_with_one_line_and_keeps_the_old_output() {
     std::fs::write(&log, "time_s,p_aft\n0,1\n0.01,oops\n").unwrap();
     let out = dir.path().join("s.csv");
     std::fs::write(&out, "previous good result\n").unwrap();
-    let a = cobble()
+    let a = common::cobble()
         .args(["spectra"])
         .arg(&log)
         .arg("--out")
@@ -157,7 +152,7 @@ fn bad_input_exits_2_with_one_line_and_keeps_the_old_output() {
         "previous good result\n"
     );
 
-    cobble()
+    common::cobble()
         .args(["spectra", DEMO, "--channels", "p_nope", "--out"])
         .arg(&out)
         .assert()
@@ -165,13 +160,13 @@ fn bad_input_exits_2_with_one_line_and_keeps_the_old_output() {
         .stderr(predicate::str::contains(
             "channel 'p_nope' not found; channels present: acc_bow",
         ));
-    cobble()
+    common::cobble()
         .args(["info", "missing.csv"])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("missing.csv: cannot read"));
-    cobble().args(["spectra", DEMO]).assert().code(2); // --out missing: usage
-    cobble()
+    common::cobble().args(["spectra", DEMO]).assert().code(2); // --out missing: usage
+    common::cobble()
         .args(["spectra", DEMO, "--nperseg", "100000", "--out"])
         .arg(&out)
         .assert()
@@ -189,7 +184,7 @@ const PANEL: &str = concat!(
 fn simulate_writes_the_same_tidy_table_as_spectra() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sim.csv");
-    cobble()
+    common::cobble()
         .args([
             "simulate", "--craft", BAG, "--fmin", "0.5", "--fmax", "12", "--df", "0.05", "--out",
         ])
@@ -224,7 +219,7 @@ fn simulate_writes_the_same_tidy_table_as_spectra() {
 fn simulate_rao_and_channel_map_from_a_trial() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rao.csv");
-    cobble()
+    common::cobble()
         .args([
             "simulate", "--craft", BAG, "--trial", DEMO, "--rao", "--fmin", "2", "--fmax", "10",
             "--df", "4", "--out",
@@ -242,7 +237,7 @@ fn simulate_rao_and_channel_map_from_a_trial() {
     assert!((abs / 3.623e4 - 1.0).abs() < 0.02, "{p_aft_2}");
     assert!(p_aft_2.ends_with(",Pa/m"));
     // the panel craft has no bag: a trial with p_bag cannot be modelled on it
-    cobble()
+    common::cobble()
         .args(["simulate", "--craft", PANEL, "--trial", DEMO, "--out"])
         .arg(dir.path().join("x.csv"))
         .assert()
@@ -255,7 +250,7 @@ fn simulate_rao_and_channel_map_from_a_trial() {
 
 #[test]
 fn modes_lists_the_resonances_and_the_describing_functions() {
-    cobble()
+    common::cobble()
         .args(["modes", "--craft", BAG, "--fmax", "12"])
         .assert()
         .success()
@@ -263,7 +258,7 @@ fn modes_lists_the_resonances_and_the_describing_functions() {
         .stdout(predicate::str::contains("10.601").and(predicate::str::contains("mode 2")))
         .stdout(predicate::str::contains("gain N_R"))
         .stdout(predicate::str::contains("beta_inf = 1.300"));
-    let out = cobble()
+    let out = common::cobble()
         .args(["modes", "--craft", PANEL, "--json"])
         .assert()
         .success();
@@ -282,7 +277,7 @@ fn modes_lists_the_resonances_and_the_describing_functions() {
 fn modes_lists_the_real_roots_and_flags_a_positive_one() {
     // the real-roots line of `cobble modes` of `craft` at rest
     let real_roots_line = |craft: &std::path::Path| -> String {
-        let out = cobble()
+        let out = common::cobble()
             .args(["modes", "--speed-kn", "0", "--hs", "0", "--craft"])
             .arg(craft)
             .assert()
@@ -325,7 +320,7 @@ fn bad_craft_files_exit_2_naming_the_key() {
         .replace("length = 28.0 ", "length = 0.0 ");
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, text).unwrap();
-    cobble()
+    common::cobble()
         .args(["modes", "--craft"])
         .arg(&p)
         .assert()
@@ -333,7 +328,7 @@ fn bad_craft_files_exit_2_naming_the_key() {
         .stderr(predicate::str::contains(
             "bad.toml: cushion.length = 0: must be positive",
         ));
-    cobble()
+    common::cobble()
         .args(["simulate", "--craft", PANEL, "--fmin", "0", "--out"])
         .arg(dir.path().join("o.csv"))
         .assert()
@@ -345,7 +340,7 @@ fn bad_craft_files_exit_2_naming_the_key() {
 fn synth_writes_a_log_and_rejects_unknown_parameters() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.csv");
-    cobble()
+    common::cobble()
         .args([
             "synth",
             "--craft",
@@ -362,11 +357,16 @@ fn synth_writes_a_log_and_rejects_unknown_parameters() {
         .assert()
         .success()
         .stderr(predicate::str::contains("wrote 20 s of 6 channels"));
-    cobble().args(["info"]).arg(&out).assert().success().stdout(
-        predicate::str::contains("2000 at 100.000000 Hz")
-            .and(predicate::str::contains("truth.mass.pitch_inertia 9000000")),
-    );
-    cobble()
+    common::cobble()
+        .args(["info"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("2000 at 100.000000 Hz")
+                .and(predicate::str::contains("truth.mass.pitch_inertia 9000000")),
+        );
+    common::cobble()
         .args(["synth", "--craft", PANEL, "--set", "mass.pitch=1", "--out"])
         .arg(dir.path().join("x.csv"))
         .assert()
@@ -374,7 +374,7 @@ fn synth_writes_a_log_and_rejects_unknown_parameters() {
         .stderr(predicate::str::contains(
             "--set mass.pitch=1: no craft parameter 'mass.pitch'",
         ));
-    cobble()
+    common::cobble()
         .args([
             "synth",
             "--craft",
@@ -399,7 +399,7 @@ const CAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/trials.toml#cal_b
 #[test]
 fn fit_recovers_the_bag_stiffness_of_a_calibration_trial() {
     let dir = tempfile::tempdir().unwrap();
-    cobble()
+    common::cobble()
         .args(["fit", CAL, "--craft", BAG, "--starts", "1", "--out"])
         .arg(dir.path())
         .assert()
@@ -437,7 +437,7 @@ fn fit_bad_input_exits_2_with_one_line() {
             "channel 'p_nope' needed by the objective is not in the trial",
         ),
     ] {
-        let a = cobble()
+        let a = common::cobble()
             .args(["fit", CAL, "--craft", BAG])
             .args(&args)
             .arg("--out")
@@ -467,7 +467,7 @@ fn csv_leniency_time_names_units_and_a_pandas_index() {
     let m = dir.path().join("ms.csv");
     std::fs::write(&p, pandas).unwrap();
     std::fs::write(&m, ms).unwrap();
-    let out = cobble().arg("info").arg(&p).assert().success();
+    let out = common::cobble().arg("info").arg(&p).assert().success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
     assert!(text.contains("1200 at 100.000000 Hz"), "{text}");
     assert!(
@@ -484,7 +484,7 @@ fn csv_leniency_time_names_units_and_a_pandas_index() {
         t.fs_hz
     );
     std::fs::write(dir.path().join("bad.csv"), "time_s [ms],p_aft\n0,1\n10,2\n").unwrap();
-    cobble()
+    common::cobble()
         .arg("info")
         .arg(dir.path().join("bad.csv"))
         .assert()
@@ -498,7 +498,7 @@ fn csv_leniency_time_names_units_and_a_pandas_index() {
 fn pairs_may_name_channels_outside_channels() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.csv");
-    cobble()
+    common::cobble()
         .args([
             "spectra",
             DEMO,
@@ -534,7 +534,7 @@ fn unknown_manifest_keys_name_the_valid_ones_on_one_line() {
     let dir = tempfile::tempdir().unwrap();
     let m = dir.path().join("m.toml");
     std::fs::write(&m, "[[trial]]\nname = \"a\"\npath = \"a.csv\"\nx_m = 3\n").unwrap();
-    let a = cobble()
+    let a = common::cobble()
         .arg("info")
         .arg(format!("{}#a", m.display()))
         .assert()
@@ -561,7 +561,7 @@ fn chapter2_that_draws_nothing_writes_no_readme() {
     )
     .unwrap();
     let out = dir.path().join("f");
-    cobble()
+    common::cobble()
         .args(["figures", "chapter2", "--manifest"])
         .arg(&m)
         .arg("--out")
@@ -574,7 +574,7 @@ fn chapter2_that_draws_nothing_writes_no_readme() {
 #[test]
 fn fit_without_free_takes_the_seal_type_defaults() {
     let dir = tempfile::tempdir().unwrap();
-    let help = cobble().args(["fit", "--help"]).assert().success();
+    let help = common::cobble().args(["fit", "--help"]).assert().success();
     let text = String::from_utf8_lossy(&help.get_output().stdout).to_string();
     // the defaults are listed (and marked) per seal type; fit_trust.rs checks the whole list
     assert!(
@@ -586,7 +586,7 @@ fn fit_without_free_takes_the_seal_type_defaults() {
         "{text}"
     );
     let out = dir.path().join("fit");
-    cobble()
+    common::cobble()
         .args([
             "fit",
             concat!(
@@ -621,7 +621,7 @@ fn segment_length_in_seconds_is_rounded_to_samples_and_printed() {
     let dir = tempfile::tempdir().unwrap();
     let log = concat!(env!("CARGO_MANIFEST_DIR"), "/trials/trials.toml#bag_45kn");
     let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
-    let run = cobble()
+    let run = common::cobble()
         .args([
             "spectra",
             log,
@@ -636,7 +636,7 @@ fn segment_length_in_seconds_is_rounded_to_samples_and_printed() {
         .success();
     let err = String::from_utf8(run.get_output().stderr.clone()).unwrap();
     assert!(err.contains("nperseg 256 at 100 Hz"), "{err}");
-    cobble()
+    common::cobble()
         .args(["spectra", log, "--pairs", "p_aft:p_fwd", "--nperseg", "256"])
         .arg("--out")
         .arg(&b)
@@ -644,7 +644,7 @@ fn segment_length_in_seconds_is_rounded_to_samples_and_printed() {
         .success();
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     // one or the other
-    cobble()
+    common::cobble()
         .args([
             "spectra",
             log,

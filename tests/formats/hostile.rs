@@ -6,11 +6,12 @@
 //! printed, that an error is one line, that no file of the user's changed (SHA-256 before and
 //! after) and that no cobble temporary is left behind.
 
+use crate::common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use assert_cmd::Command;
 use sha2::{Digest, Sha256};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -98,11 +99,9 @@ impl Sandbox {
     /// that every file present before is unchanged unless it is one of `outputs`.
     fn run_changing(&self, args: &[&str], outputs: &[&str]) -> Run {
         let before = self.snapshot();
-        let o: Output = Command::cargo_bin("cobble")
-            .unwrap()
+        let o: Output = common::cobble()
             .current_dir(self.dir.path())
             .args(args)
-            .timeout(std::time::Duration::from_secs(120))
             .output()
             .unwrap();
         let r = Run {
@@ -601,8 +600,7 @@ fn row09_signals_remove_temporaries_and_stale_ones_go() {
             .unwrap();
     }
     let before = sb.snapshot();
-    let out = Command::cargo_bin("cobble")
-        .unwrap()
+    let out = common::cobble()
         .current_dir(sb.path(""))
         .args(["spectra", "log.csv", "--out", "s.csv"])
         .output()

@@ -4,8 +4,6 @@
 //! wave probes, the beam average written as an integral, the long-crested limit, a finer
 //! heading quadrature, and synthetic records (linear and nonlinear engines) of such a sea.
 
-mod common;
-
 use cobble::craft::Craft;
 use cobble::model::consts::{Heading, HEADINGS};
 use cobble::model::quadrature::trapezoid;

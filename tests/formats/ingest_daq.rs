@@ -3,7 +3,7 @@
 //! (tests/fixtures/generate_daq.py, each checked with the client's reader) read to the same
 //! trial as the equivalent CSV; damaged and unsupported files are one-line errors with exit 2.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

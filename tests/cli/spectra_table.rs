@@ -2,17 +2,14 @@
 //! analytic results, output units, the settings travelling with the table, and the model's
 //! table joining the measurement's on (x, y, freq_hz).
 
+use crate::common;
+
 use std::collections::HashMap;
 use std::path::Path;
 
-use assert_cmd::Command;
 use cobble::table::{read, SpectraRow};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-
-fn cobble() -> Command {
-    Command::cargo_bin("cobble").unwrap()
-}
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -51,7 +48,7 @@ fn statistics_columns_hold_what_they_say() {
     let log = dir.path().join("w.csv");
     write_log(&log, 200_000);
     let out = dir.path().join("s.csv");
-    cobble()
+    common::cobble()
         .args(["spectra"])
         .arg(&log)
         .args(["--stats", "--nperseg", "256", "--out"])
@@ -112,7 +109,7 @@ fn chi2_intervals_cover_the_true_level() {
         let log = dir.path().join(format!("w{seed}.csv"));
         let out = dir.path().join(format!("s{seed}.csv"));
         write_log_seeded(&log, 20_000, 100 + seed);
-        cobble()
+        common::cobble()
             .arg("spectra")
             .arg(&log)
             .args([
@@ -144,14 +141,14 @@ fn output_units_and_settings_travel_with_the_table() {
     write_log(&log, 20_000);
     let si = dir.path().join("si.parquet");
     let th = dir.path().join("th.csv");
-    cobble()
+    common::cobble()
         .arg("spectra")
         .arg(&log)
         .arg("--out")
         .arg(&si)
         .assert()
         .success();
-    cobble()
+    common::cobble()
         .arg("spectra")
         .arg(&log)
         .args(["--unit", "mmWc", "--unit", "g", "--out"])
@@ -203,12 +200,12 @@ fn simulate_like_a_trial_joins_its_spectra() {
     let entry = format!("{ROOT}/trials/trials.toml#bag_45kn");
     let craft = format!("{ROOT}/trials/crafts/ses35_bag.toml");
     let (m, s) = (dir.path().join("model.csv"), dir.path().join("meas.csv"));
-    cobble()
+    common::cobble()
         .args(["spectra", &entry, "--out"])
         .arg(&s)
         .assert()
         .success();
-    cobble()
+    common::cobble()
         .args(["simulate", "--craft", &craft, "--like", &entry, "--out"])
         .arg(&m)
         .assert()

@@ -1,7 +1,7 @@
 //! The Butterworth prefilter against scipy.signal.butter(..., analog=True) + freqs
 //! (fixture tests/data/prefilter_scipy.json, made by tests/fixtures/generate.py).
 
-mod common;
+use crate::common;
 
 use cobble::prefilter::Butterworth;
 use common::{floats, json, rel_err_of_max};

@@ -1,7 +1,8 @@
 //! Figures (issue 5): the Chapter 2 catalogue's statements hold on the bundled trials as
 //! catalogued; every entry renders a non-empty PNG and SVG; a missing channel skips a figure.
 
-use assert_cmd::Command;
+use crate::common;
+
 use cobble::ingest::Manifest;
 use cobble::plot::catalogue::chapter2;
 use cobble::plot::chapter2::{chart, evaluate, TrialSpectra};
@@ -108,8 +109,7 @@ fn a_missing_channel_skips_its_figures_with_exit_3() {
     let man = dir.path().join("trials.toml");
     std::fs::write(&man, text).unwrap();
     let out = dir.path().join("figs");
-    Command::cargo_bin("cobble")
-        .unwrap()
+    common::cobble()
         .args(["figures", "chapter2", "--manifest"])
         .arg(&man)
         .arg("--out")
@@ -129,8 +129,7 @@ fn a_missing_channel_skips_its_figures_with_exit_3() {
 fn overlay_draws_measured_and_model_for_each_channel() {
     let dir = tempfile::tempdir().unwrap();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    Command::cargo_bin("cobble")
-        .unwrap()
+    common::cobble()
         .args(["figures", "overlay"])
         .arg(format!("{}/trials/trials.toml#bag_45kn", root.display()))
         .arg("--craft")
@@ -161,8 +160,7 @@ fn overlay_draws_measured_and_model_for_each_channel() {
 fn the_committed_figures_reproduce_byte_for_byte() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
-    Command::cargo_bin("cobble")
-        .unwrap()
+    common::cobble()
         .args(["figures", "chapter2", "--manifest"])
         .arg(root.join("trials/trials.toml"))
         .arg("--out")

@@ -3,12 +3,9 @@
 //! they came from and a trial with no speed is refused; the rtf fit estimates the sea from the
 //! auto-spectra, so that a wrong sea no longer biases it beyond its intervals.
 
-use assert_cmd::Command;
-use predicates::prelude::*;
+use crate::common;
 
-fn cobble() -> Command {
-    Command::cargo_bin("cobble").unwrap()
-}
+use predicates::prelude::*;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -55,7 +52,7 @@ fn a_fit_with_wrong_held_parameters_is_unreliable_exits_4_and_still_writes_its_f
     // only the compliance free: the held stern gap and pitch inertia are the craft file's,
     // not the trial's, so the model cannot describe the data
     let dir = tempfile::tempdir().unwrap();
-    cobble()
+    common::cobble()
         .args(["fit", &path("trials/trials.toml#cal_bag_03")])
         .args(["--craft", &path("trials/crafts/ses35_bag.toml")])
         .args(["--free", "bag.dvc_dpc", "--starts", "1", "--out"])
@@ -80,7 +77,7 @@ fn a_fit_with_wrong_held_parameters_is_unreliable_exits_4_and_still_writes_its_f
 fn a_limit_cycle_fitted_with_the_linear_model_is_unreliable_in_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
-    cobble()
+    common::cobble()
         .args([
             "report",
             &path("tests/data/trust_manifest.toml"),
@@ -126,7 +123,7 @@ fn a_trial_with_no_speed_is_refused_until_one_is_given_and_defaults_are_named() 
         vec!["fit", log.as_str(), "--craft", bag.as_str()],
         vec!["figures", "overlay", log.as_str(), "--craft", bag.as_str()],
     ] {
-        let a = cobble()
+        let a = common::cobble()
             .args(&cmd)
             .arg("--out")
             .arg(dir.path().join("x"))
@@ -142,7 +139,7 @@ fn a_trial_with_no_speed_is_refused_until_one_is_given_and_defaults_are_named() 
     }
     // given a speed, the overlay draws and its caption names every source
     let out = dir.path().join("o");
-    cobble()
+    common::cobble()
         .args([
             "figures",
             "overlay",
@@ -171,7 +168,7 @@ fn a_wrong_sea_biases_an_rtf_fit_that_holds_it_and_not_one_that_estimates_it() {
     let est_dir = |j: &serde_json::Value| keep.path().join(j["sea_mode"].as_str().unwrap_or("x"));
     let run = |sea: &str| {
         let dir = keep.path().join(sea);
-        let a = cobble()
+        let a = common::cobble()
             .args(["fit", &path(&format!("trials/trials.toml#{trial}"))])
             .args(["--craft", &path("trials/crafts/ses35_panel.toml")])
             // twice the trial's H_s, 1.7 × its T_p
@@ -220,53 +217,12 @@ fn a_wrong_sea_biases_an_rtf_fit_that_holds_it_and_not_one_that_estimates_it() {
 }
 
 #[test]
-fn the_misfit_aware_intervals_hold_the_truth_over_the_bundled_calibration_set() {
-    // every cal_* trial of both crafts, default free parameters, as `report --fit` runs them:
-    // the trials hold nuisance parameters the fit does not free (the bow seal's constant area
-    // varies from 0 to 0.3 m² against the craft file's 0) and carry their own sea
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("r");
-    cobble()
-        .args(["report", &path("trials/trials.toml"), "--fit", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let (mut n, mut statistical, mut honest) = (0, 0, 0);
-    for t in report["trials"].as_array().unwrap() {
-        let name = t["name"].as_str().unwrap();
-        if !name.starts_with("cal_") {
-            continue;
-        }
-        assert_eq!(t["fit"]["verdict"]["ok"], true, "{name}");
-        for p in t["fit"]["parameters"].as_array().unwrap() {
-            let key = p["path"].as_str().unwrap();
-            if key == "bag.dvb_dpc" {
-                continue; // held at the craft file's value in the manifest: no truth entry
-            }
-            let want = truth(name, key);
-            let inside = |ci: &serde_json::Value| {
-                ci[0].as_f64().unwrap() <= want && want <= ci[1].as_f64().unwrap()
-            };
-            n += 1;
-            statistical += usize::from(inside(&p["ci95"]));
-            honest += usize::from(inside(&p["honest_ci95"]));
-        }
-    }
-    eprintln!("truth inside: statistical {statistical}/{n}, misfit-aware {honest}/{n}");
-    assert_eq!(n, 60);
-    assert!(honest as f64 >= 0.9 * n as f64, "{honest}/{n}");
-    assert!(honest >= statistical);
-}
-
-#[test]
 fn transfer_function_overlays_and_log_axes_from_the_cli() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o");
     let trial = path("trials/trials.toml#cal_bag_03");
     let bag = path("trials/crafts/ses35_bag.toml");
-    cobble()
+    common::cobble()
         .args([
             "figures", "overlay", &trial, "--craft", &bag, "--kind", "rtf", "--log",
         ])
@@ -285,7 +241,7 @@ fn transfer_function_overlays_and_log_axes_from_the_cli() {
     }
     assert!(!out.join("overlay_p_aft.svg").exists());
     // a log with channels the model does not know: one line, exit 2, nothing written
-    let a = cobble()
+    let a = common::cobble()
         .args(["figures", "overlay", &path("tests/data/welch_input.csv")])
         .args([
             "--craft",
@@ -313,7 +269,7 @@ fn held_out_trials_of_the_same_craft_are_predicted_and_a_different_craft_is_not(
     let bag = path("trials/crafts/ses35_bag.toml");
     // a held-out trial of the craft the flagship trial was made with, at another speed and sea
     let same = dir.path().join("same_craft_40kn.parquet");
-    cobble()
+    common::cobble()
         .args(["synth", "--craft", &bag, "--speed-kn", "40", "--hs", "0.25"])
         .args(["--tp", "2.6", "--seed", "77", "--name", "same_craft_40kn"])
         .arg("--out")
@@ -321,7 +277,7 @@ fn held_out_trials_of_the_same_craft_are_predicted_and_a_different_craft_is_not(
         .assert()
         .success();
     let out = dir.path().join("fit");
-    let a = cobble()
+    let a = common::cobble()
         .args(["fit", &path("trials/trials.toml#bag_45kn"), "--craft", &bag])
         .arg("--validate")
         .arg(format!(
@@ -373,7 +329,7 @@ fn held_out_trials_of_the_same_craft_are_predicted_and_a_different_craft_is_not(
             "p_aft:acc_bow is given twice",
         ),
     ] {
-        let a = cobble()
+        let a = common::cobble()
             .args(["fit", &path("trials/trials.toml#bag_45kn"), "--craft", &bag])
             .args([flag, value.as_str()])
             .arg("--out")
@@ -394,7 +350,7 @@ fn the_report_predicts_each_trial_from_the_other_trials_of_its_craft() {
     let other = dir.path().join("ses35_bag_copy.toml");
     std::fs::copy(&bag, &other).unwrap();
     let synth = |name: &str, speed: &str, seed: &str, set: Option<&str>| {
-        let mut c = cobble();
+        let mut c = common::cobble();
         c.args(["synth", "--craft", &bag, "--speed-kn", speed, "--hs", "0.3"])
             .args(["--tp", "2.6", "--seed", seed, "--name", name]);
         if let Some(s) = set {
@@ -425,7 +381,7 @@ fn the_report_predicts_each_trial_from_the_other_trials_of_its_craft() {
     )
     .unwrap();
     let out = dir.path().join("r");
-    cobble()
+    common::cobble()
         .arg("report")
         .arg(&manifest)
         .arg("--fit")
@@ -466,7 +422,7 @@ fn the_report_predicts_each_trial_from_the_other_trials_of_its_craft() {
 
 #[test]
 fn fit_help_lists_the_free_parameters_each_seal_type_informs_defaults_first() {
-    let help = cobble().args(["fit", "--help"]).assert().success();
+    let help = common::cobble().args(["fit", "--help"]).assert().success();
     let help = String::from_utf8(help.get_output().stdout.clone()).unwrap();
     for (seal, file) in [("bag", "ses35_bag"), ("panel", "ses35_panel")] {
         let p = path(&format!("trials/crafts/{file}.toml"));
@@ -502,7 +458,7 @@ fn a_craft_file_that_overstates_the_noise_floor_is_corrected_by_the_data() {
     let craft = dir.path().join("noisy.toml");
     std::fs::write(&craft, noisy).unwrap();
     let out = dir.path().join("fit");
-    cobble()
+    common::cobble()
         .args(["fit", &path("trials/trials.toml#bag_45kn"), "--starts", "1"])
         .arg("--craft")
         .arg(&craft)
@@ -547,7 +503,7 @@ fn a_craft_file_that_overstates_the_noise_floor_is_corrected_by_the_data() {
 fn a_short_crested_trial_is_described_by_a_freed_spreading_and_flagged_by_a_held_one() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("cos2.parquet");
-    cobble()
+    common::cobble()
         .args(["synth", "--craft", &path("trials/crafts/ses35_bag.toml")])
         .args([
             "--speed-kn",
@@ -564,7 +520,7 @@ fn a_short_crested_trial_is_described_by_a_freed_spreading_and_flagged_by_a_held
         .assert()
         .success();
     let out = dir.path().join("fit");
-    cobble()
+    common::cobble()
         .arg("fit")
         .arg(&log)
         .args(["--craft", &path("trials/crafts/ses35_bag.toml")])
@@ -605,7 +561,7 @@ fn a_short_crested_trial_is_described_by_a_freed_spreading_and_flagged_by_a_held
         ),
     ] {
         let out = dir.path().join(name);
-        cobble()
+        common::cobble()
             .arg("fit")
             .arg(&log)
             .args([
@@ -662,7 +618,7 @@ fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
     let dir = tempfile::tempdir().unwrap();
     let craft = path("trials/crafts/ses35_bag.toml");
     let log = dir.path().join("t.parquet");
-    cobble()
+    common::cobble()
         .args([
             "synth",
             "--craft",
@@ -682,7 +638,7 @@ fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
     std::fs::write(&six, text.replace("n_modes = 24", "n_modes = 6")).unwrap();
     let fit = |craft: &std::path::Path, out: &str, code: i32| {
         let out = dir.path().join(out);
-        cobble()
+        common::cobble()
             .arg("fit")
             .arg(&log)
             .arg("--craft")

@@ -2,18 +2,13 @@
 //! figures against an independent evaluation of the ISO 2631-1 weighting, failures that do not
 //! stop the batch, and the folder that is replaced only when the new report is complete.
 
-mod common;
+use crate::common;
 
-use assert_cmd::Command;
 use std::path::{Path, PathBuf};
-
-fn cobble() -> Command {
-    Command::cargo_bin("cobble").unwrap()
-}
 
 /// `cobble report MANIFEST --out OUT EXTRA…`.
 fn report(manifest: &Path, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
-    cobble()
+    common::cobble()
         .arg("report")
         .arg(manifest)
         .arg("--out")
@@ -222,9 +217,14 @@ fn failing_trials_are_listed_and_the_batch_goes_on() {
 #[test]
 fn fit_adds_the_calibration_to_the_summary_and_the_page() {
     let dir = tempfile::tempdir().unwrap();
-    let m = manifest(dir.path(), &["cal_bag_03", "demo_two_mode"], "");
+    let m = manifest(
+        dir.path(),
+        &["cal_bag_03", "cal_panel_02", "demo_two_mode"],
+        "",
+    );
     let out = dir.path().join("report");
     report(&m, &out, &["--fit"]).success();
+    misfit_aware_intervals_hold_the_truth(&out, &["cal_bag_03", "cal_panel_02"]);
     let mut rdr = csv::Reader::from_path(out.join("summary.csv")).unwrap();
     let heads: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
     let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
@@ -302,4 +302,56 @@ fn fit_adds_the_calibration_to_the_summary_and_the_page() {
         page.contains("(mode 1)"),
         "the nearest model mode of the measured f2"
     );
+}
+
+/// The trials `names` of the calibrated report in `out` (bundled calibration trials, with
+/// nuisance parameters the fit holds wrong and their own sea): every verdict ok, and each
+/// parameter's misfit-aware interval holds the statistical one and the manifest's truth (over the
+/// whole bundled set, 60 intervals, that is a coverage of at least 90 %: benches/coverage.rs).
+fn misfit_aware_intervals_hold_the_truth(out: &std::path::Path, names: &[&str]) {
+    let text = std::fs::read_to_string(common::repo("trials/trials.toml")).unwrap();
+    let manifest: toml::Value = toml::from_str(&text).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    for name in names {
+        let t = json["trials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["name"] == *name)
+            .unwrap();
+        assert_eq!(t["fit"]["verdict"]["ok"], true, "{name}");
+        let truths = manifest["trial"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["name"].as_str() == Some(name))
+            .unwrap()["truth"]
+            .clone();
+        let mut n = 0;
+        for p in t["fit"]["parameters"].as_array().unwrap() {
+            let key = p["path"].as_str().unwrap();
+            let Some(want) = truths.get(key).and_then(|v| v.as_float()) else {
+                continue; // held at the craft file's value in the manifest: no truth entry
+            };
+            let (lo, hi) = (
+                p["ci95"][0].as_f64().unwrap(),
+                p["ci95"][1].as_f64().unwrap(),
+            );
+            let (hlo, hhi) = (
+                p["honest_ci95"][0].as_f64().unwrap(),
+                p["honest_ci95"][1].as_f64().unwrap(),
+            );
+            assert!(
+                hlo <= lo && hi <= hhi,
+                "{name} {key}: [{hlo}, {hhi}] ⊉ [{lo}, {hi}]"
+            );
+            assert!(
+                hlo <= want && want <= hhi,
+                "{name} {key}: {want} outside [{hlo}, {hhi}]"
+            );
+            n += 1;
+        }
+        assert!(n >= 3, "{name}: {n} parameters with a truth");
+    }
 }

@@ -2,7 +2,7 @@
 //! gives the same trial as cobble's own readers.
 #![cfg(feature = "polars")]
 
-mod common;
+use crate::common;
 
 use cobble::frame;
 use cobble::ingest::{read_trial, IngestOptions};
