@@ -2,7 +2,7 @@
 # Runs every cargo-fuzz target for SECONDS each (default 60), seeded from the committed
 # fixtures, with libFuzzer's limits: 2 GiB RSS, 10 s per input. A crash, a leak of the limits or
 # a panic stops with a non-zero exit and leaves the input in fuzz/artifacts/TARGET/; turn it into
-# a regression test (tests/hostile.rs or tests/mutants.rs) before fixing it.
+# a regression test (tests/formats/hostile.rs or tests/formats/mutants.rs) before fixing it.
 #
 # Built with -O: debug assertions and overflow checks in cobble only (fuzz/Cargo.toml), not in
 # the dependencies.

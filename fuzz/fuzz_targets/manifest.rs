@@ -6,9 +6,5 @@
 mod common;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    let path = common::scratch("toml");
-    std::fs::write(&path, data).expect("scratch write");
-    if let Err(e) = cobble::ingest::Manifest::load(&path) {
-        assert!(!e.to_string().contains('\n'), "multi-line error: {e}");
-    }
+    common::manifest(data);
 });

@@ -108,7 +108,7 @@ pub fn chapter2(manifest_path: &Path, out: &Path) -> Result<Chapter2Outcome, Err
         "# Chapter 2 figures\n\nMade by `cobble figures chapter2 --manifest {} --out {}` {source}. Each figure is a PNG \
 (for reading) and an SVG (for print). For every figure: what the thesis says about it, and what cobble's figure shows, \
 read off the computed spectra. A claim marked *not reproduced* is one these trials do not show; the row and the figure's \
-card say so, and why. The test `tests/figures.rs` recomputes these values and checks them.\n",
+card say so, and why. The test `tests/studies/figures.rs` recomputes these values and checks them.\n",
         manifest_path.display(),
         out.display()
     );

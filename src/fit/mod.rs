@@ -94,7 +94,7 @@ pub enum FitError {
 
 /// Default bounds of a freed `sea.spreading_s` whatever the craft's value (0 there means a
 /// long-crested sea): from a cos^0.5 spreading, wider than any wind sea's, to cos^100, within
-/// a few percent of the long-crested sea's spectra at speed (`tests/short_crested.rs`).
+/// a few percent of the long-crested sea's spectra at speed (`tests/library/short_crested.rs`).
 pub const SPREADING_BOUNDS: (f64, f64) = (0.25, 50.0);
 
 /// Default bounds of a parameter with value v: [v/2, 2v] (mirrored for negative v);

@@ -35,7 +35,7 @@ impl Condition {
 /// give the same transfer functions and each heading carries both sides' share. 24 midpoints
 /// of [0, β_max] (see [`Heading::quadrature_n`]); against 96 the auto-spectra of every sensor
 /// over 1–12 Hz at 45 kn and s = 1 differ by at most 3 % (the panel craft; the bag 0.02 %),
-/// and a narrow spreading reaches the long-crested limit (`tests/short_crested.rs`).
+/// and a narrow spreading reaches the long-crested limit (`tests/library/short_crested.rs`).
 pub const HEADINGS: usize = 24;
 
 /// One heading of a short-crested sea: the direction β the waves come from relative to the

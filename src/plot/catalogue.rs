@@ -112,7 +112,7 @@ pub fn why_not(id: &str) -> Option<&'static str> {
              within atan(0.37 Hz/f) of p_aft; 30° needs bag dynamics it leaves out",
         ),
         // the reference panel craft has its cushion centre at the CG, so the uniform pressure
-        // has no pitch moment (tests/time_domain.rs moves it forward and measures the node)
+        // has no pitch moment (tests/library/time_domain.rs moves it forward and measures the node)
         "fig2_26" => Some(
             "why: the reference craft is fore–aft symmetric (x_c = 0), so its 2 Hz cycle is \
              heave; a cushion centre 2 m forward of the CG gives stern/bow 0.55",

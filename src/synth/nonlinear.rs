@@ -295,7 +295,7 @@ pub struct Linearised {
 /// `duration_s` after the warm-up, and compares it with the describing-function model of the
 /// same sea (the frequency-domain model converged as `simulate` does).
 ///
-/// What it finds (1800 s per sea, seeds 1–3; `tests/time_domain.rs`): the gap rms agree within
+/// What it finds (1800 s per sea, seeds 1–3; `tests/library/time_domain.rs`): the gap rms agree within
 /// 2 % at every H_s. The std of p_u, time domain over describing functions, is 1.00 ± 0.01 at
 /// H_s 0.1 m for both reference crafts, and at 1.5 m 0.85 (bag) and 0.98 (panel): the thesis's
 /// over-prediction. The panel's path between differs: 1.04–1.05 at 0.5 m. Its stern panel is

@@ -7,6 +7,7 @@
 mod common;
 
 mod bad_input_catalogue;
+mod fuzz_seeds;
 mod gaps;
 mod hostile;
 mod ingest_daq;

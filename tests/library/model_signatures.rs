@@ -150,193 +150,316 @@ fn roots_of_section_14_and_16() {
     }
 }
 
+/// What a signature measures on a craft's model (stds and phases as in the module doc).
+#[derive(Clone, Copy)]
+enum Q {
+    /// The frequency [Hz] of the largest auto-spectrum of a channel in [a, b].
+    Peak(&'static str, f64, f64),
+    /// std(x) / std(y) over [a, b] Hz.
+    Ratio(&'static str, &'static str, f64, f64),
+    /// std(x) / max(std(y), std(z)) over [a, b] Hz.
+    RatioToLarger(&'static str, &'static str, &'static str, f64, f64),
+    /// The band phase [°] of x → y at each listed centre frequency.
+    BandPhase(&'static str, &'static str, &'static [f64]),
+    /// The point phase [°] of x → y at each listed frequency.
+    PointPhase(&'static str, &'static str, &'static [f64]),
+}
+
+/// What a signature must be.
+#[derive(Clone, Copy)]
+enum Want {
+    /// Within a relative tolerance of a value.
+    Rel(f64, f64),
+    /// Within an absolute tolerance of a value.
+    Abs(f64, f64),
+    /// In a closed range.
+    Range(f64, f64),
+    /// Below a bound.
+    Below(f64),
+    /// A phase within ± tol° of a value (modulo 360°).
+    Phase(f64, f64),
+}
+
+/// One row of a signature table: the MODEL.md §16 item or thesis bound it is, what it measures
+/// and what it must be.
+type Sig = (&'static str, Q, Want);
+
+/// The panel craft's §16 signatures and the thesis's bounds at f1 ± 0.5 Hz (f1 = 5.95 Hz).
+const PANEL: &[Sig] = &[
+    (
+        "bow-acc peak",
+        Q::Peak("acc_bow", 3.5, 8.0),
+        Want::Rel(6.4, 0.02),
+    ),
+    (
+        "#3 cg/bow 1.5–2.5",
+        Q::Ratio("acc_cg", "acc_bow", 1.5, 2.5),
+        Want::Rel(0.28 / 0.27, 0.10),
+    ),
+    (
+        "#3 stern/bow 1.5–2.5",
+        Q::Ratio("acc_stern", "acc_bow", 1.5, 2.5),
+        Want::Rel(0.29 / 0.27, 0.10),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[4.0]),
+        Want::Phase(141.0, 10.0),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0]),
+        Want::Range(165.0, 211.0),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[8.5, 9.0, 9.5, 10.0]),
+        Want::Range(198.0, 266.0),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[1.0, 1.5, 2.0, 2.5]),
+        Want::Phase(0.0, 30.0),
+    ),
+    (
+        "#5 p fwd/aft at mode 1",
+        Q::Ratio("p_fwd", "p_aft", 5.5, 6.5),
+        Want::Rel(57.0 / 59.0, 0.10),
+    ),
+    (
+        "#5 p mid/aft at mode 1",
+        Q::Ratio("p_mid", "p_aft", 5.5, 6.5),
+        Want::Rel(11.0 / 59.0, 0.10),
+    ),
+    (
+        "#6 acc cg/bow at mode 1",
+        Q::Ratio("acc_cg", "acc_bow", 5.5, 6.5),
+        Want::Rel(0.12 / 0.82, 0.10),
+    ),
+    (
+        "#6 acc stern/bow at mode 1",
+        Q::Ratio("acc_stern", "acc_bow", 5.5, 6.5),
+        Want::Rel(0.92 / 0.82, 0.10),
+    ),
+    (
+        "thesis: p mid small at mode 1",
+        Q::RatioToLarger("p_mid", "p_aft", "p_fwd", 5.5, 6.5),
+        Want::Below(0.4),
+    ),
+    (
+        "thesis: acc cg small at f1",
+        Q::Ratio("acc_cg", "acc_bow", 5.45, 6.45),
+        Want::Below(0.35),
+    ),
+    (
+        "thesis: fore/aft at f1",
+        Q::BandPhase("p_aft", "p_fwd", &[5.95]),
+        Want::Phase(180.0, 35.0),
+    ),
+];
+
+/// The bag craft's §16 signatures and the thesis's bounds.
+const BAG: &[Sig] = &[
+    (
+        "bow-acc peak",
+        Q::Peak("acc_bow", 3.5, 8.0),
+        Want::Rel(5.1, 0.02),
+    ),
+    (
+        "#3 heave/uniform p_aft peak",
+        Q::Peak("p_aft", 1.0, 3.2),
+        Want::Abs(2.0, 0.05),
+    ),
+    (
+        "#3 heave/uniform acc_cg peak",
+        Q::Peak("acc_cg", 1.0, 3.2),
+        Want::Abs(1.96, 0.05),
+    ),
+    (
+        "thesis: heave/uniform near 2 Hz",
+        Q::Peak("p_aft", 1.0, 3.2),
+        Want::Range(1.7, 2.3),
+    ),
+    (
+        "#3 aft→fwd 2 Hz",
+        Q::PointPhase("p_aft", "p_fwd", &[2.0]),
+        Want::Phase(0.0, 10.0),
+    ),
+    (
+        "#3 cg/bow 1.5–2.5",
+        Q::Ratio("acc_cg", "acc_bow", 1.5, 2.5),
+        Want::Rel(1.83 / 1.64, 0.10),
+    ),
+    (
+        "#3 stern/bow 1.5–2.5",
+        Q::Ratio("acc_stern", "acc_bow", 1.5, 2.5),
+        Want::Rel(2.07 / 1.64, 0.10),
+    ),
+    (
+        "thesis: cg/bow 1.5–2.5",
+        Q::Ratio("acc_cg", "acc_bow", 1.5, 2.5),
+        Want::Range(0.8, 1.3),
+    ),
+    (
+        "#2 second mode aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[9.0, 9.5, 10.0, 10.5]),
+        Want::Range(311.0, 356.0),
+    ),
+    (
+        "#2 second mode aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[11.0, 11.5, 12.0]),
+        Want::Phase(360.0, 10.0),
+    ),
+    (
+        "#2 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[8.0, 8.5]),
+        Want::Range(222.0, 255.0),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[3.5]),
+        Want::Phase(153.0, 10.0),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5]),
+        Want::Range(164.0, 218.0),
+    ),
+    (
+        "#4 aft→fwd",
+        Q::BandPhase("p_aft", "p_fwd", &[1.0, 1.5, 2.0]),
+        Want::Phase(0.0, 20.0),
+    ),
+    (
+        "#5 p fwd/aft at mode 1",
+        Q::Ratio("p_fwd", "p_aft", 4.5, 5.5),
+        Want::Rel(71.0 / 58.0, 0.10),
+    ),
+    (
+        "#5 p mid/aft at mode 1",
+        Q::Ratio("p_mid", "p_aft", 4.5, 5.5),
+        Want::Rel(22.0 / 58.0, 0.10),
+    ),
+    (
+        "thesis: p mid small at mode 1",
+        Q::RatioToLarger("p_mid", "p_fwd", "p_aft", 4.5, 5.5),
+        Want::Below(0.4),
+    ),
+    (
+        "#6 acc cg/bow at mode 1",
+        Q::Ratio("acc_cg", "acc_bow", 4.5, 5.5),
+        Want::Rel(0.25 / 1.08, 0.10),
+    ),
+    (
+        "#6 acc stern/bow at mode 1",
+        Q::Ratio("acc_stern", "acc_bow", 4.5, 5.5),
+        Want::Rel(0.83 / 1.08, 0.10),
+    ),
+    (
+        "thesis: acc cg small at mode 1",
+        Q::Ratio("acc_cg", "acc_bow", 4.5, 5.5),
+        Want::Below(0.35),
+    ),
+    (
+        "thesis: fore/aft at f1",
+        Q::BandPhase("p_aft", "p_fwd", &[5.0]),
+        Want::Phase(180.0, 35.0),
+    ),
+    (
+        "#7 bag/aft std",
+        Q::Ratio("p_bag", "p_aft", 0.1, 14.0),
+        Want::Range(1.2, 1.45),
+    ),
+    (
+        "#7 bag/aft std",
+        Q::Ratio("p_bag", "p_aft", 0.1, 14.0),
+        Want::Rel(1.34, 0.10),
+    ),
+    (
+        "#7 bag/aft 1.5–2.5",
+        Q::Ratio("p_bag", "p_aft", 1.5, 2.5),
+        Want::Rel(1.29, 0.10),
+    ),
+    (
+        "#7 bag/aft 4.5–5.5",
+        Q::Ratio("p_bag", "p_aft", 4.5, 5.5),
+        Want::Rel(1.41, 0.10),
+    ),
+    (
+        "#8 aft→bag 2 Hz",
+        Q::PointPhase("p_aft", "p_bag", &[2.0]),
+        Want::Phase(11.0, 10.0),
+    ),
+    (
+        "#8 aft→bag 3 Hz",
+        Q::PointPhase("p_aft", "p_bag", &[3.0]),
+        Want::Phase(8.0, 10.0),
+    ),
+    // "≤ 6° at 4–12 Hz" holds for band phases; point phases at p_aft (x = −12 m, not the bag
+    // face at −14 m) carry the interference ripple of §11.6 (−52° at exactly 12 Hz).
+    (
+        "#8 aft→bag 4–12 Hz",
+        Q::BandPhase(
+            "p_aft",
+            "p_bag",
+            &[
+                4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0, 11.5,
+                12.0,
+            ],
+        ),
+        Want::Phase(0.0, 16.0),
+    ),
+];
+
+/// The values a row measures (one per listed frequency for phases).
+fn measure(c: &Case, q: Q) -> Vec<(String, f64)> {
+    match q {
+        Q::Peak(ch, a, b) => vec![(String::new(), c.peak(ch, a, b))],
+        Q::Ratio(x, y, a, b) => vec![(String::new(), c.std(x, a, b) / c.std(y, a, b))],
+        Q::RatioToLarger(x, y, z, a, b) => vec![(
+            String::new(),
+            c.std(x, a, b) / c.std(y, a, b).max(c.std(z, a, b)),
+        )],
+        Q::BandPhase(x, y, fs) => fs
+            .iter()
+            .map(|&f| (format!(" at {f} Hz"), c.band_phase(x, y, f)))
+            .collect(),
+        Q::PointPhase(x, y, fs) => fs
+            .iter()
+            .map(|&f| (format!(" at {f} Hz"), c.point_phase(x, y, f)))
+            .collect(),
+    }
+}
+
+/// Checks every row of `table` on the craft `name`.
+fn signatures(name: &str, table: &[Sig]) {
+    let c = case(name);
+    for &(what, q, want) in table {
+        for (at, got) in measure(&c, q) {
+            let what = format!("{name} {what}{at}");
+            match want {
+                Want::Rel(v, rel) => within(got, v, rel, &what),
+                Want::Abs(v, tol) => {
+                    assert!((got - v).abs() <= tol, "{what}: {got} vs {v} ± {tol}")
+                }
+                Want::Range(lo, hi) => {
+                    assert!((lo..=hi).contains(&got), "{what}: {got} not in {lo}…{hi}")
+                }
+                Want::Below(b) => assert!(got < b, "{what}: {got} not below {b}"),
+                Want::Phase(v, tol) => phase_near(got, v, tol, &what),
+            }
+        }
+    }
+}
+
 #[test]
 fn panel_signatures() {
-    let c = case("ses35_panel");
-    within(c.peak("acc_bow", 3.5, 8.0), 6.4, 0.02, "panel bow-acc peak");
-    // #3: 1.5–2.5 Hz accelerations 0.27/0.28/0.29
-    let (b, g, s) = (
-        c.std("acc_bow", 1.5, 2.5),
-        c.std("acc_cg", 1.5, 2.5),
-        c.std("acc_stern", 1.5, 2.5),
-    );
-    within(g / b, 0.28 / 0.27, 0.10, "cg/bow 1.5–2.5");
-    within(s / b, 0.29 / 0.27, 0.10, "stern/bow 1.5–2.5");
-    // #4: fore/aft phase
-    phase_near(
-        c.band_phase("p_aft", "p_fwd", 4.0),
-        141.0,
-        10.0,
-        "aft→fwd 4 Hz",
-    );
-    for f0 in [4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0] {
-        let p = c.band_phase("p_aft", "p_fwd", f0);
-        assert!((165.0..=211.0).contains(&p), "aft→fwd {f0} Hz: {p}");
-    }
-    for f0 in [8.5, 9.0, 9.5, 10.0] {
-        let p = c.band_phase("p_aft", "p_fwd", f0);
-        assert!((198.0..=266.0).contains(&p), "aft→fwd {f0} Hz: {p}");
-    }
-    for f0 in [1.0, 1.5, 2.0, 2.5] {
-        phase_near(
-            c.band_phase("p_aft", "p_fwd", f0),
-            0.0,
-            30.0,
-            &format!("aft→fwd {f0} Hz"),
-        );
-    }
-    // #5, #6: mode-1 band 5.5–6.5 Hz
-    let (pf, pm, pa) = (
-        c.std("p_fwd", 5.5, 6.5),
-        c.std("p_mid", 5.5, 6.5),
-        c.std("p_aft", 5.5, 6.5),
-    );
-    within(pf / pa, 57.0 / 59.0, 0.10, "p fwd/aft at mode 1");
-    within(pm / pa, 11.0 / 59.0, 0.10, "p mid/aft at mode 1");
-    let (ab, ag, ast) = (
-        c.std("acc_bow", 5.5, 6.5),
-        c.std("acc_cg", 5.5, 6.5),
-        c.std("acc_stern", 5.5, 6.5),
-    );
-    within(ag / ab, 0.12 / 0.82, 0.10, "acc cg/bow at mode 1");
-    within(ast / ab, 0.92 / 0.82, 0.10, "acc stern/bow at mode 1");
-    // thesis bounds at f1 ± 0.5 Hz
-    let f1 = 5.95;
-    assert!(pm / pa.max(pf) < 0.4);
-    assert!(c.std("acc_cg", f1 - 0.5, f1 + 0.5) / c.std("acc_bow", f1 - 0.5, f1 + 0.5) < 0.35);
-    phase_near(
-        c.band_phase("p_aft", "p_fwd", f1),
-        180.0,
-        35.0,
-        "panel fore/aft at f1",
-    );
+    signatures("ses35_panel", PANEL);
 }
 
 #[test]
 fn bag_signatures() {
-    let c = case("ses35_bag");
-    within(c.peak("acc_bow", 3.5, 8.0), 5.1, 0.02, "bag bow-acc peak");
-    // #3: heave/uniform peak near 2 Hz
-    let pa = c.peak("p_aft", 1.0, 3.2);
-    let pc = c.peak("acc_cg", 1.0, 3.2);
-    assert!(
-        (pa - 2.0).abs() <= 0.05 && (pc - 1.96).abs() <= 0.05,
-        "{pa} {pc}"
-    );
-    assert!((1.7..=2.3).contains(&pa));
-    phase_near(
-        c.point_phase("p_aft", "p_fwd", 2.0),
-        0.0,
-        10.0,
-        "bag aft→fwd 2 Hz",
-    );
-    let (b, g, s) = (
-        c.std("acc_bow", 1.5, 2.5),
-        c.std("acc_cg", 1.5, 2.5),
-        c.std("acc_stern", 1.5, 2.5),
-    );
-    within(g / b, 1.83 / 1.64, 0.10, "cg/bow 1.5–2.5");
-    within(s / b, 2.07 / 1.64, 0.10, "stern/bow 1.5–2.5");
-    assert!((0.8..=1.3).contains(&(g / b)));
-    // #2: second mode
-    for f0 in [9.0, 9.5, 10.0, 10.5] {
-        let p = c.band_phase("p_aft", "p_fwd", f0);
-        assert!((311.0..=356.0).contains(&p), "aft→fwd {f0} Hz: {p}");
-    }
-    for f0 in [11.0, 11.5, 12.0] {
-        phase_near(
-            c.band_phase("p_aft", "p_fwd", f0),
-            360.0,
-            10.0,
-            &format!("aft→fwd {f0} Hz"),
-        );
-    }
-    for f0 in [8.0, 8.5] {
-        let p = c.band_phase("p_aft", "p_fwd", f0);
-        assert!((222.0..=255.0).contains(&p), "aft→fwd {f0} Hz: {p}");
-    }
-    // #4
-    phase_near(
-        c.band_phase("p_aft", "p_fwd", 3.5),
-        153.0,
-        10.0,
-        "aft→fwd 3.5 Hz",
-    );
-    for f0 in [4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5] {
-        let p = c.band_phase("p_aft", "p_fwd", f0);
-        assert!((164.0..=218.0).contains(&p), "aft→fwd {f0} Hz: {p}");
-    }
-    for f0 in [1.0, 1.5, 2.0] {
-        phase_near(
-            c.band_phase("p_aft", "p_fwd", f0),
-            0.0,
-            20.0,
-            &format!("aft→fwd {f0} Hz"),
-        );
-    }
-    // #5, #6: mode-1 band 4.5–5.5 Hz
-    let (pf, pm, pa) = (
-        c.std("p_fwd", 4.5, 5.5),
-        c.std("p_mid", 4.5, 5.5),
-        c.std("p_aft", 4.5, 5.5),
-    );
-    within(pf / pa, 71.0 / 58.0, 0.10, "p fwd/aft at mode 1");
-    within(pm / pa, 22.0 / 58.0, 0.10, "p mid/aft at mode 1");
-    assert!(pm / pf.max(pa) < 0.4);
-    let (ab, ag, ast) = (
-        c.std("acc_bow", 4.5, 5.5),
-        c.std("acc_cg", 4.5, 5.5),
-        c.std("acc_stern", 4.5, 5.5),
-    );
-    within(ag / ab, 0.25 / 1.08, 0.10, "acc cg/bow at mode 1");
-    within(ast / ab, 0.83 / 1.08, 0.10, "acc stern/bow at mode 1");
-    assert!(ag / ab < 0.35);
-    phase_near(
-        c.band_phase("p_aft", "p_fwd", 5.0),
-        180.0,
-        35.0,
-        "bag fore/aft at f1",
-    );
-    // #7: bag/aft std ratio
-    let r = c.std("p_bag", 0.1, 14.0) / c.std("p_aft", 0.1, 14.0);
-    assert!((1.2..=1.45).contains(&r), "bag/aft std {r}");
-    within(r, 1.34, 0.10, "bag/aft std");
-    within(
-        c.std("p_bag", 1.5, 2.5) / c.std("p_aft", 1.5, 2.5),
-        1.29,
-        0.10,
-        "bag/aft 1.5–2.5",
-    );
-    within(
-        c.std("p_bag", 4.5, 5.5) / c.std("p_aft", 4.5, 5.5),
-        1.41,
-        0.10,
-        "bag/aft 4.5–5.5",
-    );
-    // #8: bag in phase with aft
-    phase_near(
-        c.point_phase("p_aft", "p_bag", 2.0),
-        11.0,
-        10.0,
-        "aft→bag 2 Hz",
-    );
-    phase_near(
-        c.point_phase("p_aft", "p_bag", 3.0),
-        8.0,
-        10.0,
-        "aft→bag 3 Hz",
-    );
-    // "≤ 6° at 4–12 Hz" holds for band phases; point phases at p_aft (x = −12 m, not the bag
-    // face at −14 m) carry the interference ripple of §11.6 (−52° at exactly 12 Hz).
-    for i in 0..=16 {
-        let f0 = 4.0 + 0.5 * i as f64;
-        phase_near(
-            c.band_phase("p_aft", "p_bag", f0),
-            0.0,
-            16.0,
-            &format!("aft→bag {f0} Hz"),
-        );
-    }
+    signatures("ses35_bag", BAG);
 }
 
 #[test]
