@@ -41,16 +41,7 @@ fn main() {
 
 /// The manifest truth of a bundled trial.
 fn truth(trial: &str, key: &str) -> f64 {
-    let text = std::fs::read_to_string(common::repo("trials/trials.toml")).unwrap();
-    let m: toml::Value = toml::from_str(&text).unwrap();
-    m["trial"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|t| t["name"].as_str() == Some(trial))
-        .and_then(|t| t["truth"].get(key))
-        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-        .unwrap_or_else(|| panic!("{trial}: no truth {key}"))
+    common::bundled_truth(trial, key).unwrap_or_else(|| panic!("{trial}: no truth {key}"))
 }
 
 fn seeds() {

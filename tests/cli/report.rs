@@ -309,8 +309,6 @@ fn fit_adds_the_calibration_to_the_summary_and_the_page() {
 /// parameter's misfit-aware interval holds the statistical one and the manifest's truth (over the
 /// whole bundled set, 60 intervals, that is a coverage of at least 90 %: benches/coverage.rs).
 fn misfit_aware_intervals_hold_the_truth(out: &std::path::Path, names: &[&str]) {
-    let text = std::fs::read_to_string(common::repo("trials/trials.toml")).unwrap();
-    let manifest: toml::Value = toml::from_str(&text).unwrap();
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     for name in names {
@@ -321,17 +319,10 @@ fn misfit_aware_intervals_hold_the_truth(out: &std::path::Path, names: &[&str]) 
             .find(|t| t["name"] == *name)
             .unwrap();
         assert_eq!(t["fit"]["verdict"]["ok"], true, "{name}");
-        let truths = manifest["trial"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|t| t["name"].as_str() == Some(name))
-            .unwrap()["truth"]
-            .clone();
         let mut n = 0;
         for p in t["fit"]["parameters"].as_array().unwrap() {
             let key = p["path"].as_str().unwrap();
-            let Some(want) = truths.get(key).and_then(|v| v.as_float()) else {
+            let Some(want) = common::bundled_truth(name, key) else {
                 continue; // held at the craft file's value in the manifest: no truth entry
             };
             let (lo, hi) = (

@@ -187,3 +187,16 @@ pub fn tempdir() -> tempfile::TempDir {
 pub fn craft_arg(name: &str) -> String {
     craft_path(name).display().to_string()
 }
+
+/// The truth `key` of the bundled trial `trial` (its `[trial.truth]` table in
+/// trials/trials.toml), if the manifest gives one.
+pub fn bundled_truth(trial: &str, key: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(repo("trials/trials.toml")).unwrap();
+    let m: toml::Value = toml::from_str(&text).unwrap();
+    m["trial"]
+        .as_array()?
+        .iter()
+        .find(|t| t["name"].as_str() == Some(trial))
+        .and_then(|t| t.get("truth")?.get(key))
+        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+}
