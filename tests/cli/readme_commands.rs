@@ -4,7 +4,7 @@
 //! very test run) are left out. Outputs go to `out/` (ignored by git) and `figures/` (whose
 //! committed files the run must reproduce byte for byte).
 //!
-//! It takes about 10 minutes on 2 cores (`report --fit` over the bundled set alone about 2), so
+//! It takes about 6 minutes on 2 cores (`report --fit` over the bundled set alone about 2), so
 //! it is left out of README's test command and `.ci/run` runs it in a stage of its own:
 //! `cargo test --release --test cli readme -- --ignored`.
 
@@ -40,7 +40,7 @@ fn readme_commands() -> Vec<String> {
 }
 
 #[test]
-#[ignore = "about 10 min: .ci/run runs it in its own stage (cargo test --release --test cli readme -- --ignored)"]
+#[ignore = "about 6 min: .ci/run runs it in its own stage (cargo test --release --test cli readme -- --ignored)"]
 fn every_readme_command_runs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let bin = assert_cmd::cargo::cargo_bin("cobble");

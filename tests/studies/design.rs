@@ -353,19 +353,30 @@ fn the_optimiser_finds_the_brute_force_gain() {
         f_max_hz: 20.0,
     })
     .unwrap();
-    // brute force on a fine grid around the whole range
+    // brute force over the whole range on a 5e-5 grid, then on a 5e-6 grid over the two coarse
+    // steps either side of the coarse best (the objective is smooth in the gain; 81
+    // evaluations, not the 401 of a fine grid everywhere)
     let mut best = (f64::INFINITY, 0.0);
     let mut last = None;
-    for i in 0..=400 {
-        let g = i as f64 * 5e-6;
-        let cc = set_number(&c, "rcs.gain", g).unwrap();
-        let e = evaluate(&cc, &cond(&cc), last.as_ref(), 20.0).unwrap();
-        let v = e.sensor("acc_bow").unwrap().wk_rms.unwrap();
-        if v < best.0 {
-            best = (v, g);
+    let mut scan = |gains: &mut dyn Iterator<Item = f64>, best: &mut (f64, f64)| {
+        for g in gains {
+            let cc = set_number(&c, "rcs.gain", g).unwrap();
+            let e = evaluate(&cc, &cond(&cc), last.as_ref(), 20.0).unwrap();
+            let v = e.sensor("acc_bow").unwrap().wk_rms.unwrap();
+            if v < best.0 {
+                *best = (v, g);
+            }
+            last = Some(e.lin.clone());
         }
-        last = Some(e.lin.clone());
-    }
+    };
+    scan(&mut (0..=40).map(|i| i as f64 * 5e-5), &mut best);
+    let centre = best.1;
+    scan(
+        &mut (-20..=20)
+            .map(|i| centre + i as f64 * 5e-6)
+            .filter(|g| (0.0..=2e-3).contains(g)),
+        &mut best,
+    );
     let g = opt.best.values[0];
     assert!(
         (g - best.1).abs() <= 0.05 * best.1,

@@ -7,7 +7,7 @@
 use crate::common;
 
 use crate::common::calibration::{bounds, est, fit, synth, with, Setup, BAG_TRUTH};
-use cobble::app::fit::Objective;
+use cobble::app::fit::{FitOptions, Objective, SeaMode};
 use cobble::craft::Craft;
 use cobble::fit::FitResult;
 
@@ -299,4 +299,27 @@ fn a_noise_dominated_trial_gets_wider_intervals() {
             "{k}: false precision, z = {z:.1}: {eb:?}"
         );
     }
+}
+
+/// A free `sea.spreading_s` is not a free sea: the sub-fit still estimates H_s and T_p beside
+/// it (at the spreading the fit is at); a free `sea.hs` or `sea.tp` is the sea fitted.
+#[test]
+fn a_free_spreading_is_not_a_free_sea() {
+    let options = |free: &[&str]| FitOptions {
+        trials: vec![],
+        craft: Default::default(),
+        free: free.iter().map(|f| f.to_string()).collect(),
+        bounds: vec![],
+        objective: Objective::Rtf,
+        band: (0.5, 12.0),
+        pairs: None,
+        starts: 1,
+        conditions: Default::default(),
+        sea: SeaMode::Estimate,
+        validate: vec![],
+        out: Default::default(),
+    };
+    assert!(!options(&["seals.stern.mean_gap", "sea.spreading_s"]).frees_sea());
+    assert!(options(&["sea.hs"]).frees_sea());
+    assert!(options(&["bag.dvc_dpc", "sea.tp"]).frees_sea());
 }

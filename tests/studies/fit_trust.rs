@@ -521,6 +521,11 @@ fn a_short_crested_trial_is_described_by_a_freed_spreading_and_flagged_by_a_held
             "--starts",
             "1",
         ])
+        // the sea as synthesised: with it estimated the sub-fit runs again at every spreading
+        // the fit tries, 5 × the time (benches/misfit_study.py's short_crested_free case fits
+        // that way: 40/40 intervals hold the truth); that a free spreading leaves the sea
+        // estimated is tests/studies/fit.rs::a_free_spreading_is_not_a_free_sea
+        .args(["--sea", "given", "--hs", "0.3", "--tp", "2.6"])
         .arg("--out")
         .arg(&out)
         .assert()
@@ -537,8 +542,7 @@ fn a_short_crested_trial_is_described_by_a_freed_spreading_and_flagged_by_a_held
     let s = holds("sea.spreading_s", 1.0);
     assert!((0.5..2.0).contains(&s), "spreading {s}");
     holds("seals.stern.mean_gap", 0.03);
-    // the sea is still estimated beside it (a free spreading is not a free H_s)
-    assert_eq!(j["conditions"][0]["hs_m"]["source"], "estimated");
+    assert_eq!(j["conditions"][0]["hs_m"]["source"], "option");
     assert_eq!(j["verdict"]["ok"], true, "{}", j["verdict"]);
 
     // the craft file's long-crested model, the spreading held: the fit asks the ITTC's cos²,
