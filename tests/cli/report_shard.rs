@@ -325,3 +325,115 @@ fn calibrated_shards_merge_with_the_leave_one_out_of_the_whole() {
     let page = std::fs::read_to_string(merged.join("cal_bag_01/index.html")).unwrap();
     assert!(page.contains("Leave-one-out: χ²/dof"));
 }
+
+/// `part.cbor` of the part `dir` as a CBOR value, edited by `edit` and written back: a part
+/// changed by hand, as issue 34 tried.
+fn edit_part(dir: &Path, edit: impl FnOnce(&mut Vec<(ciborium::Value, ciborium::Value)>)) {
+    let path = dir.join("part.cbor");
+    let mut v: ciborium::Value =
+        ciborium::from_reader(std::fs::File::open(&path).unwrap()).unwrap();
+    edit(v.as_map_mut().expect("a part is a map"));
+    let mut bytes = Vec::new();
+    ciborium::into_writer(&v, &mut bytes).unwrap();
+    std::fs::write(&path, bytes).unwrap();
+}
+
+/// The entry `key` of a CBOR map.
+fn entry<'a>(
+    map: &'a mut [(ciborium::Value, ciborium::Value)],
+    key: &str,
+) -> &'a mut ciborium::Value {
+    &mut map
+        .iter_mut()
+        .find(|(k, _)| k.as_text() == Some(key))
+        .unwrap_or_else(|| panic!("no {key}"))
+        .1
+}
+
+/// Issue 34, rows 1–3: a part is data. A record whose page is an absolute path to a user's
+/// folder or `../x`, a page folder that is a symbolic link out of the part, indices reordered so
+/// that records land on other trials' names, and an `--out` that names a part through `..` are
+/// refused with exit 2 before anything is written, and the user's files and the parts are
+/// unchanged.
+#[test]
+fn a_part_edited_by_hand_cannot_write_outside_out_or_mislabel_trials() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = common::bundled_manifest(dir.path(), &["demo_two_mode", "bag_45kn", "panel_45kn"], "");
+    let victim = dir.path().join("victim");
+    std::fs::create_dir_all(&victim).unwrap();
+    std::fs::write(victim.join("data.txt"), "a user's data").unwrap();
+    let fresh = |name: &str, shard: &str| {
+        let p = dir.path().join(name);
+        let _ = std::fs::remove_dir_all(&p);
+        report(&[s(&m), "--out", s(&p), "--shard", shard], 0);
+        p
+    };
+    let out = dir.path().join("merged");
+    let p2 = fresh("p2", "2/2");
+    let unchanged = |what: &str| {
+        assert_eq!(
+            std::fs::read_to_string(victim.join("data.txt")).unwrap(),
+            "a user's data",
+            "{what}"
+        );
+        assert_eq!(
+            std::fs::read_dir(&victim).unwrap().count(),
+            1,
+            "{what}: nothing written in the user's folder"
+        );
+        assert!(!out.exists(), "{what}: no merged report");
+    };
+    let set_first_page = |page: String| {
+        move |map: &mut Vec<(ciborium::Value, ciborium::Value)>| {
+            let rec = &mut entry(map, "records").as_array_mut().unwrap()[0];
+            *entry(rec.as_map_mut().unwrap(), "page") = ciborium::Value::Text(page);
+        }
+    };
+    for page in [victim.display().to_string(), "../victim".to_string()] {
+        let p1 = fresh("p1", "1/2");
+        edit_part(&p1, set_first_page(page.clone()));
+        let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+        assert!(err.contains("not its folder"), "{page}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        unchanged(&page);
+    }
+    // a page folder that is a link to the user's folder
+    let p1 = fresh("p1", "1/2");
+    let page = std::fs::read_dir(&p1)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.join("index.html").is_file())
+        .expect("a trial page in the part");
+    std::fs::remove_dir_all(&page).unwrap();
+    std::os::unix::fs::symlink(&victim, &page).unwrap();
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+    assert!(err.contains("is a symbolic link"), "{err}");
+    unchanged("a linked page");
+    // records moved to other trials' indices
+    let p1 = fresh("p1", "1/2");
+    edit_part(&p1, |map| {
+        let idx = entry(map, "indices").as_array_mut().unwrap();
+        assert!(idx.len() >= 2, "part 1/2 of three trials holds two");
+        idx.swap(0, 1);
+    });
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+    assert!(err.contains("the record of manifest trial"), "{err}");
+    unchanged("indices reordered");
+    // --out naming a part through `..`
+    let p1 = fresh("p1", "1/2");
+    let sneaky = dir.path().join("victim/../p1");
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&sneaky)], 2);
+    assert!(err.contains("cannot replace one of its parts"), "{err}");
+    assert!(p1.join("part.cbor").is_file(), "the part is still a part");
+    // an --out that holds a part, or lies inside one
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(dir.path())], 2);
+    assert!(err.contains("holds one of its parts"), "{err}");
+    let inside = p1.join("merged");
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&inside)], 2);
+    assert!(err.contains("inside one of its parts"), "{err}");
+    assert!(!inside.exists());
+    unchanged("the sneaky outs");
+    // and the untouched parts still merge
+    report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 0);
+    assert!(out.join("index.html").is_file());
+}

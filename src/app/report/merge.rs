@@ -38,15 +38,7 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
             "--merge needs at least one part folder".into(),
         ));
     }
-    let out_abs = std::path::absolute(&opts.out).unwrap_or_else(|_| opts.out.clone());
-    for dir in &opts.parts {
-        if std::path::absolute(dir).is_ok_and(|d| d == out_abs) {
-            return Err(Error::Usage(format!(
-                "{}: the merged report cannot replace one of its parts; choose another --out",
-                dir.display()
-            )));
-        }
-    }
+    check_out_apart_from_parts(&opts.out, &opts.parts)?;
     let parts: Vec<Part> = opts
         .parts
         .iter()
@@ -110,14 +102,21 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
     let tmp = crate::atomic::temp_dir_beside(&opts.out)?;
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let pages = unique_pages(&name_refs);
+    // a part's records are data: each must be the manifest's trial at its index, on the page
+    // the manifest's names give it (a plain folder name of that part), before anything is copied
+    for (p, part) in parts.iter().enumerate() {
+        for (pos, &i) in part.indices.iter().enumerate() {
+            check_record(&opts.parts[p], &part.records[pos], &names[i], &pages[i])?;
+        }
+    }
     let mut trials = Vec::with_capacity(n);
     for i in 0..n {
         let rec = match slot[i] {
             Some((p, pos)) => {
                 let rec = parts[p].records[pos].clone();
-                let from = opts.parts[p].join(&rec.page);
-                if from.is_dir() {
-                    copy_tree(&from, &tmp.path().join(&rec.page))?;
+                let from = opts.parts[p].join(&pages[i]);
+                if from.symlink_metadata().is_ok_and(|m| m.is_dir()) {
+                    copy_tree(&from, &tmp.path().join(&pages[i]))?;
                 }
                 rec
             }
@@ -161,6 +160,103 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
     let report = Report { provenance, trials };
     write_report(&report, tmp.path())?;
     finish(tmp, &opts.out, &old_files, &report)
+}
+
+/// Refuses an `--out` that is one of the parts, holds one, or lies inside one, with the paths
+/// resolved (`parts/../P1` is `P1`, a symbolic link is its target) before they are compared.
+fn check_out_apart_from_parts(out: &Path, parts: &[PathBuf]) -> Result<(), Error> {
+    let out_real = resolved(out);
+    for dir in parts {
+        let part = resolved(dir);
+        let why = if part == out_real {
+            "the merged report cannot replace one of its parts"
+        } else if part.starts_with(&out_real) {
+            "the merged report's folder holds one of its parts, which replacing it would remove"
+        } else if out_real.starts_with(&part) {
+            "the merged report cannot be written inside one of its parts"
+        } else {
+            continue;
+        };
+        return Err(Error::Usage(format!(
+            "{} (--out {}): {why}; choose another --out",
+            dir.display(),
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `path` made absolute with every symbolic link and `.`/`..` resolved, as far as it exists: the
+/// longest existing ancestor canonicalised, the rest (not yet made) appended as written.
+fn resolved(path: &Path) -> PathBuf {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut rest = Vec::new();
+    let mut cur = abs.as_path();
+    loop {
+        if let Ok(real) = cur.canonicalize() {
+            let mut p = real;
+            for c in rest.iter().rev() {
+                p.push(c);
+            }
+            return p;
+        }
+        match (cur.parent(), cur.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                cur = parent;
+            }
+            _ => return abs,
+        }
+    }
+}
+
+/// Checks that a part's record is the manifest's trial `name` on its page `page`: a part file
+/// edited by hand (indices reordered, a page that is an absolute path, `../x` or a link out of
+/// the part) is refused before anything is copied.
+fn check_record(dir: &Path, rec: &TrialRecord, name: &str, page: &str) -> Result<(), Error> {
+    let bad = |why: String| {
+        Error::Usage(format!(
+            "{}: {why}; the part was changed after `cobble report --shard` wrote it",
+            dir.join(super::share::PART_FILE).display()
+        ))
+    };
+    if rec.name != name {
+        return Err(bad(format!(
+            "the record of manifest trial '{}' is named '{}'",
+            crate::text::escape_controls(name),
+            crate::text::escape_controls(&rec.name)
+        )));
+    }
+    if rec.page != page || !is_plain_name(page) {
+        return Err(bad(format!(
+            "trial '{}' has the page '{}', not its folder '{}'",
+            crate::text::escape_controls(name),
+            crate::text::escape_controls(&rec.page),
+            crate::text::escape_controls(page)
+        )));
+    }
+    let from = dir.join(page);
+    if from
+        .symlink_metadata()
+        .is_ok_and(|m| m.file_type().is_symlink())
+    {
+        return Err(bad(format!(
+            "trial '{}': its page folder {} is a symbolic link; a part's pages are its own folders",
+            crate::text::escape_controls(name),
+            from.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Whether `s` is one plain folder name: not empty, no separator, not `.` or `..`.
+fn is_plain_name(s: &str) -> bool {
+    let p = Path::new(s);
+    let mut c = p.components();
+    matches!(
+        (c.next(), c.next()),
+        (Some(std::path::Component::Normal(n)), None) if n == p.as_os_str()
+    ) && !s.contains(['/', '\\'])
 }
 
 /// Refuses parts that are not shares of one report: another manifest (by its hash), another
