@@ -280,7 +280,9 @@ fn parts_that_do_not_make_one_report_are_refused() {
 #[test]
 fn calibrated_shards_merge_with_the_leave_one_out_of_the_whole() {
     let dir = tempfile::tempdir().unwrap();
-    let m = common::bundled_manifest(dir.path(), &["cal_bag_01", "cal_bag_02", "cal_bag_03"], "");
+    // two trials of one craft, one a part: each trial's leave-one-out pools the other's fit,
+    // which is in the other part
+    let m = common::bundled_manifest(dir.path(), &["cal_bag_01", "cal_bag_02"], "");
     let whole = dir.path().join("whole");
     report(&[s(&m), "--fit", "--out", s(&whole)], 0);
     let part = |k: usize| dir.path().join(format!("part{k}"));
@@ -319,11 +321,20 @@ fn calibrated_shards_merge_with_the_leave_one_out_of_the_whole() {
     assert_eq!(a, b);
     for t in a.as_array().unwrap() {
         let loo = &t["fit"]["leave_one_out"];
-        assert_eq!(loo["pooled_from"].as_array().unwrap().len(), 2, "{loo}");
+        let other = if t["name"] == "cal_bag_01" {
+            "cal_bag_02"
+        } else {
+            "cal_bag_01"
+        };
+        assert_eq!(loo["pooled_from"], serde_json::json!([other]), "{loo}");
         assert!(loo["chi2_per_dof"].as_f64().unwrap() > 0.0);
     }
     let page = std::fs::read_to_string(merged.join("cal_bag_01/index.html")).unwrap();
-    assert!(page.contains("Leave-one-out: χ²/dof"));
+    assert!(
+        page.contains("Leave-one-out: ")
+            && page.contains("with the parameters pooled from cal_bag_02"),
+        "the merged page carries the leave-one-out prediction"
+    );
 }
 
 /// `part.cbor` of the part `dir` as a CBOR value, edited by `edit` and written back: a part

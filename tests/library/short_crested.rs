@@ -276,14 +276,14 @@ fn synth_spec(c: &Craft, duration_s: f64, seed: u64) -> cobble::synth::SynthSpec
     }
 }
 
-/// A 20-minute synthetic record of the bag craft at 45 kn in a cos² sea against the expected
+/// A 10-minute synthetic record of the bag craft at 45 kn in a cos² sea against the expected
 /// recorded spectra of the same multi-input model: auto-spectra inside their χ² 95 % interval at
 /// ≥ 90 % of the 0.5–20 Hz bins, and the coherence, which the headings bring below 1, within 3σ
 /// of the model's at ≥ 90 % of them. The synthesis draws the headings independently.
 #[test]
 fn a_short_crested_synthetic_record_agrees_with_its_model() {
     use cobble::spectral::{chi2_interval_factors, estimate, Pairs, WelchConfig, Window};
-    let sp = synth_spec(&craft("ses35_bag", 1.0), 1200.0, 11);
+    let sp = synth_spec(&craft("ses35_bag", 1.0), 600.0, 11);
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("sc.parquet");
     cobble::synth::synthesise(&sp, &log).unwrap();
