@@ -18,8 +18,7 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use cobble::app::fit::Objective;
-use common::calibration::{bounds, est, fit, synth, with, Setup, BAG_TRUTH};
+use common::calibration::{bag_in_test_sea, bag_truth_setup, est, fit, synth, with, BAG_TRUTH};
 
 fn main() {
     let which: Vec<String> = std::env::args()
@@ -47,17 +46,9 @@ fn truth(trial: &str, key: &str) -> f64 {
 fn seeds() {
     let dir = tempfile::tempdir().unwrap();
     let truth = BAG_TRUTH;
-    let bag = with(
-        &common::craft("ses35_bag"),
-        &[("sea.hs", 0.3), ("sea.tp", 2.4)],
-    );
+    let bag = bag_in_test_sea();
     let truth_craft = with(&bag, &truth);
-    let setup = Setup {
-        objective: Objective::Rtf,
-        free: &truth.map(|t| t.0),
-        bounds: bounds(&truth),
-        starts: 1,
-    };
+    let setup = bag_truth_setup(1);
     let mut inside = [0usize; 4];
     let mut honest_inside = [0usize; 4];
     let mut widest = [0.0f64; 4];

@@ -20,6 +20,34 @@ pub const BAG_TRUTH: [(&str, f64); 4] = [
     ("mass.pitch_inertia", 9.6e6),
 ];
 
+/// The keys of [`BAG_TRUTH`], the parameters its fits free.
+pub const BAG_FREE: [&str; 4] = [
+    BAG_TRUTH[0].0,
+    BAG_TRUTH[1].0,
+    BAG_TRUTH[2].0,
+    BAG_TRUTH[3].0,
+];
+
+/// The bag reference craft in the synthetic tests' sea (H_s 0.3 m, T_p 2.4 s), the craft file's
+/// values otherwise.
+pub fn bag_in_test_sea() -> Craft {
+    with(
+        &super::craft("ses35_bag"),
+        &[("sea.hs", 0.3), ("sea.tp", 2.4)],
+    )
+}
+
+/// An rtf fit of the four [`BAG_TRUTH`] parameters, each bounded a third to three times its
+/// truth, from `starts` starts.
+pub fn bag_truth_setup(starts: usize) -> Setup<'static> {
+    Setup {
+        objective: Objective::Rtf,
+        free: &BAG_FREE,
+        bounds: bounds(&BAG_TRUTH),
+        starts,
+    }
+}
+
 /// `base` with each key of `sets` set to its value.
 pub fn with(base: &Craft, sets: &[(&str, f64)]) -> Craft {
     let mut c = base.clone();

@@ -164,8 +164,9 @@ pub fn cobble() -> assert_cmd::Command {
     c
 }
 
-/// How long one run of the binary may take before it is taken for a hang (the slowest single
-/// run in the suite, a calibrated report over a few trials, takes well under a minute).
+/// How long one run of the binary may take before it is taken for a hang: the slowest runs in
+/// the suite (a calibrated report over a few trials) take under a minute, the coverage bench's
+/// `report --fit` over the bundled set about 3 to 6 minutes.
 pub const HANG_GUARD: std::time::Duration = std::time::Duration::from_secs(600);
 
 /// Path of the reference craft `name` (`trials/crafts/NAME.toml`).
@@ -176,11 +177,6 @@ pub fn craft_path(name: &str) -> PathBuf {
 /// The reference craft `name`, loaded.
 pub fn craft(name: &str) -> cobble::craft::Craft {
     cobble::craft::Craft::load(&craft_path(name)).unwrap()
-}
-
-/// A fresh temporary folder, removed when dropped.
-pub fn tempdir() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
 }
 
 /// The path of the reference craft `name` as a command-line argument.

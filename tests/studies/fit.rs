@@ -6,7 +6,9 @@
 
 use crate::common;
 
-use crate::common::calibration::{bounds, est, fit, synth, with, Setup, BAG_TRUTH};
+use crate::common::calibration::{
+    bag_in_test_sea, bag_truth_setup, bounds, est, fit, synth, with, Setup, BAG_TRUTH,
+};
 use cobble::app::fit::{FitOptions, Objective, SeaMode};
 use cobble::craft::Craft;
 use cobble::fit::FitResult;
@@ -36,22 +38,14 @@ fn assert_recovered(r: &FitResult, truth: &[(&str, f64)]) {
 fn rtf_recovers_the_identifiable_parameters_of_both_crafts_from_50_percent_off() {
     let dir = tempfile::tempdir().unwrap();
     let truth = BAG_TRUTH;
-    let bag = with(
-        &common::craft("ses35_bag"),
-        &[("sea.hs", 0.3), ("sea.tp", 2.4)],
-    );
+    let bag = bag_in_test_sea();
     let log = synth(dir.path(), &with(&bag, &truth), 3, 120.0);
     let off: Vec<(&str, f64)> = truth
         .iter()
         .zip([1.5, 0.5, 1.5, 0.5])
         .map(|(&(k, v), m)| (k, v * m))
         .collect();
-    let setup = Setup {
-        objective: Objective::Rtf,
-        free: &truth.map(|t| t.0),
-        bounds: bounds(&truth),
-        starts: 2,
-    };
+    let setup = bag_truth_setup(2);
     let r = fit(dir.path(), &[log], &with(&bag, &off), &setup);
     assert_recovered(&r, &truth);
     assert!(r.chi2_per_dof < 2.0, "χ²/dof {}", r.chi2_per_dof);
@@ -202,17 +196,9 @@ fn psd_fit_recovers_the_sea_state_and_a_joint_fit_shares_the_craft() {
 fn misfit_aware_intervals_are_the_statistical_ones_widened_at_most_3_times() {
     let dir = tempfile::tempdir().unwrap();
     let truth = BAG_TRUTH;
-    let bag = with(
-        &common::craft("ses35_bag"),
-        &[("sea.hs", 0.3), ("sea.tp", 2.4)],
-    );
+    let bag = bag_in_test_sea();
     let truth_craft = with(&bag, &truth);
-    let setup = Setup {
-        objective: Objective::Rtf,
-        free: &truth.map(|t| t.0),
-        bounds: bounds(&truth),
-        starts: 1,
-    };
+    let setup = bag_truth_setup(1);
     for seed in [1000, 1001] {
         let log = synth(dir.path(), &truth_craft, seed, 120.0);
         let r = fit(dir.path(), &[log], &truth_craft, &setup);
@@ -239,10 +225,7 @@ fn misfit_aware_intervals_are_the_statistical_ones_widened_at_most_3_times() {
 fn a_noise_dominated_trial_gets_wider_intervals() {
     let dir = tempfile::tempdir().unwrap();
     let truth = BAG_TRUTH;
-    let bag = with(
-        &common::craft("ses35_bag"),
-        &[("sea.hs", 0.3), ("sea.tp", 2.4)],
-    );
+    let bag = bag_in_test_sea();
     let clean = with(&bag, &truth);
     // sensor noise about as large as the signals (std 1.6–2.7 kPa, 2–3 m/s²): coherence low
     // over most of the band
@@ -253,12 +236,7 @@ fn a_noise_dominated_trial_gets_wider_intervals() {
             ("synth.noise_acceleration", 3.0),
         ],
     );
-    let setup = Setup {
-        objective: Objective::Rtf,
-        free: &truth.map(|t| t.0),
-        bounds: bounds(&truth),
-        starts: 1,
-    };
+    let setup = bag_truth_setup(1);
     let a = fit(
         dir.path(),
         &[synth(dir.path(), &clean, 21, 120.0)],

@@ -227,7 +227,7 @@ fn check_record(dir: &Path, rec: &TrialRecord, name: &str, page: &str) -> Result
             crate::text::escape_controls(&rec.name)
         )));
     }
-    if rec.page != page || !is_plain_name(page) {
+    if rec.page != page {
         return Err(bad(format!(
             "trial '{}' has the page '{}', not its folder '{}'",
             crate::text::escape_controls(name),
@@ -247,16 +247,6 @@ fn check_record(dir: &Path, rec: &TrialRecord, name: &str, page: &str) -> Result
         )));
     }
     Ok(())
-}
-
-/// Whether `s` is one plain folder name: not empty, no separator, not `.` or `..`.
-fn is_plain_name(s: &str) -> bool {
-    let p = Path::new(s);
-    let mut c = p.components();
-    matches!(
-        (c.next(), c.next()),
-        (Some(std::path::Component::Normal(n)), None) if n == p.as_os_str()
-    ) && !s.contains(['/', '\\'])
 }
 
 /// Refuses parts that are not shares of one report: another manifest (by its hash), another
