@@ -35,6 +35,10 @@ seed manifest trials/trials.toml
 seed craft trials/crafts/*.toml
 seed tdms tests/data/daq/raw_daqmx.tdms tests/data/daq/bad_dtype.tdms
 seed mdf tests/data/daq/bad_mdf_conversion.mf4 tests/data/daq/asammdf_transposed.mf4
+# structured seeds (tests/fixtures/structured_seeds.py): scale chains, block chains, DZ blocks,
+# many channels, unsorted groups, the inputs random mutation never builds
+seed tdms tests/data/fuzz/*.tdms
+seed mdf tests/data/fuzz/*.mf4
 # small TDMS seeds: the first 3 kB of each layout (the reader reports the cut, and the fuzzer
 # grows them)
 for f in tests/data/daq/nptdms_segmented.tdms tests/data/daq/raw_interleaved.tdms tests/data/daq/raw_incremental.tdms tests/data/daq/raw_bigendian.tdms; do

@@ -139,13 +139,17 @@ class Trial:
 
 
 def read_trial(path_or_entry, fs: Optional[float] = None, group: Optional[str] = None,
-               gaps: Optional[str] = None) -> Trial:
+               gaps: Optional[str] = None, exclude=None, rename=None) -> Trial:
     """Reads a trial log (CSV, Parquet, MCAP, TDMS, MDF4) or a manifest entry
     (``"trials.toml#NAME"``, or a one-entry manifest). ``fs`` is the rate of a log without a
     time column [Hz], ``group`` the TDMS group or MDF4 channel group, ``gaps`` ``"error"``
-    (default) or ``"split"``. Raises :class:`InputError` for a log cobble refuses."""
+    (default) or ``"split"``; ``exclude`` channels to leave out and ``rename`` a dict
+    ``{"Dev1/ai0": "p_aft"}``, as ``--exclude`` and ``--rename`` (after a manifest's own).
+    Raises :class:`InputError` for a log cobble refuses."""
     reference = str(path_or_entry)
-    head, samples = _cobble.read_trial(reference, fs, group, gaps)
+    head, samples = _cobble.read_trial(reference, fs, group, gaps,
+                                       list(exclude) if exclude else None,
+                                       dict(rename) if rename else None)
     return Trial(json.loads(head), samples, reference)
 
 

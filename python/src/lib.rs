@@ -150,13 +150,15 @@ fn welch_pairs<'py>(
 /// (source, fs, t0, channels without samples, metadata, gaps) and the samples (channels ×
 /// samples, SI units).
 #[pyfunction]
-#[pyo3(signature = (reference, fs=None, group=None, gaps=None))]
+#[pyo3(signature = (reference, fs=None, group=None, gaps=None, exclude=None, rename=None))]
 fn read_trial<'py>(
     py: Python<'py>,
     reference: &str,
     fs: Option<f64>,
     group: Option<String>,
     gaps: Option<String>,
+    exclude: Option<Vec<String>>,
+    rename: Option<std::collections::BTreeMap<String, String>>,
 ) -> PyResult<(String, Bound<'py, PyArray2<f64>>)> {
     let gaps = match gaps {
         None => Default::default(),
@@ -167,6 +169,11 @@ fn read_trial<'py>(
         fs_hz: fs,
         group,
         gaps,
+        select: cobble::ingest::Selection {
+            keep: Vec::new(),
+            exclude: exclude.unwrap_or_default(),
+            rename: rename.unwrap_or_default().into_iter().collect(),
+        },
     };
     let trial = py.detach(move || tref.load_as(&how)).map_err(py_err)?;
     let head = serde_json::json!({
@@ -417,6 +424,7 @@ fn fit(
             .map(|t| cobble::ingest::TrialRef::parse(t))
             .collect(),
         out,
+        read: Default::default(),
     };
     py.detach(move || {
         let done = cobble::app::fit::run(&opts)?;
@@ -474,6 +482,7 @@ fn report(
         jobs,
         share,
         quiet,
+        select: Default::default(),
     };
     py.detach(move || cobble::app::report::run(&opts))
         .map(|o| (o.trials, o.failed, o.unreliable))

@@ -120,6 +120,17 @@ def test_a_trial_reads_with_its_channels_units_and_metadata():
     assert abs(df.index[1] - df.index[0] - 0.01) < 1e-12
 
 
+def test_exclude_and_rename_as_on_the_command_line():
+    full = cobble.read_trial(MANIFEST + "#cal_bag_03")
+    t = cobble.read_trial(MANIFEST + "#cal_bag_03", exclude=["acc_cg", "acc_stern"],
+                          rename={"p_aft": "Dev1/ai0"})
+    assert "acc_cg" not in t.names and "acc_stern" not in t.names
+    assert "Dev1/ai0" in t.names and "p_aft" not in t.names
+    assert len(t.names) == len(full.names) - 2
+    np.testing.assert_array_equal(t.samples[t.names.index("Dev1/ai0")],
+                                  full.samples[full.names.index("p_aft")])
+
+
 def test_the_daq_formats_read_to_the_equivalent_csv():
     ref = cobble.read_trial(os.path.join(DATA, "daq", "daq_equivalent.csv"))
     for name in ["nptdms_segmented.tdms", "asammdf_sorted.mf4"]:

@@ -3,8 +3,8 @@
 //! channels of a craft or of a trial's sensors.
 
 use crate::craft::{Craft, SpectrumKind};
-use crate::ingest::TrialRef;
-use crate::model::channels::{craft_channels, map_channels, trial_channels};
+use crate::ingest::{ReadAs, TrialRef};
+use crate::model::channels::{craft_channels, has_output, map_channels, trial_channels};
 use crate::model::spectra::ModelChannel;
 use crate::model::Condition;
 use crate::sea::{Spectrum, MPS_PER_KNOT};
@@ -57,10 +57,48 @@ pub fn apply_sets(craft: &Craft, sets: &[(String, f64)]) -> Result<Craft, Error>
     crate::craft::with_values(craft, sets).map_err(|e| Error::Usage(format!("--set {e}")))
 }
 
-/// The model channels for a craft and an optional trial.
+/// The model channels for a craft and an optional trial (the trial's channels the model has
+/// no output for left out).
 pub fn model_channels(craft: &Craft, trial: Option<&TrialRef>) -> Result<Vec<ModelChannel>, Error> {
     match trial {
         None => Ok(map_channels(craft, &craft_channels(craft))?),
-        Some(t) => Ok(trial_channels(craft, &t.load(None)?)?),
+        Some(t) => {
+            let (how, _) = modelled_read(craft, t, &ReadAs::default())?;
+            Ok(trial_channels(craft, &t.load_as(&how)?)?)
+        }
     }
+}
+
+/// The reading choices for comparing `tref` with the model of `craft`: `how` with the
+/// channels the model has no output for ([`has_output`]: a motion unit's heave, a GPS speed, a
+/// fan's rpm) left out, and their names, for the note that lists them. A log with no channel
+/// the model describes is an error naming the trial, the file and the channels it has.
+pub fn modelled_read(
+    craft: &Craft,
+    tref: &TrialRef,
+    how: &ReadAs,
+) -> Result<(ReadAs, Vec<String>), Error> {
+    let stream = tref.open_stream(how)?;
+    let names: Vec<String> = stream
+        .head
+        .channels
+        .iter()
+        .map(|c| c.name.clone())
+        .collect();
+    let left: Vec<String> = names
+        .iter()
+        .filter(|n| !has_output(craft, n))
+        .cloned()
+        .collect();
+    if left.len() == names.len() {
+        let shown: Vec<&str> = names.iter().map(String::as_str).collect();
+        return Err(Error::Usage(format!(
+            "{}: no channel the model describes (acc_*, p_*, p_bag, wave); the log has {} (map DAQ names with --rename OLD=NEW or a manifest's rename)",
+            tref.with_source(&stream.head.source),
+            crate::text::first_five(&shown)
+        )));
+    }
+    let mut how = how.clone();
+    how.select.exclude.extend(left.iter().cloned());
+    Ok((how, left))
 }

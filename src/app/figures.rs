@@ -293,7 +293,14 @@ pub fn draw_overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> 
     inputs.extend(opts.params.iter().cloned());
     inputs.extend(opts.trial.input_paths());
     let mut folder = crate::output::OutputFolder::open(&opts.out, &inputs)?;
-    let trial = opts.trial.load(None)?;
+    // the log's channels the model has no output for are left out
+    let model_craft = Craft::load(&opts.craft)?;
+    let (how, _) = super::condition::modelled_read(
+        &model_craft,
+        &opts.trial,
+        &crate::ingest::ReadAs::default(),
+    )?;
+    let trial = opts.trial.load_as(&how)?;
     let name = trial
         .metadata
         .name

@@ -65,6 +65,9 @@ pub struct FitOptions {
     pub validate: Vec<TrialRef>,
     /// Output folder (fitted.toml, fit.json, overlay figures).
     pub out: PathBuf,
+    /// How the logs are read (`--fs`, `--group`, `--gaps`, `--exclude`, `--rename`); channels
+    /// the model has no output for are left out beside these, with a note.
+    pub read: crate::ingest::ReadAs,
 }
 
 impl FitOptions {
@@ -104,6 +107,9 @@ struct FitReport<'a> {
     objective: String,
     band_hz: (f64, f64),
     channels: Vec<String>,
+    /// Per trial, the log's channels the model has no output for, left out of the fit.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    left_out: Vec<(String, Vec<String>)>,
     pairs: Vec<(String, String)>,
     #[serde(flatten)]
     result: &'a FitResult,
@@ -129,6 +135,8 @@ struct Prepared {
     pairs: Vec<(String, String)>,
     condition: TrialCondition,
     noise: Vec<NoiseFloor>,
+    /// The log's channels the model has no output for, left out.
+    left_out: Vec<String>,
 }
 
 impl std::fmt::Display for FitOutcome {
@@ -139,6 +147,14 @@ impl std::fmt::Display for FitOutcome {
         let r = &self.result;
         for (name, c) in &self.conditions {
             writeln!(f, "condition of {}: {c}", esc(name))?;
+        }
+        for (name, left) in &self.left_out {
+            writeln!(
+                f,
+                "left out of {} (the model has no output for them): {}",
+                esc(name),
+                esc(&left.join(", "))
+            )?;
         }
         for p in &r.parameters {
             writeln!(
@@ -250,19 +266,24 @@ fn prepare(
 ) -> Result<Prepared, Error> {
     // the log is read twice, block by block, and its samples are not kept: the first pass gives
     // its length (the jackknife's blocks) and rate, the second feeds the Welch sums
-    let how = crate::ingest::ReadAs::default();
+    // channels the model has no output for are left out (listed in the outcome and fit.json)
+    let (how, left_out) = super::condition::modelled_read(craft, tref, &opts.read)?;
     let (trial, n, _) = super::scan(tref.open_stream(&how)?)?;
     let (base, condition) = craft_at_trial(craft, &trial, conditions, true)?;
     let channels = trial_channels(&base, &trial)?;
     let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+    // a channel the objective needs, named with the trial and its file when it is missing
+    let which = tref.with_source(&trial.source);
     let idx = |n: &str| {
-        names
-            .iter()
-            .position(|m| *m == n)
-            .ok_or_else(|| FitError::MissingChannel {
-                channel: n.to_string(),
-                present: names.join(", "),
-            })
+        names.iter().position(|m| *m == n).ok_or_else(|| {
+            Error::Usage(format!(
+                "{which}: {}",
+                FitError::MissingChannel {
+                    channel: n.to_string(),
+                    present: names.join(", "),
+                }
+            ))
+        })
     };
     let pairs: Vec<(String, String)> = match (&opts.pairs, opts.objective) {
         (Some(p), _) => p.clone(),
@@ -282,7 +303,7 @@ fn prepare(
     let pair_idx: Vec<(usize, usize)> = pairs
         .iter()
         .map(|(x, y)| Ok((idx(x)?, idx(y)?)))
-        .collect::<Result<_, FitError>>()?;
+        .collect::<Result<_, Error>>()?;
     // a pair given twice would count its residuals twice (and halve its intervals)
     if let Some(k) = (1..pair_idx.len()).find(|&k| pair_idx[..k].contains(&pair_idx[k])) {
         return Err(Error::Usage(format!(
@@ -389,6 +410,7 @@ fn prepare(
         pairs,
         condition,
         noise,
+        left_out,
     })
 }
 
@@ -436,6 +458,8 @@ pub struct FitOutcome {
     pub conditions: Vec<(String, TrialCondition)>,
     /// The held-out trials' predictions and their residual figures (`--validate`).
     pub validation: Vec<(Prediction, OverlayFigure)>,
+    /// Per trial, the log's channels the model has no output for, left out of the fit.
+    pub left_out: Vec<(String, Vec<String>)>,
 }
 
 impl super::Outcome for FitOutcome {
@@ -526,8 +550,12 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     let mut conditions = Vec::new();
     let mut pairs = Vec::new();
     let mut floors = Vec::new();
+    let mut left_out = Vec::new();
     for t in &opts.trials {
         let p = prepare(opts, &craft, t, &opts.conditions, true)?;
+        if !p.left_out.is_empty() {
+            left_out.push((p.fit.name.clone(), p.left_out.clone()));
+        }
         floors.push(TrialFloors {
             trial: p.fit.name.clone(),
             channels: p.noise,
@@ -613,6 +641,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         objective: opts.objective.to_string(),
         band_hz: opts.band,
         channels: trials[0].channels.iter().map(|c| c.name.clone()).collect(),
+        left_out: left_out.clone(),
         pairs,
         result: &result,
         noise_floors: floors,
@@ -667,6 +696,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             .map(|t| t.name.clone())
             .zip(conditions)
             .collect(),
+        left_out,
     })
 }
 

@@ -45,11 +45,15 @@ impl super::Outcome for InfoOutcome {}
 
 /// The text `cobble info` prints for a trial of `n_samples` samples per channel whose channels
 /// have `moments` (the trial's own samples are not used: it may be a streamed record's head).
+///
+/// Everything taken from the log or the manifest (names, notes, metadata) has its control
+/// characters escaped: a value cannot start a line of its own or drive the terminal.
 pub fn describe(t: &Trial, n_samples: usize, moments: &[Moments]) -> String {
+    let esc = crate::text::escape_controls;
     let mut s = String::new();
     let m = &t.metadata;
-    let _ = writeln!(s, "trial      {}", m.name.as_deref().unwrap_or("-"));
-    let _ = writeln!(s, "source     {}", t.source.display());
+    let _ = writeln!(s, "trial      {}", esc(m.name.as_deref().unwrap_or("-")));
+    let _ = writeln!(s, "source     {}", esc(&t.source.display().to_string()));
     let _ = writeln!(s, "samples    {} at {:.6} Hz", n_samples, t.fs_hz);
     let _ = writeln!(
         s,
@@ -79,7 +83,7 @@ pub fn describe(t: &Trial, n_samples: usize, moments: &[Moments]) -> String {
         );
     }
     let opt = |v: Option<f64>, unit: &str| v.map_or("-".to_string(), |x| format!("{x} {unit}"));
-    let _ = writeln!(s, "craft      {}", m.craft.as_deref().unwrap_or("-"));
+    let _ = writeln!(s, "craft      {}", esc(m.craft.as_deref().unwrap_or("-")));
     let _ = writeln!(
         s,
         "seal       {}",
@@ -97,12 +101,12 @@ pub fn describe(t: &Trial, n_samples: usize, moments: &[Moments]) -> String {
             p / crate::units::PA_PER_MMWC
         ))
     );
-    let _ = writeln!(s, "date       {}", m.date.as_deref().unwrap_or("-"));
+    let _ = writeln!(s, "date       {}", esc(m.date.as_deref().unwrap_or("-")));
     if let Some(n) = &m.notes {
-        let _ = writeln!(s, "notes      {n}");
+        let _ = writeln!(s, "notes      {}", esc(n));
     }
     for (k, v) in &m.extra {
-        let _ = writeln!(s, "{k:<10} {v}");
+        let _ = writeln!(s, "{:<10} {}", esc(k), esc(v));
     }
     let _ = writeln!(
         s,
@@ -113,7 +117,7 @@ pub fn describe(t: &Trial, n_samples: usize, moments: &[Moments]) -> String {
         let _ = writeln!(
             s,
             "{:<12} {:>6} {:>6} {:>8} {:>14} {:>13.6e} {:>13.6e}",
-            c.name,
+            esc(&c.name),
             c.unit(),
             c.source_unit.symbol(),
             c.x_m.map_or("-".into(), |x| format!("{x}")),

@@ -25,6 +25,8 @@ pub struct MeasuredOptions {
     pub diagram: Option<PathBuf>,
     /// Highest damped frequency of the model's roots listed [Hz].
     pub fmax_hz: f64,
+    /// How the log is read (`--fs`, `--group`, `--gaps`, `--exclude`, `--rename`).
+    pub read: crate::ingest::ReadAs,
 }
 
 /// What it found.
@@ -49,7 +51,7 @@ pub fn measured(opts: &MeasuredOptions) -> Result<MeasuredOutcome, Error> {
     }
     // the log is read twice, block by block (constant memory): the first pass gives the
     // length and the moments the identification scales by, the second feeds it
-    let how = crate::ingest::ReadAs::default();
+    let how = opts.read.clone();
     let (trial, n, moments) = super::scan(opts.trial.open_stream(&how)?)?;
     let name = trial
         .metadata

@@ -52,7 +52,17 @@ impl std::fmt::Display for RcsOutcome {
     }
 }
 
-impl super::Outcome for RcsOutcome {}
+impl super::Outcome for RcsOutcome {
+    /// 0 for an `ok` verdict, [`super::EXIT_FIT_UNRELIABLE`] otherwise (an optimum at a bound,
+    /// an active constraint, no improvement: the files are written either way), as `fit` does.
+    fn exit_code(&self) -> u8 {
+        if self.verdict == ["ok"] {
+            0
+        } else {
+            super::EXIT_FIT_UNRELIABLE
+        }
+    }
+}
 
 const FILES: [&str; 6] = [
     "rcs.toml",
@@ -73,6 +83,12 @@ pub fn run(opts: &RcsOptions) -> Result<RcsOutcome, Error> {
         return Err(Error::Usage(
             "rcs optimise varies one or two keys (--vary rcs.gain=LO:HI:N [--vary rcs.bandwidth_hz=…])".into(),
         ));
+    }
+    if let Some(a) = opts.axes.iter().find(|a| !a.key.starts_with("rcs.")) {
+        return Err(Error::Usage(format!(
+            "--vary {}: rcs optimise varies the ride-control system's keys (rcs.gain, rcs.bandwidth_hz, …); vary other keys with cobble sweep",
+            crate::text::quote_input(&a.key)
+        )));
     }
     let mut notes = Vec::new();
     let base = study_craft(&opts.craft, opts.params.as_deref(), &opts.sets, &mut notes)?;

@@ -153,7 +153,10 @@ pub fn simulate(
 ) -> Result<(Model, Linearisation, Simulated), Error> {
     let (channels, f) = match (opts.like_nperseg, &opts.channels_from) {
         (Some(nperseg), Some(t)) => {
-            let trial = t.load(None)?;
+            // the log's channels the model has no output for are left out
+            let (how, _) =
+                super::condition::modelled_read(craft, t, &crate::ingest::ReadAs::default())?;
+            let trial = t.load_as(&how)?;
             let mut cfg = WelchConfig::new(trial.fs_hz);
             cfg.nperseg = nperseg;
             cfg.validate()?;

@@ -309,11 +309,13 @@ pub fn run(opts: &SpectraOptions) -> Result<SpectraSummary, Error> {
     }
     let end = stream.finish()?;
     if welch.n_segments() == 0 {
-        return Err(spectral::SpectralError::ShortTrial {
-            path: trial.source.clone(),
-            samples: end.n_samples,
-            nperseg: cfg.nperseg,
-        }
+        let starts: Vec<usize> = end.gaps.iter().map(|g| g.index).collect();
+        return Err(spectral::SpectralError::no_segment(
+            &trial.source,
+            end.n_samples,
+            &starts,
+            cfg.nperseg,
+        )
         .into());
     }
     trial.fs_hz = end.time_base.fs_hz;

@@ -36,6 +36,8 @@ pub struct SynthOptions {
 
 /// The longest record `synth` makes [s] (1000 h: streamed, so a bound on run time, not memory).
 pub const MAX_DURATION_S: f64 = 3.6e6;
+/// The most time-domain steps a given `--dt-s` may ask for (about three hours of RK4 steps).
+pub const MAX_STEPS: f64 = 1e10;
 
 /// The checked spec of `opts`: output extension, duration and step in range, craft loaded and
 /// changed, condition and channels resolved.
@@ -55,9 +57,22 @@ fn spec_of(opts: &SynthOptions) -> Result<SynthSpec, Error> {
         )));
     }
     if let Some(dt) = opts.max_dt_s {
-        if !(dt.is_finite() && dt > 0.0 && dt <= 0.1) {
+        let min = crate::model::nonlinear::MIN_STEP_S;
+        if !(dt.is_finite() && (min..=0.1).contains(&dt)) {
             return Err(Error::Usage(format!(
-                "--dt-s {dt}: expected a time step above 0 and at most 0.1 s"
+                "--dt-s {dt}: expected a time step from {min:e} to 0.1 s"
+            )));
+        }
+        if opts.engine != Engine::Nonlinear {
+            return Err(Error::Usage(format!(
+                "--dt-s {dt}: the step of the nonlinear time-domain model; it applies with --engine nonlinear (or simulate --time-domain)"
+            )));
+        }
+        if opts.duration_s / dt > MAX_STEPS {
+            return Err(Error::Usage(format!(
+                "--dt-s {dt} over --duration-s {} is {:.3e} steps; expected at most {MAX_STEPS:e} (a longer step or a shorter record)",
+                opts.duration_s,
+                opts.duration_s / dt
             )));
         }
     }

@@ -15,6 +15,13 @@ pub struct InfoArgs {
     /// Log file or MANIFEST.toml#NAME.
     #[arg(value_name = "TRIAL")]
     pub trial: String,
+    #[command(flatten)]
+    pub read: ReadFlags,
+}
+
+/// How a log is read: the same flags on every command that reads one.
+#[derive(Debug, Args, Clone)]
+pub struct ReadFlags {
     /// Sample rate for logs without a time column.
     #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     pub fs: Option<f64>,
@@ -26,6 +33,52 @@ pub struct InfoArgs {
     /// (the record's contiguous runs, no Welch segment spanning a gap).
     #[arg(long, value_name = "error|split", default_value = "error", value_parser = parse_gaps)]
     pub gaps: cobble::ingest::GapPolicy,
+    #[command(flatten)]
+    pub select: SelectFlags,
+}
+
+impl ReadFlags {
+    /// The library's reading choices.
+    pub fn read_as(self) -> cobble::ingest::ReadAs {
+        cobble::ingest::ReadAs {
+            fs_hz: self.fs,
+            group: self.group,
+            gaps: self.gaps,
+            select: self.select.selection(),
+        }
+    }
+}
+
+/// Which channels to read and under which names.
+#[derive(Debug, Args, Clone, Default)]
+pub struct SelectFlags {
+    /// Channels to leave out, comma-separated (repeatable); a name a log lacks is ignored.
+    #[arg(long, value_name = "NAME,…", value_delimiter = ',')]
+    pub exclude: Vec<String>,
+    /// Read the log's channel OLD as NEW (repeatable), e.g. --rename Dev1/ai0=p_aft.
+    #[arg(long, value_name = "OLD=NEW", value_parser = parse_rename)]
+    pub rename: Vec<(String, String)>,
+}
+
+impl SelectFlags {
+    /// The library's channel selection.
+    pub fn selection(self) -> cobble::ingest::Selection {
+        cobble::ingest::Selection {
+            keep: Vec::new(),
+            exclude: self.exclude,
+            rename: self.rename,
+        }
+    }
+}
+
+/// `OLD=NEW` of `--rename`: two names.
+fn parse_rename(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((a, b)) if !a.trim().is_empty() && !b.trim().is_empty() => {
+            Ok((a.trim().to_string(), b.trim().to_string()))
+        }
+        _ => Err(format!("'{s}': expected OLD=NEW, two channel names")),
+    }
 }
 
 /// `cobble modes`.
@@ -52,6 +105,8 @@ pub struct ModesArgs {
     /// Print JSON instead of the table.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub read: ReadFlags,
 }
 
 #[derive(Debug, Subcommand)]
@@ -216,16 +271,17 @@ pub struct SimulateArgs {
     #[arg(long, conflicts_with_all = ["rao", "like"])]
     pub time_domain: bool,
     /// With --time-domain: duration of the record.
-    #[arg(long, value_name = "S", default_value_t = 120.0, value_parser = parse_positive)]
+    #[arg(long, value_name = "S", default_value_t = 120.0, value_parser = parse_positive, requires = "time_domain")]
     pub duration_s: f64,
     /// With --time-domain: seed of the sea and flutter realisation (the same as synth's).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, requires = "time_domain")]
     pub seed: u64,
     /// With --time-domain: sample rate of the log.
-    #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = parse_positive)]
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = parse_positive, requires = "time_domain")]
     pub fs: f64,
-    /// With --time-domain: largest integration step (default 1/ω of the highest acoustic mode).
-    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    /// With --time-domain: largest integration step (default: 1/|s| of the fastest linear rate,
+    /// at most 1/ω of the highest acoustic mode).
+    #[arg(long, value_name = "S", value_parser = parse_positive, requires = "time_domain")]
     pub dt_s: Option<f64>,
     /// Change a craft parameter by its key path (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
@@ -295,6 +351,9 @@ pub struct ReportArgs {
     /// Merge the partial reports (made by --shard) in these folders into one report.
     #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["manifest", "craft", "fit"])]
     pub merge: Option<Vec<PathBuf>>,
+    /// Channels every trial leaves out and renames (after the manifest's own).
+    #[command(flatten)]
+    pub select: SelectFlags,
 }
 
 #[derive(Debug, Args)]
@@ -343,6 +402,8 @@ pub struct FitArgs {
     /// Output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub read: ReadFlags,
 }
 
 /// The long help of `fit --free`: the sensible free parameters of each seal type
@@ -463,17 +524,8 @@ pub struct SpectraArgs {
     /// Highest frequency written.
     #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     pub fmax: Option<f64>,
-    /// Sample rate for logs without a time column.
-    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
-    pub fs: Option<f64>,
-    /// The group to read from a TDMS or MDF4 log with several (default: the only one, or the
-    /// first with a channel cobble knows by name, such as p_aft or acc_bow).
-    #[arg(long, value_name = "NAME")]
-    pub group: Option<String>,
-    /// What a gap in the time column (a DAQ restart) is: `error` (default, naming it) or `split`
-    /// (the record's contiguous runs, no Welch segment spanning a gap).
-    #[arg(long, value_name = "error|split", default_value = "error", value_parser = parse_gaps)]
-    pub gaps: cobble::ingest::GapPolicy,
+    #[command(flatten)]
+    pub read: ReadFlags,
     /// Print a JSON summary (per-channel statistics and spectral peaks) to stdout.
     #[arg(long)]
     pub json: bool,

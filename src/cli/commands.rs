@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use cobble::app::simulate::SimulateOptions;
 use cobble::app::{self, Error};
-use cobble::ingest::{ReadAs, TrialRef};
+use cobble::ingest::TrialRef;
 
 use super::args::*;
 
@@ -46,29 +46,15 @@ fn print_json(value: &impl serde::Serialize) -> Result<(), Error> {
 
 /// `cobble info`: the trial summary on stdout.
 pub fn info(a: InfoArgs) -> Result<ExitCode, Error> {
-    let InfoArgs {
-        trial,
-        fs,
-        group,
-        gaps,
-    } = a;
-    let how = ReadAs {
-        fs_hz: fs,
-        group,
-        gaps,
-    };
-    printed(&app::info::run(&TrialRef::parse(&trial), &how)?)
+    let InfoArgs { trial, read } = a;
+    printed(&app::info::run(&TrialRef::parse(&trial), &read.read_as())?)
 }
 
 /// `cobble spectra`: the table, and a JSON summary on stdout with `--json`.
 pub fn spectra(a: SpectraArgs) -> Result<ExitCode, Error> {
     let opts = app::spectra::SpectraOptions {
         trial: TrialRef::parse(&a.trial),
-        read: ReadAs {
-            fs_hz: a.fs,
-            group: a.group,
-            gaps: a.gaps,
-        },
+        read: a.read.read_as(),
         channels: a.channels,
         pairs: a.pairs,
         estimator: cobble::spectral::WelchConfig {
@@ -197,6 +183,7 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         sea: a.sea,
         validate: a.validate.iter().map(|t| TrialRef::parse(t)).collect(),
         out: a.out.clone(),
+        read: a.read.read_as(),
     })?;
     Ok(shown(&done))
 }
@@ -224,6 +211,7 @@ pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
                 .shard
                 .map_or(app::report::Share::All, app::report::Share::Shard),
             quiet: false,
+            select: a.select.selection(),
         })?,
         (None, None) => {
             return Err(Error::Usage(
@@ -275,6 +263,7 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
         condition,
         fmax,
         json,
+        read,
     } = a;
     if let Some(t) = trial {
         let o = app::modes::measured(&app::modes::MeasuredOptions {
@@ -283,6 +272,7 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
             condition: condition.into_args(),
             diagram,
             fmax_hz: fmax,
+            read: read.read_as(),
         })?;
         if json {
             print_json(&o)?;

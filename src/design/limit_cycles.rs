@@ -92,7 +92,7 @@ pub fn point(
         max_real_part(&eig, crate::design::evaluate::F_BAND_HZ, watch.fmax_hz);
     let (x_ref, duration_s) = (watch.x_ref, watch.duration_s);
     let plant = Plant::new(craft, &model, &lin)?;
-    let run = free_run(&plant, x_ref, PERTURBATION_MU0, duration_s);
+    let run = free_run(&plant, x_ref, PERTURBATION_MU0, duration_s)?;
     let hb = predict(craft, &model, &lin, x_ref, watch.fmax_hz)?
         .map(|p| (p.amplitude_pa / std::f64::consts::SQRT_2, p.freq_hz));
     Ok(CyclePoint {

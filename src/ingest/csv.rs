@@ -219,6 +219,14 @@ fn comment_text(record: &csv::ByteRecord, d: char) -> String {
 }
 
 impl BlockSource for CsvBlocks {
+    fn leave_out(&mut self, columns: &[usize]) {
+        for f in &mut self.fields {
+            if matches!(f, Field::Channel(c) if columns.contains(c)) {
+                *f = Field::Skip;
+            }
+        }
+    }
+
     fn next_block(&mut self) -> Result<Option<RawBlock>, IngestError> {
         let path = self.path.clone();
         let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK_ROWS); self.names.len()];

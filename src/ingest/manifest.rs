@@ -29,7 +29,7 @@ use serde::Deserialize;
 
 use super::error::IngestError;
 use super::meta::ChannelInfo;
-use super::{read_trial, IngestOptions};
+use super::{read_trial, IngestOptions, Selection};
 use crate::trial::{Metadata, PrefilterSpec, SealType, Trial};
 use crate::units::{Unit, PA_PER_MMWC};
 
@@ -54,6 +54,39 @@ pub struct ManifestDefaults {
     /// Channel information shared by all entries.
     #[serde(default)]
     pub channels: BTreeMap<String, ManifestChannel>,
+    /// Channels every trial leaves out (a name a log lacks is ignored).
+    #[serde(default)]
+    pub exclude: Vec<String>,
+    /// Channel names in the logs → names cobble uses (`"Dev1/ai0" = "p_aft"`).
+    #[serde(default)]
+    pub rename: BTreeMap<String, String>,
+    /// Craft identifier of every trial that names none.
+    pub craft: Option<String>,
+    /// Craft file of every trial that names none, relative to the manifest's folder.
+    pub craft_file: Option<PathBuf>,
+    /// `bag` or `panel`.
+    pub seal_type: Option<String>,
+    /// Speed [kn].
+    pub speed_kn: Option<f64>,
+    /// Heading [deg].
+    pub heading_deg: Option<f64>,
+    /// Significant wave height [m].
+    pub hs_m: Option<f64>,
+    /// Mean cushion pressure [Pa].
+    pub p0_pa: Option<f64>,
+    /// Mean cushion pressure [mmWc].
+    pub p0_mmwc: Option<f64>,
+    /// Date, as written.
+    pub date: Option<String>,
+    /// Notes.
+    pub notes: Option<String>,
+    /// Sample rate for logs without a time column [Hz].
+    pub fs_hz: Option<f64>,
+    /// The group of every TDMS or MDF4 log (ignored for the formats without groups).
+    pub group: Option<String>,
+    /// Free-form string metadata.
+    #[serde(default)]
+    pub extra: BTreeMap<String, String>,
 }
 
 /// One trial in the manifest.
@@ -93,6 +126,12 @@ pub struct ManifestEntry {
     /// Channel units, positions, prefilters.
     #[serde(default)]
     pub channels: BTreeMap<String, ManifestChannel>,
+    /// Channels this trial leaves out (beside `[defaults]`' `exclude`).
+    #[serde(default)]
+    pub exclude: Vec<String>,
+    /// Channel names in the log → names cobble uses (over `[defaults]`' `rename`).
+    #[serde(default)]
+    pub rename: BTreeMap<String, String>,
     /// Free-form string metadata.
     #[serde(default)]
     pub extra: BTreeMap<String, String>,
@@ -115,6 +154,85 @@ pub struct Manifest {
     pub trials: Vec<ManifestEntry>,
 }
 
+/// The trial keys `[defaults]` and an entry share, borrowed from either: checked and turned
+/// into metadata by one piece of code.
+struct TrialKeys<'a> {
+    craft: &'a Option<String>,
+    seal_type: &'a Option<String>,
+    speed_kn: Option<f64>,
+    heading_deg: Option<f64>,
+    hs_m: Option<f64>,
+    p0_pa: Option<f64>,
+    p0_mmwc: Option<f64>,
+    date: &'a Option<String>,
+    notes: &'a Option<String>,
+    fs_hz: Option<f64>,
+    extra: &'a BTreeMap<String, String>,
+}
+
+macro_rules! trial_keys {
+    ($t:expr) => {
+        TrialKeys {
+            craft: &$t.craft,
+            seal_type: &$t.seal_type,
+            speed_kn: $t.speed_kn,
+            heading_deg: $t.heading_deg,
+            hs_m: $t.hs_m,
+            p0_pa: $t.p0_pa,
+            p0_mmwc: $t.p0_mmwc,
+            date: &$t.date,
+            notes: &$t.notes,
+            fs_hz: $t.fs_hz,
+            extra: &$t.extra,
+        }
+    };
+}
+
+impl TrialKeys<'_> {
+    /// The numbers in range, the seal type known, one mean pressure; `whose` names them in the
+    /// message (`[defaults]`, `trial 'bag_45kn'`).
+    fn check(&self, whose: &str) -> Result<(), String> {
+        let numbers = [
+            ("speed_kn", self.speed_kn),
+            ("heading_deg", self.heading_deg),
+            ("hs_m", self.hs_m),
+            ("p0_pa", self.p0_pa),
+            ("p0_mmwc", self.p0_mmwc),
+            ("fs_hz", self.fs_hz),
+        ];
+        for (key, x) in numbers {
+            if let Some(x) = x {
+                super::meta::check_range(key, x)
+                    .map_err(|expected| format!("{whose}: {key} = {x}: expected {expected}"))?;
+            }
+        }
+        if let Some(s) = self.seal_type {
+            SealType::parse(s)
+                .ok_or_else(|| format!("{whose}: seal_type '{s}': expected bag or panel"))?;
+        }
+        if self.p0_pa.is_some() && self.p0_mmwc.is_some() {
+            return Err(format!("{whose}: give p0_pa or p0_mmwc, not both"));
+        }
+        Ok(())
+    }
+
+    /// The metadata these keys give, under trial name `name`.
+    fn metadata(&self, name: Option<String>) -> Metadata {
+        Metadata {
+            name,
+            craft: self.craft.clone(),
+            seal_type: self.seal_type.as_deref().and_then(SealType::parse),
+            speed_kn: self.speed_kn,
+            heading_deg: self.heading_deg,
+            hs_m: self.hs_m,
+            p0_pa: self.p0_pa.or(self.p0_mmwc.map(|p| p * PA_PER_MMWC)),
+            date: self.date.clone(),
+            notes: self.notes.clone(),
+            extra: self.extra.clone(),
+        }
+    }
+}
+
 impl Manifest {
     /// Reads and checks a manifest: names unique, units and seal types known.
     pub fn load(path: &Path) -> Result<Manifest, IngestError> {
@@ -128,6 +246,7 @@ impl Manifest {
             path: path.to_path_buf(),
             detail,
         };
+        trial_keys!(m.defaults).check("[defaults]").map_err(bad)?;
         let mut names = std::collections::HashSet::new();
         for t in &m.trials {
             if t.name.trim().is_empty() || t.name.chars().any(char::is_control) {
@@ -136,24 +255,9 @@ impl Manifest {
                     t.name
                 )));
             }
-            let numbers = [
-                ("speed_kn", t.speed_kn),
-                ("heading_deg", t.heading_deg),
-                ("hs_m", t.hs_m),
-                ("p0_pa", t.p0_pa),
-                ("p0_mmwc", t.p0_mmwc),
-                ("fs_hz", t.fs_hz),
-            ];
-            for (key, x) in numbers {
-                if let Some(x) = x {
-                    super::meta::check_range(key, x).map_err(|expected| {
-                        bad(format!(
-                            "trial '{}': {key} = {x}: expected {expected}",
-                            t.name
-                        ))
-                    })?;
-                }
-            }
+            trial_keys!(t)
+                .check(&format!("trial '{}'", t.name))
+                .map_err(bad)?;
             for (ch, c) in t.channels.iter().chain(&m.defaults.channels) {
                 if let Some(x) = c.x_m.filter(|x| !x.is_finite()) {
                     return Err(bad(format!(
@@ -164,20 +268,6 @@ impl Manifest {
             }
             if !names.insert(t.name.as_str()) {
                 return Err(bad(format!("trial name '{}' appears twice", t.name)));
-            }
-            if let Some(s) = &t.seal_type {
-                SealType::parse(s).ok_or_else(|| {
-                    bad(format!(
-                        "trial '{}': seal_type '{s}': expected bag or panel",
-                        t.name
-                    ))
-                })?;
-            }
-            if t.p0_pa.is_some() && t.p0_mmwc.is_some() {
-                return Err(bad(format!(
-                    "trial '{}': give p0_pa or p0_mmwc, not both",
-                    t.name
-                )));
             }
             for (ch, c) in t.channels.iter().chain(&m.defaults.channels) {
                 if let Some(u) = &c.unit {
@@ -232,6 +322,16 @@ impl Manifest {
         self.trials.iter().map(|t| t.name.as_str()).collect()
     }
 
+    /// The craft file of an entry (its own, else `[defaults]`'), resolved against the
+    /// manifest's folder.
+    pub fn craft_file(&self, entry: &ManifestEntry) -> Option<PathBuf> {
+        entry
+            .craft_file
+            .as_ref()
+            .or(self.defaults.craft_file.as_ref())
+            .map(|c| self.dir().join(c))
+    }
+
     /// The log path of an entry, resolved against the manifest's folder.
     pub fn log_path(&self, entry: &ManifestEntry) -> PathBuf {
         self.dir().join(&entry.path)
@@ -252,25 +352,36 @@ impl Manifest {
                 info.prefilter = c.prefilter;
             }
         }
-        let metadata = Metadata {
-            name: Some(entry.name.clone()),
-            craft: entry.craft.clone(),
-            seal_type: entry.seal_type.as_deref().and_then(SealType::parse),
-            speed_kn: entry.speed_kn,
-            heading_deg: entry.heading_deg,
-            hs_m: entry.hs_m,
-            p0_pa: entry.p0_pa.or(entry.p0_mmwc.map(|p| p * PA_PER_MMWC)),
-            date: entry.date.clone(),
-            notes: entry.notes.clone(),
-            extra: entry.extra.clone(),
-        };
+        let d = &self.defaults;
+        // [defaults] come under the log's own metadata (the entry's over both)
+        let defaults = trial_keys!(d).metadata(None);
+        let has_groups = matches!(
+            super::Format::of(&entry.path),
+            Ok(super::Format::Tdms | super::Format::Mdf4)
+        );
+        let metadata = trial_keys!(entry).metadata(Some(entry.name.clone()));
         IngestOptions {
-            fs_hz: fs_hz.or(entry.fs_hz),
+            fs_hz: fs_hz.or(entry.fs_hz).or(d.fs_hz),
             channels,
             metadata: Some(metadata),
+            metadata_defaults: Some(defaults),
             prefilter: entry.prefilter.or(self.defaults.prefilter),
-            group: entry.group.clone(),
+            // a default group applies to the logs that have groups; an entry's is its own
+            group: entry
+                .group
+                .clone()
+                .or_else(|| d.group.clone().filter(|_| has_groups)),
             gaps: Default::default(),
+            select: Selection {
+                keep: Vec::new(),
+                exclude: self.defaults.exclude.clone(),
+                rename: self.defaults.rename.clone().into_iter().collect(),
+            }
+            .then(&Selection {
+                keep: Vec::new(),
+                exclude: entry.exclude.clone(),
+                rename: entry.rename.clone().into_iter().collect(),
+            }),
         }
     }
 

@@ -10,12 +10,14 @@
 //! Fed by the file system; feeds [`crate::trial::Trial`] to `spectral` and everything after it.
 
 mod csv;
+mod cursor;
 mod error;
 pub mod manifest;
 mod mcap;
 mod mdf;
 mod meta;
 mod parquet;
+mod select;
 pub mod sink;
 pub mod stream;
 mod table;
@@ -25,6 +27,7 @@ mod timebase;
 pub use error::{IngestError, Location};
 pub use manifest::{Manifest, ManifestEntry};
 pub use meta::ChannelInfo;
+pub use select::Selection;
 pub use table::{
     parse_unit, split_header as split_header_cell, RawColumn, RawTable, RowLocations, TIME_COLUMNS,
 };
@@ -49,6 +52,8 @@ pub struct IngestOptions {
     pub channels: BTreeMap<String, ChannelInfo>,
     /// Metadata that overrides the log's own (from a manifest).
     pub metadata: Option<Metadata>,
+    /// Metadata the log's own overrides (a manifest's `[defaults]`).
+    pub metadata_defaults: Option<Metadata>,
     /// Trial-wide prefilter for channels that give none (from a manifest).
     pub prefilter: Option<crate::trial::PrefilterSpec>,
     /// The group to read from a file that holds several (a TDMS group, an MDF channel group);
@@ -56,6 +61,9 @@ pub struct IngestOptions {
     pub group: Option<String>,
     /// What a gap in the time column is: an error (default) or a split into runs.
     pub gaps: GapPolicy,
+    /// Which channels to read and under which names (`--exclude`, `--rename`, a manifest's
+    /// `exclude` and `rename`).
+    pub select: Selection,
 }
 
 /// The log formats cobble reads, chosen by file extension.
@@ -191,7 +199,8 @@ pub fn thesis_units(c: &crate::trial::Channel) -> crate::units::Unit {
     }
 }
 
-/// How a command reads its trial beyond the file itself: `--fs`, `--group`, `--gaps`.
+/// How a command reads its trial beyond the file itself: `--fs`, `--group`, `--gaps`,
+/// `--exclude`, `--rename`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ReadAs {
     /// Sample rate for logs without a time column [Hz].
@@ -200,6 +209,8 @@ pub struct ReadAs {
     pub group: Option<String>,
     /// What a gap in the time column is.
     pub gaps: GapPolicy,
+    /// Channels to leave out and to rename (after a manifest entry's own).
+    pub select: Selection,
 }
 
 /// What a command was given as its trial: a log file, or an entry of a manifest
@@ -266,6 +277,16 @@ impl TrialRef {
         out
     }
 
+    /// This reference with the log it resolved to, for messages: `m.toml#name (logs/x.csv)`,
+    /// or the log's path alone when the reference is the log; control characters escaped.
+    pub fn with_source(&self, source: &Path) -> String {
+        let source = source.display().to_string();
+        crate::text::escape_controls(&match self {
+            TrialRef::Entry { .. } => format!("{self} ({source})"),
+            TrialRef::File(_) => source,
+        })
+    }
+
     /// Loads the trial this reference names. `fs_hz` is the sample rate for logs without a time
     /// column (`--fs`).
     pub fn load(&self, fs_hz: Option<f64>) -> Result<Trial, IngestError> {
@@ -284,7 +305,12 @@ impl TrialRef {
     /// Opens the trial this reference names as a [`stream::TrialStream`], to be read block by
     /// block in constant memory.
     pub fn open_stream(&self, how: &ReadAs) -> Result<stream::TrialStream, IngestError> {
-        let ReadAs { fs_hz, group, gaps } = how;
+        let ReadAs {
+            fs_hz,
+            group,
+            gaps,
+            select,
+        } = how;
         let (fs_hz, group, gaps) = (*fs_hz, group.as_deref(), *gaps);
         let from_manifest = |m: &Manifest, entry: &ManifestEntry| {
             let mut options = m.options(entry, fs_hz);
@@ -292,6 +318,7 @@ impl TrialRef {
                 options.group = Some(g.to_string());
             }
             options.gaps = gaps;
+            options.select = options.select.then(select);
             stream::TrialStream::open(&m.log_path(entry), &options)
         };
         match self {
@@ -305,6 +332,7 @@ impl TrialRef {
                     fs_hz,
                     group: group.map(str::to_string),
                     gaps,
+                    select: select.clone(),
                     ..Default::default()
                 },
             ),

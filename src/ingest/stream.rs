@@ -66,6 +66,10 @@ pub trait BlockSource {
     fn rows_hint(&self) -> Option<usize> {
         None
     }
+    /// Channel columns (indices into the head's) the caller drops: a reader may leave them
+    /// empty instead of decoding and checking them, so a channel left out is never validated
+    /// (a GPS status column of text, a NaN while a sensor had no fix).
+    fn leave_out(&mut self, _columns: &[usize]) {}
 }
 
 impl<B: BlockSource + ?Sized> BlockSource for Box<B> {
@@ -77,6 +81,9 @@ impl<B: BlockSource + ?Sized> BlockSource for Box<B> {
     }
     fn rows_hint(&self) -> Option<usize> {
         (**self).rows_hint()
+    }
+    fn leave_out(&mut self, columns: &[usize]) {
+        (**self).leave_out(columns)
     }
 }
 
@@ -221,12 +228,14 @@ impl TrialStream {
     /// Opens the log at `path`: reads its header, metadata and first block.
     pub fn open(path: &Path, options: &IngestOptions) -> Result<TrialStream, IngestError> {
         let (head, source) = super::open_blocks(path, options.group.as_deref())?;
+        let (head, source) = options.select.apply(head, source)?;
         TrialStream::start(head, source, options)
     }
 
     /// A stream over a table already read (the polars frames).
     pub fn from_table(raw: RawTable, options: &IngestOptions) -> Result<TrialStream, IngestError> {
         let (head, source) = whole(raw);
+        let (head, source) = options.select.apply(head, source)?;
         TrialStream::start(head, source, options)
     }
 
@@ -253,8 +262,22 @@ impl TrialStream {
         };
         let mut checker = None;
         let stated = match (&first.time, time_base) {
-            (Some(t), _) if has_time => {
+            (Some(t), declared) if has_time => {
                 let median = median_step(&path, t, &|i| first.rows.of(i))?;
+                if let Some(tb) = declared {
+                    // a time column beside waveform properties: the two must agree
+                    if ((1.0 / median) - tb.fs_hz).abs() > 0.01 * tb.fs_hz {
+                        return Err(IngestError::BadMetadata {
+                            path,
+                            key: "wf_increment".into(),
+                            value: crate::units::short(1.0 / tb.fs_hz),
+                            expected: format!(
+                                "the step of the time column, {} s (or no waveform properties)",
+                                crate::units::short(median)
+                            ),
+                        });
+                    }
+                }
                 checker = Some(TimeChecker::new(&path, options.gaps, median));
                 Some((
                     TimeBase {

@@ -172,24 +172,39 @@ pub fn choose_group(
     kind: &str,
     notes: &mut Vec<String>,
 ) -> Result<usize, IngestError> {
+    // at most five names: a file may hold 10⁵ groups
     let list = || {
-        groups
+        let names: Vec<String> = groups
             .iter()
+            .take(6)
             .map(|(n, _)| crate::text::quote_input(n))
-            .collect::<Vec<_>>()
-            .join(", ")
+            .collect();
+        let mut s = names.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+        if groups.len() > 5 {
+            s.push_str(&format!(" and {} more", groups.len() - 5));
+        }
+        s
+    };
+    // `group N` (0-based, file order) names a group whatever its name, as the generated names do
+    let by_number = |g: &str| {
+        g.strip_prefix("group ")
+            .and_then(|n| n.trim().parse::<usize>().ok())
+            .filter(|&n| n < groups.len())
     };
     let chosen = match wanted {
-        Some(g) => {
-            groups
-                .iter()
-                .position(|(n, _)| n == g)
-                .ok_or_else(|| IngestError::NoSuchGroup {
-                    path: path.to_path_buf(),
-                    group: crate::text::quote_input(g),
-                    available: list(),
-                })?
-        }
+        Some(g) => groups
+            .iter()
+            .position(|(n, _)| n == g)
+            .or_else(|| by_number(g))
+            .ok_or_else(|| IngestError::NoSuchGroup {
+                path: path.to_path_buf(),
+                group: crate::text::quote_input(g),
+                available: format!(
+                    "{} (or group 0 to group {})",
+                    list(),
+                    groups.len().saturating_sub(1)
+                ),
+            })?,
         None => groups
             .iter()
             .position(|(_, ch)| ch.iter().any(|n| default_unit_for(n).is_some()))
@@ -202,7 +217,7 @@ pub fn choose_group(
     if groups.len() > 1 {
         notes.push(format!(
             "{kind} '{}' of {} ({}); choose another with --group",
-            groups[chosen].0,
+            crate::text::quote_input(&groups[chosen].0),
             groups.len(),
             list()
         ));
@@ -310,7 +325,14 @@ pub fn resolve(
     // Positions and prefilters may name channels the log lacks: that is a manifest shared
     // by logs with different channel sets, not an error.
 
-    let mut metadata = parsed.metadata;
+    let mut metadata = match &options.metadata_defaults {
+        Some(d) => {
+            let mut m = d.clone();
+            merge_metadata(&mut m, &parsed.metadata);
+            m
+        }
+        None => parsed.metadata,
+    };
     if let Some(over) = &options.metadata {
         merge_metadata(&mut metadata, over);
     }

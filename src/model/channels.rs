@@ -42,6 +42,16 @@ pub fn craft_channels(craft: &Craft) -> Vec<ChannelSpec> {
         .collect()
 }
 
+/// Whether the model has an output for a channel of this name: `acc_*`, `p_*` (with `p_bag`),
+/// `wave`, or a craft sensor that is the bag. A log's other channels (a motion unit's heave, a
+/// GPS speed, a fan's rpm) are left out of a model comparison, not an error.
+pub fn has_output(craft: &Craft, name: &str) -> bool {
+    name.starts_with("acc_")
+        || name.starts_with("p_")
+        || name == "wave"
+        || matches!(craft.sensors.get(name), Some(SensorPos::Keyword(k)) if k == "bag")
+}
+
 /// Maps channels to model outputs; a channel without a prefilter gets the craft's
 /// `[prefilter]` (the recording chain).
 pub fn map_channels(craft: &Craft, specs: &[ChannelSpec]) -> Result<Vec<ModelChannel>, ModelError> {

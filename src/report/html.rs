@@ -592,6 +592,9 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
             &rows,
         ));
         s.push_str("<p class=\"note\">The misfit-aware interval widens the statistical one by the residuals' correlation across frequency (a model discrepancy, cobble's fit module); it is the one the summary table shows.</p>");
+        if let Some(n) = &t.fit_note {
+            let _ = write!(s, "<p class=\"note\">{}</p>", esc(n));
+        }
     } else if let Some(n) = &t.fit_note {
         let _ = write!(s, "<h2>Calibration</h2><p class=\"note\">{}</p>", esc(n));
     }

@@ -72,6 +72,50 @@ pub enum SpectralError {
         /// Segment length.
         nperseg: usize,
     },
+    /// A trial split at gaps into runs each shorter than one segment.
+    #[error(
+        "{}: no run between the {gaps} gaps is as long as one segment of nperseg = {nperseg} (longest {longest} samples); lower --nperseg", path.display()
+    )]
+    ShortRuns {
+        /// The log.
+        path: std::path::PathBuf,
+        /// The gaps.
+        gaps: usize,
+        /// The longest run [samples].
+        longest: usize,
+        /// Segment length.
+        nperseg: usize,
+    },
+}
+
+impl SpectralError {
+    /// The error for a trial of `samples` samples that gave no segment: [`Self::ShortTrial`],
+    /// or [`Self::ShortRuns`] when gaps (the first samples of the runs after them, `starts`)
+    /// split it into runs too short.
+    pub fn no_segment(
+        path: &std::path::Path,
+        samples: usize,
+        starts: &[usize],
+        nperseg: usize,
+    ) -> SpectralError {
+        if starts.is_empty() {
+            return SpectralError::ShortTrial {
+                path: path.to_path_buf(),
+                samples,
+                nperseg,
+            };
+        }
+        let mut bounds = vec![0];
+        bounds.extend(starts.iter().copied().filter(|&s| s <= samples));
+        bounds.push(samples);
+        let longest = bounds.windows(2).map(|w| w[1].saturating_sub(w[0])).max();
+        SpectralError::ShortRuns {
+            path: path.to_path_buf(),
+            gaps: starts.len(),
+            longest: longest.unwrap_or(0),
+            nperseg,
+        }
+    }
 }
 
 /// Estimates the spectra of `trial` for the given pairs (channel indices of the trial). The

@@ -136,6 +136,7 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
         )));
     }
     let n_out = (spec.duration_s * fs_out).round() as usize;
+    at_least_two(spec.duration_s, fs_out, n_out)?;
     let (model, lin) = linearised(spec)?;
     let fz = model.freeze(&lin);
 
@@ -224,7 +225,7 @@ pub fn synthesise(spec: &SynthSpec, path: &std::path::Path) -> Result<Linearisat
                 fs_int,
                 t0,
                 spec.max_dt_s,
-            ))
+            )?)
         }
         None => None,
     };
@@ -347,6 +348,16 @@ pub struct TimeDomainRun {
     pub samples: usize,
 }
 
+/// A log of `n` samples (`duration_s` at `fs` Hz) must have two: one sample has no rate.
+fn at_least_two(duration_s: f64, fs: f64, n: usize) -> Result<(), SynthError> {
+    if n < 2 {
+        return Err(SynthError::Settings(format!(
+            "--duration-s {duration_s} at {fs} Hz gives {n} samples; expected at least 2 (a longer duration or a higher rate)"
+        )));
+    }
+    Ok(())
+}
+
 /// Integrates the nonlinear time-domain model of `spec` (the sea and flutter of its craft from
 /// the seeded noise, after a warm-up of one impulse-response length) and streams the channels'
 /// true signals, sampled at `fs` Hz without a recording chain, to `path` in SI units.
@@ -361,6 +372,8 @@ pub fn simulate_log(
             spec.duration_s
         )));
     }
+    let n_out = (spec.duration_s * fs).round() as usize;
+    at_least_two(spec.duration_s, fs, n_out)?;
     let craft = &spec.craft;
     let fs_int = craft.synth.internal_rate_hz;
     let (model, lin) = linearised(spec)?;
@@ -379,13 +392,12 @@ pub fn simulate_log(
         fs,
         t0,
         spec.max_dt_s,
-    );
+    )?;
     src.skip_to(0.0)?;
     // true signals: no recording chain, so no prefilter to declare
     let mut header = log_header(spec, &model, fs, si_unit, false);
     header.channels.iter_mut().for_each(|c| c.prefilter = None);
     let mut out = sink::create(path, &header)?;
-    let n_out = (spec.duration_s * fs).round() as usize;
     let block = 4096usize;
     let mut bufs: Vec<Vec<f64>> = vec![Vec::new(); spec.channels.len()];
     let mut written = 0;

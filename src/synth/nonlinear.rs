@@ -19,7 +19,7 @@ use super::fir::{ChannelFilters, OutputScratch, Plans};
 use super::Excitation;
 use crate::model::nonlinear::forcing::wave_transfer;
 use crate::model::nonlinear::plant::drive;
-use crate::model::nonlinear::{max_step, step_for_rate, Drive, Integrator, Plant};
+use crate::model::nonlinear::{checked_step, step_for_rate, Drive, Integrator, Plant};
 use crate::model::{Input, Model, ModelError, Output};
 
 /// The random sea (and seal flutter) as a drive, streamed block by block.
@@ -226,8 +226,8 @@ pub fn extra_wave_positions(plant: &Plant, outputs: &[Output]) -> Vec<f64> {
 
 impl<'a> TimeDomainSource<'a> {
     /// Samples `outputs` every 1/`fs` s from time `t0`, integrating `plant` from rest under
-    /// `drive` with steps of at most `max_dt` s (default: [`max_step`]); `extra_x` as given to
-    /// the drive.
+    /// `drive` with steps of at most `max_dt` s (default: [`checked_step`], an error for a
+    /// craft too stiff to integrate); `extra_x` as given to the drive.
     pub fn new(
         plant: &'a Plant,
         drive: Box<dyn Drive + 'a>,
@@ -236,14 +236,18 @@ impl<'a> TimeDomainSource<'a> {
         fs: f64,
         t0: f64,
         max_dt: Option<f64>,
-    ) -> TimeDomainSource<'a> {
-        let (dt, steps) = step_for_rate(fs, max_dt.unwrap_or_else(|| max_step(plant)));
-        TimeDomainSource {
+    ) -> Result<TimeDomainSource<'a>, ModelError> {
+        let max = match max_dt {
+            Some(dt) => dt,
+            None => checked_step(plant)?,
+        };
+        let (dt, steps) = step_for_rate(fs, max);
+        Ok(TimeDomainSource {
             integrator: Integrator::new(plant, plant.rest(), t0, dt, extra_x),
             drive,
             outputs,
             steps_per_sample: steps,
-        }
+        })
     }
 
     /// The integration step [s].
@@ -333,7 +337,7 @@ pub fn against_describing_functions(
     let inputs = crate::model::excitation::excitations(&model, &craft.synth);
     let fs = craft.synth.internal_rate_hz;
     let mut drive = SeaDrive::new(&model, &plant, &inputs, &[], seed, fs, super::FIR_TAPS);
-    let (dt, _) = step_for_rate(fs, max_step(&plant));
+    let (dt, _) = step_for_rate(fs, checked_step(&plant)?);
     let mut it = Integrator::new(&plant, plant.rest(), drive.start_s(), dt, &[]);
     while it.time() < -0.5 * dt {
         it.step(&mut drive)?;

@@ -726,3 +726,41 @@ fn a_closed_pipe_is_not_an_internal_error() {
     assert!(dir.path().join("rep/index.html").is_file());
     assert!(table.is_file());
 }
+
+/// Issue 34, rows 20 and 21: `rcs optimise` exits 4 when its verdict is not `ok` (as `fit`),
+/// and refuses to vary a key that is not the ride-control system's.
+#[test]
+fn rcs_optimise_verdicts_and_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let craft = common::craft_arg("ses35_bag");
+    let out = |name: &str| dir.path().join(name).display().to_string();
+    let (bound, key) = (out("bound"), out("key"));
+    let base = [
+        "rcs",
+        "optimise",
+        "--craft",
+        craft.as_str(),
+        "--set",
+        "rcs.x=-12",
+        "--set",
+        "rcs.bandwidth_hz=10",
+        "--objective",
+        "wk_rms:acc_bow",
+    ];
+    let mut args = base.to_vec();
+    args.extend(["--vary", "rcs.gain=0:1e-4:3", "--out", bound.as_str()]);
+    let text = common::guarded::check(&args, 4).stdout;
+    assert!(
+        text.contains("verdict: rcs.gain at a bound of its range"),
+        "{text}"
+    );
+    assert!(dir.path().join("bound/rcs.toml").exists());
+    let mut args = base.to_vec();
+    args.extend(["--vary", "bag.dvc_dpc=1e-4:2e-4:3", "--out", key.as_str()]);
+    let err = common::guarded::check(&args, 2).stderr;
+    assert!(
+        err.contains("--vary bag.dvc_dpc: rcs optimise varies the ride-control system's keys"),
+        "{err}"
+    );
+    assert!(!dir.path().join("key/rcs.toml").exists());
+}

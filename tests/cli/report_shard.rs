@@ -448,3 +448,88 @@ fn a_part_edited_by_hand_cannot_write_outside_out_or_mislabel_trials() {
     report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 0);
     assert!(out.join("index.html").is_file());
 }
+
+/// Issue 34, rows 3 and 4: every file of a part's pages is checked against the size and hash
+/// the part recorded; a part file that is empty, truncated or names a trial with control
+/// characters gives one escaped line in words; two manifests whose hashes share their first
+/// digits are told apart where they differ.
+#[test]
+fn part_files_are_checked_and_their_faults_said_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = common::bundled_manifest(dir.path(), &["demo_two_mode", "bag_45kn"], "");
+    let out = dir.path().join("merged");
+    let fresh = |name: &str, shard: &str| {
+        let p = dir.path().join(name);
+        let _ = std::fs::remove_dir_all(&p);
+        report(&[s(&m), "--out", s(&p), "--shard", shard], 0);
+        p
+    };
+    let p2 = fresh("p2", "2/2");
+    let one_line = |err: &str| {
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
+        assert!(!out.exists());
+    };
+    // a figure of a page replaced, and one deleted
+    let p1 = fresh("p1", "1/2");
+    let svg = files(&p1)
+        .into_iter()
+        .find(|f| f.ends_with(".svg") && f.contains('/'))
+        .expect("a trial page's figure");
+    std::fs::write(p1.join(&svg), "<svg/>").unwrap();
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+    assert!(err.contains("has 6 bytes"), "{err}");
+    assert!(err.contains("the part recorded"), "{err}");
+    one_line(&err);
+    std::fs::remove_file(p1.join(&svg)).unwrap();
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+    assert!(err.contains("is missing or not a plain file"), "{err}");
+    one_line(&err);
+    // empty and truncated part files
+    let p1 = fresh("p1", "1/2");
+    let bytes = std::fs::read(p1.join("part.cbor")).unwrap();
+    for cut in [0, bytes.len() / 2] {
+        std::fs::write(p1.join("part.cbor"), &bytes[..cut]).unwrap();
+        let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+        assert!(
+            err.contains("it ends early (empty or truncated)"),
+            "{cut}: {err}"
+        );
+        assert!(!err.contains("Io(") && !err.contains("kind:"), "{err}");
+        one_line(&err);
+    }
+    // a record name with a line break and an escape
+    let p1 = fresh("p1", "1/2");
+    edit_part(&p1, |map| {
+        let rec = &mut entry(map, "records").as_array_mut().unwrap()[0];
+        *entry(rec.as_map_mut().unwrap(), "name") =
+            ciborium::Value::Text("evil\n\u{1b}[2Jname".into());
+    });
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+    assert!(err.contains("evil\\n\\u{1b}[2Jname"), "{err}");
+    one_line(&err);
+    // the same manifest name and hashes that agree in their first 12 digits
+    let p1 = fresh("p1", "1/2");
+    let sha = |p: &Path| -> String {
+        let mut v: ciborium::Value =
+            ciborium::from_reader(std::fs::File::open(p.join("part.cbor")).unwrap()).unwrap();
+        let prov = entry(v.as_map_mut().unwrap(), "provenance")
+            .as_map_mut()
+            .unwrap();
+        let man = entry(prov, "manifest").as_map_mut().unwrap();
+        entry(man, "sha256").as_text().unwrap().to_string()
+    };
+    let real = sha(&p1);
+    let mut fake: Vec<char> = real.chars().collect();
+    fake[20] = if fake[20] == '0' { '1' } else { '0' };
+    let fake: String = fake.into_iter().collect();
+    edit_part(&p1, |map| {
+        let prov = entry(map, "provenance").as_map_mut().unwrap();
+        let man = entry(prov, "manifest").as_map_mut().unwrap();
+        *entry(man, "sha256") = ciborium::Value::Text(fake.clone());
+    });
+    let err = report(&["--merge", s(&p1), s(&p2), "--out", s(&out)], 2);
+    assert!(err.contains(&format!("…{}…", &fake[16..28])), "{err}");
+    assert!(err.contains(&format!("…{}…", &real[16..28])), "{err}");
+    one_line(&err);
+}

@@ -183,3 +183,122 @@ fn limit_cycles_writes_the_table_and_the_figure() {
         .code(2)
         .stderr(predicate::str::contains("calm water"));
 }
+
+/// Issue 34, row 15: a steep fan curve is a fast time constant, and the step follows it; a
+/// stable point decays instead of "diverging", and one too stiff for the integrator says
+/// `failed: step` (exit 3, the batch's failures) instead of an outcome.
+#[test]
+fn limit_cycles_step_follows_the_fastest_time_constant() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::cobble()
+        .args(["limit-cycles", "--craft", &common::craft_arg("ses35_panel")])
+        .args([
+            "--speed-kn",
+            "0",
+            "--sweep",
+            "fans.0.dq_dp=-1:-0.1:4",
+            "--out",
+        ])
+        .arg(dir.path().join("steep"))
+        .assert()
+        .success();
+    let out = out.get_output();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: Vec<&str> = text.lines().filter(|l| l.contains("max Re(s)")).collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    assert!(rows.iter().all(|r| r.ends_with("; decays")), "{text}");
+    let craft = common::craft_arg("ses35_panel");
+    let stiff = dir.path().join("stiff").display().to_string();
+    let r = common::guarded::check(
+        &[
+            "limit-cycles",
+            "--craft",
+            &craft,
+            "--speed-kn",
+            "0",
+            "--sweep",
+            "fans.0.dq_dp=-1e6:-1e3:2",
+            "--out",
+            &stiff,
+        ],
+        3,
+    );
+    let all = format!("{}{}", r.stdout, r.stderr);
+    assert_eq!(all.matches("failed: step").count(), 2, "{all}");
+    assert!(!all.contains("diverges"), "{all}");
+    assert!(all.contains("every linear root is stable"), "{all}");
+}
+
+/// Issue 34, rows 16 and 17: the same step rule in synth; sizes that give fewer than two
+/// samples or more steps than the bound, and --dt-s where it does not apply, are exit 2 with
+/// nothing written.
+#[test]
+fn time_domain_sizes_and_options_that_do_not_apply() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("steep.csv");
+    common::cobble()
+        .args([
+            "synth",
+            "--engine",
+            "nonlinear",
+            "--craft",
+            &common::craft_arg("ses35_bag"),
+        ])
+        .args(["--duration-s", "10", "--set", "fans.0.dq_dp=-1", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let trial = cobble::ingest::read_trial(&out, &Default::default()).unwrap();
+    assert!(trial.n_samples() > 100);
+    let t = dir.path().join("t.csv");
+    for (args, needle) in [
+        (
+            vec!["simulate", "--time-domain", "--duration-s", "1e-9"],
+            "gives 0 samples; expected at least 2",
+        ),
+        (
+            vec![
+                "simulate",
+                "--time-domain",
+                "--fs",
+                "1e-6",
+                "--duration-s",
+                "10",
+            ],
+            "gives 0 samples; expected at least 2",
+        ),
+        (
+            vec!["simulate", "--time-domain", "--dt-s", "1e-12"],
+            "--dt-s 0.000000000001: expected a time step from 1e-6 to 0.1 s",
+        ),
+        (
+            vec![
+                "synth",
+                "--engine",
+                "nonlinear",
+                "--duration-s",
+                "3e6",
+                "--dt-s",
+                "1e-4",
+            ],
+            "steps; expected at most 1e10",
+        ),
+        (
+            vec!["synth", "--dt-s", "1e-3"],
+            "it applies with --engine nonlinear",
+        ),
+        (vec!["simulate", "--dt-s", "1e-3"], "--time-domain"),
+    ] {
+        let craft = common::craft_arg("ses35_bag");
+        let out = t.display().to_string();
+        let mut all: Vec<&str> = args.to_vec();
+        all.extend(["--craft", craft.as_str(), "--out", out.as_str()]);
+        let err = common::guarded::check(&all, 2).stderr;
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!t.exists(), "{args:?}");
+    }
+}

@@ -102,6 +102,7 @@ pub fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult 
         sea: SeaMode::Estimate,
         validate: Vec::new(),
         out,
+        read: Default::default(),
     })
     .unwrap();
     assert!(done.files().iter().all(|f| f.is_file()));

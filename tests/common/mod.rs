@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 pub mod calibration;
+pub mod guarded;
 
 /// Path of a committed fixture in tests/data.
 pub fn data(name: &str) -> PathBuf {

@@ -98,5 +98,18 @@ fn every_fuzz_seed_meets_the_targets_contract() {
         fuzz_common::read_as("mf4", &read(&format!("tests/data/daq/{f}.mf4")));
         n += 1;
     }
-    assert!(n >= 25, "{n} seeds");
+    // the structured seeds (tests/fixtures/structured_seeds.py)
+    let structured = files("tests/data/fuzz", "", ".tdms");
+    assert!(structured.len() >= 6);
+    for s in &structured {
+        fuzz_common::read_as("tdms", s);
+        n += 1;
+    }
+    let structured = files("tests/data/fuzz", "", ".mf4");
+    assert!(structured.len() >= 6);
+    for s in &structured {
+        fuzz_common::read_as("mf4", s);
+        n += 1;
+    }
+    assert!(n >= 37, "{n} seeds");
 }

@@ -219,10 +219,13 @@ fn damaged_and_unsupported_mdf4_are_one_line_errors_with_exit_2() {
             "channel 'p_mid' has a conversion of type 3 (algebraic (a formula)); expected identity, linear or rational",
         ),
         ("bad_mdf_invalid.mf4", "sample 7, channel 'p_aft (marked invalid)'"),
-        // found by fuzzing (fuzz/run.sh): a link count whose byte size overflowed
+        // found by fuzzing (fuzz/run.sh): a data block whose link count's byte size overflowed,
+        // in a file (cut from an earlier bad_mdf_invalid.mf4) whose channel block is 4 bytes
+        // short, which the reader now refuses first; the link count itself is built in
+        // tests/formats/hostile_structure.rs
         (
             "fuzz_mdf_link_count.mf4",
-            "MDF block at byte 136264: data block with 18446744073709551104 links; corrupt block header",
+            "MDF block at byte 1864: ##CN block with 68 data bytes and 8 links; expected at least 72 and 8",
         ),
     ]);
 }

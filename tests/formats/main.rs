@@ -7,11 +7,14 @@
 mod common;
 
 mod bad_input_catalogue;
+mod builders;
 mod fuzz_seeds;
 mod gaps;
 mod hostile;
+mod hostile_structure;
 mod ingest_daq;
 mod ingest_formats;
 mod mutants;
 mod polars_interop;
+mod selection;
 mod streaming;

@@ -296,8 +296,103 @@ fn a_free_spreading_is_not_a_free_sea() {
         sea: SeaMode::Estimate,
         validate: vec![],
         out: Default::default(),
+        read: Default::default(),
     };
     assert!(!options(&["seals.stern.mean_gap", "sea.spreading_s"]).frees_sea());
     assert!(options(&["sea.hs"]).frees_sea());
     assert!(options(&["bag.dvc_dpc", "sea.tp"]).frees_sea());
+}
+
+/// Issue 35, item 1: a log as a DAQ writes it — its pressure channel under the DAQ's name and a
+/// motion unit's heave and a GPS speed beside the cushion's channels — calibrates: the manifest's
+/// `rename` maps the DAQ name, the channels the model has no output for are left out with a
+/// note (terminal and fit.json), and the secret parameter is recovered as from the clean log.
+/// With no channel the model describes, the refusal names the trial, the file and the channels.
+#[test]
+fn a_daq_log_with_channels_the_model_lacks_calibrates() {
+    use cobble::units::{Quantity, Unit};
+    let dir = tempfile::tempdir().unwrap();
+    let clean = common::repo("trials/logs/cal_bag_03.parquet");
+    let mut trial = cobble::ingest::read_trial(&clean, &Default::default()).unwrap();
+    let n = trial.n_samples();
+    let aft = trial
+        .channels
+        .iter()
+        .position(|c| c.name == "p_aft")
+        .unwrap();
+    trial.channels[aft].name = "Dev1/ai0".into();
+    let mut heave = trial.channels[aft].clone();
+    heave.name = "heave".into();
+    heave.quantity = Quantity::Length;
+    heave.source_unit = Unit::M;
+    heave.x_m = None;
+    heave.samples = (0..n).map(|i| 0.05 * (i as f64 * 0.01).sin()).collect();
+    let mut gps = heave.clone();
+    gps.name = "gps_speed".into();
+    gps.quantity = Quantity::Dimensionless;
+    gps.source_unit = Unit::One;
+    gps.samples = vec![36.0; n];
+    trial.channels.push(heave);
+    trial.channels.push(gps);
+    let log = dir.path().join("daq.csv");
+    cobble::ingest::write_trial(&trial, &log, &cobble::ingest::si_units).unwrap();
+    let manifest = dir.path().join("m.toml");
+    std::fs::write(
+        &manifest,
+        "[defaults]\nrename = { \"Dev1/ai0\" = \"p_aft\" }\n\n[[trial]]\nname = \"daq\"\npath = \"daq.csv\"\nseal_type = \"bag\"\nspeed_kn = 36\nhs_m = 0.30\n",
+    )
+    .unwrap();
+    let out = dir.path().join("fit");
+    let bag = common::craft_arg("ses35_bag");
+    let r = common::cobble()
+        .arg("fit")
+        .arg(format!("{}#daq", manifest.display()))
+        .args(["--craft", &bag, "--starts", "1", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let err = String::from_utf8_lossy(&r.get_output().stderr).into_owned();
+    assert!(
+        err.contains("left out of daq (the model has no output for them): heave, gps_speed"),
+        "{err}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    assert_eq!(
+        json["left_out"][0][1],
+        serde_json::json!(["heave", "gps_speed"])
+    );
+    assert!(json["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c == "p_aft"));
+    let v = cobble::craft::Craft::load(&out.join("fitted.toml"))
+        .unwrap()
+        .bag
+        .unwrap()
+        .dvc_dpc;
+    assert!((v / 8.0e-4 - 1.0).abs() < 0.03, "fitted {v}, truth 8.0e-4");
+
+    // nothing the model describes once the cushion's channels are excluded
+    let r = common::cobble()
+        .arg("fit")
+        .arg(format!("{}#daq", manifest.display()))
+        .args([
+            "--craft",
+            &bag,
+            "--exclude",
+            "p_aft,p_fwd,p_mid,p_bag,acc_bow,acc_cg,acc_stern,wave",
+            "--out",
+        ])
+        .arg(dir.path().join("none"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&r.get_output().stderr).into_owned();
+    assert!(err.contains("#daq (") && err.contains("daq.csv"), "{err}");
+    assert!(
+        err.contains("no channel the model describes") && err.contains("heave, gps_speed"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }

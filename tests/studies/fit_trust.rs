@@ -231,7 +231,8 @@ fn transfer_function_overlays_and_log_axes_from_the_cli() {
         assert!(svg.contains("phase [deg]"));
     }
     assert!(!out.join("overlay_p_aft.svg").exists());
-    // a log with channels the model does not know: one line, exit 2, nothing written
+    // a log with no channel the model describes: one line naming the file and its channels,
+    // exit 2, nothing written
     let a = common::cobble()
         .args(["figures", "overlay", &path("tests/data/welch_input.csv")])
         .args([
@@ -248,7 +249,9 @@ fn transfer_function_overlays_and_log_axes_from_the_cli() {
         .code(2);
     let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
     assert!(
-        err.contains("channel 'x0'") && err.lines().count() == 1,
+        err.contains("welch_input.csv: no channel the model describes")
+            && err.contains("the log has x0, x1, x2")
+            && err.lines().count() == 1,
         "{err}"
     );
     assert!(!dir.path().join("n").exists());

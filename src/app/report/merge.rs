@@ -114,10 +114,7 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
         let rec = match slot[i] {
             Some((p, pos)) => {
                 let rec = parts[p].records[pos].clone();
-                let from = opts.parts[p].join(&pages[i]);
-                if from.symlink_metadata().is_ok_and(|m| m.is_dir()) {
-                    copy_tree(&from, &tmp.path().join(&pages[i]))?;
-                }
+                copy_page(&opts.parts[p], &parts[p], &pages[i], tmp.path())?;
                 rec
             }
             None => {
@@ -140,6 +137,8 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
             command: opts.command.clone(),
             share: Share::All,
             quiet: true,
+            // the parts' channel selection beyond the manifest's is not recorded
+            select: Default::default(),
         };
         pool(s.jobs)?.install(|| loo::leave_one_out(&manifest, &mut trials, &ropts));
     }
@@ -249,6 +248,24 @@ fn check_record(dir: &Path, rec: &TrialRecord, name: &str, page: &str) -> Result
     Ok(())
 }
 
+/// Two hex digests shown where they differ: the first 12 digits when those differ, else the
+/// digits around the first difference (`…3fa9c1…`).
+fn distinguishing(a: &str, b: &str) -> (String, String) {
+    let first = a
+        .chars()
+        .zip(b.chars())
+        .position(|(x, y)| x != y)
+        .unwrap_or(0);
+    if first < 12 {
+        return (format!("{:.12}…", a), format!("{:.12}…", b));
+    }
+    let cut = |s: &str| {
+        let part: String = s.chars().skip(first - 4).take(12).collect();
+        format!("…{part}…")
+    };
+    (cut(a), cut(b))
+}
+
 /// Refuses parts that are not shares of one report: another manifest (by its hash), another
 /// cobble build, or other analysis settings.
 fn check_same_report(dirs: &[PathBuf], parts: &[Part]) -> Result<(), Error> {
@@ -262,13 +279,23 @@ fn check_same_report(dirs: &[PathBuf], parts: &[Part]) -> Result<(), Error> {
                 d.display()
             ))
         };
-        if p.manifest.sha256 != p0.manifest.sha256
-            || part.manifest_trials != parts[0].manifest_trials
-        {
+        if p.manifest.sha256 != p0.manifest.sha256 {
+            let (a, b) = distinguishing(&p0.manifest.sha256, &p.manifest.sha256);
+            let esc = crate::text::escape_controls;
             return Err(differ(
                 "their manifests",
-                &format!("{} SHA-256 {:.12}…", p0.manifest.path, p0.manifest.sha256),
-                &format!("{} SHA-256 {:.12}…", p.manifest.path, p.manifest.sha256),
+                &format!("{} SHA-256 {a}", esc(&p0.manifest.path)),
+                &format!("{} SHA-256 {b}", esc(&p.manifest.path)),
+            ));
+        }
+        if part.manifest_trials != parts[0].manifest_trials {
+            return Err(differ(
+                "their manifests' trial lists",
+                &format!("{} trials", parts[0].manifest_trials.len()),
+                &format!(
+                    "{} trials, under the same manifest SHA-256: a part was edited",
+                    part.manifest_trials.len()
+                ),
             ));
         }
         if (&p.cobble_version, &p.git_commit) != (&p0.cobble_version, &p0.git_commit) {
@@ -313,19 +340,52 @@ fn manifest_of(p: &Provenance) -> Result<Manifest, Error> {
     Ok(Manifest::load(path)?)
 }
 
-/// Copies the folder `from` (files and folders only, as a report holds) to `to`.
-fn copy_tree(from: &Path, to: &Path) -> Result<(), Error> {
-    let err = |p: &Path, e: std::io::Error| crate::atomic::WriteError::new(p, e);
-    std::fs::create_dir_all(to).map_err(|e| err(to, e))?;
-    for entry in std::fs::read_dir(from).map_err(|e| err(from, e))? {
-        let entry = entry.map_err(|e| err(from, e))?;
-        let (src, dst) = (entry.path(), to.join(entry.file_name()));
-        let kind = entry.file_type().map_err(|e| err(&src, e))?;
-        if kind.is_dir() {
-            copy_tree(&src, &dst)?;
-        } else if kind.is_file() {
-            std::fs::copy(&src, &dst).map_err(|e| err(&dst, e))?;
+/// Copies the files of trial page `page` that part `part` (in `dir`) lists to `to`, each
+/// checked first: a plain file (not a link) of the size and SHA-256 the part recorded.
+fn copy_page(dir: &Path, part: &Part, page: &str, to: &Path) -> Result<(), Error> {
+    let bad = |why: String| {
+        Error::Usage(format!(
+            "{}: {why}; the part was changed after `cobble report --shard` wrote it",
+            dir.join(super::share::PART_FILE).display()
+        ))
+    };
+    let prefix = format!("{page}/");
+    for f in part.files.iter().filter(|f| f.path.starts_with(&prefix)) {
+        let rel = Path::new(&f.path);
+        if !rel
+            .components()
+            .all(|c| matches!(c, std::path::Component::Normal(_)))
+        {
+            return Err(bad(format!(
+                "it lists the file '{}', not a plain path inside its page",
+                crate::text::escape_controls(&f.path)
+            )));
         }
+        let src = dir.join(rel);
+        let meta = src.symlink_metadata();
+        if !meta.as_ref().is_ok_and(|m| m.is_file()) {
+            return Err(bad(format!(
+                "{} is missing or not a plain file",
+                crate::text::escape_controls(&src.display().to_string())
+            )));
+        }
+        let now = InputFile::of(&src).map_err(|e| crate::atomic::WriteError::new(&src, e))?;
+        if (now.bytes, &now.sha256) != (f.bytes, &f.sha256) {
+            return Err(bad(format!(
+                "{} has {} bytes (SHA-256 {:.12}…), the part recorded {} bytes ({:.12}…)",
+                crate::text::escape_controls(&src.display().to_string()),
+                now.bytes,
+                now.sha256,
+                f.bytes,
+                f.sha256
+            )));
+        }
+        let dst = to.join(rel);
+        let err = |p: &Path, e: std::io::Error| crate::atomic::WriteError::new(p, e);
+        if let Some(parent) = dst.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| err(parent, e))?;
+        }
+        std::fs::copy(&src, &dst).map_err(|e| err(&dst, e))?;
     }
     Ok(())
 }

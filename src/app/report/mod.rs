@@ -51,6 +51,9 @@ pub struct ReportOptions {
     pub share: Share,
     /// No progress on stderr (a task of a larger batch, whose driver shows the progress).
     pub quiet: bool,
+    /// Channels every trial leaves out and renames, after the manifest's `exclude` and
+    /// `rename` (`--exclude`, `--rename`).
+    pub select: crate::ingest::Selection,
 }
 
 /// How a report run went.

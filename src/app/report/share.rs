@@ -6,7 +6,7 @@ use std::path::Path;
 use std::str::FromStr;
 
 use crate::ingest::Manifest;
-use crate::report::{Provenance, Report, TrialRecord};
+use crate::report::{InputFile, Provenance, Report, TrialRecord};
 
 use super::super::Error;
 
@@ -14,7 +14,7 @@ use super::super::Error;
 pub const PART_FILE: &str = "part.cbor";
 
 /// The layout of [`Part`]; a part of another layout is refused, not misread.
-const PART_FORMAT: u32 = 1;
+const PART_FORMAT: u32 = 2;
 
 /// `K/N`: the K-th of N shares of a manifest (1 ≤ K ≤ N). Trial i of the manifest (0-based, in
 /// manifest order) is in share (i mod N) + 1: round robin rather than N runs of consecutive
@@ -122,6 +122,36 @@ pub struct Part {
     pub indices: Vec<usize>,
     /// The trials' records.
     pub records: Vec<TrialRecord>,
+    /// Every file of the trials' pages: its path relative to the part (`page/file`, `/`
+    /// separators), size and SHA-256. A merge copies these and only these, after checking
+    /// each against what is there.
+    pub files: Vec<InputFile>,
+}
+
+/// Appends the files under `dir/rel` (a page folder cobble just wrote; none when it has no
+/// page), sorted, with their sizes and hashes.
+fn list_files(dir: &Path, rel: &str, out: &mut Vec<InputFile>) -> Result<(), Error> {
+    let at = dir.join(rel);
+    let err = |e: std::io::Error| crate::atomic::WriteError::new(&at, e);
+    let Ok(meta) = at.symlink_metadata() else {
+        return Ok(());
+    };
+    if meta.is_file() {
+        let mut f = InputFile::of(&at).map_err(err)?;
+        f.path = rel.to_string();
+        out.push(f);
+    } else if meta.is_dir() {
+        let mut names: Vec<String> = std::fs::read_dir(&at)
+            .map_err(err)?
+            .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect::<Result<_, _>>()
+            .map_err(err)?;
+        names.sort();
+        for n in names {
+            list_files(dir, &format!("{rel}/{n}"), out)?;
+        }
+    }
+    Ok(())
 }
 
 /// Writes the part file of `report` (the trials `picked` of `manifest`) into `dir`.
@@ -131,15 +161,37 @@ pub(super) fn write_part(
     picked: &[usize],
     dir: &Path,
 ) -> Result<(), Error> {
+    let mut files = Vec::new();
+    for rec in &report.trials {
+        list_files(dir, &rec.page, &mut files)?;
+    }
     let part = Part {
         format: PART_FORMAT,
         provenance: report.provenance.clone(),
         manifest_trials: manifest.trials.iter().map(|e| e.name.clone()).collect(),
         indices: picked.to_vec(),
         records: report.trials.clone(),
+        files,
     };
     crate::atomic::write_atomic(&dir.join(PART_FILE), |w| ciborium::into_writer(&part, w))?;
     Ok(())
+}
+
+/// What is wrong with a part file that does not decode, in words.
+fn cbor_error(e: &ciborium::de::Error<std::io::Error>) -> String {
+    use ciborium::de::Error as E;
+    match e {
+        E::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "it ends early (empty or truncated)".into()
+        }
+        E::Io(io) => format!("it cannot be read ({io})"),
+        E::Syntax(at) => format!("byte {at} is not CBOR"),
+        E::Semantic(at, what) => match at {
+            Some(at) => format!("at byte {at}, {}", crate::text::quote_input(what)),
+            None => crate::text::quote_input(what),
+        },
+        E::RecursionLimitExceeded => "it is nested deeper than a part file is".into(),
+    }
 }
 
 /// Reads the part file of the partial report in `dir`.
@@ -157,7 +209,7 @@ pub fn read_part(dir: &Path) -> Result<Part, Error> {
         }
     })?;
     let part: Part = ciborium::from_reader(std::io::BufReader::new(file))
-        .map_err(|e| bad(format!("not a readable part file ({e})")))?;
+        .map_err(|e| bad(format!("not a readable part file: {}", cbor_error(&e))))?;
     if part.format != PART_FORMAT {
         return Err(bad(format!(
             "part format {} (this cobble reads format {PART_FORMAT}); merge with the cobble that made it",

@@ -49,7 +49,8 @@ fn fill(
     // whatever its length): the first pass validates it and gives its length, rate and
     // moments, which the analysis needs before its first sample
     let log = manifest.log_path(entry);
-    let options = manifest.options(entry, None);
+    let mut options = manifest.options(entry, None);
+    options.select = options.select.then(&opts.select);
     let (trial, n, moments) = crate::app::scan(TrialStream::open(&log, &options)?)?;
     rec.log = InputFile::of(&log).ok();
     rec.metadata = Some(trial.metadata.clone());
@@ -108,6 +109,12 @@ fn fill(
             Err(e) => rec.model_modes_note = Some(e),
         }
     }
+    if let Some((_, left)) = done.left_out.first() {
+        rec.fit_note = Some(format!(
+            "Left out of the calibration (the model has no output for them): {}.",
+            left.join(", ")
+        ));
+    }
     let r = &done.result;
     rec.fit = Some(FitSummary {
         objective: "rtf".into(),
@@ -158,9 +165,7 @@ pub(super) fn craft_path(
     entry: &ManifestEntry,
     opts: &ReportOptions,
 ) -> Option<PathBuf> {
-    opts.craft
-        .clone()
-        .or_else(|| entry.craft_file.as_ref().map(|c| manifest.dir().join(c)))
+    opts.craft.clone().or_else(|| manifest.craft_file(entry))
 }
 
 /// The calibration of `entry` as the report runs it (rtf, the report's band, the sea
@@ -198,6 +203,10 @@ pub(super) fn fit_options(
         sea: crate::app::fit::SeaMode::Estimate,
         validate: Vec::new(),
         out: dir.to_path_buf(),
+        read: crate::ingest::ReadAs {
+            select: opts.select.clone(),
+            ..Default::default()
+        },
     })
 }
 

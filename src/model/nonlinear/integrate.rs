@@ -19,14 +19,75 @@ use super::forcing::Drive;
 use super::plant::{drive, Flows, Plant, HEAVE, HEAVE_RATE, MU, PITCH, PITCH_RATE};
 use crate::model::{ModelError, Output};
 
-/// The largest step [s]: 1/ω_N of the highest acoustic mode (and at most 5 ms without modes).
+/// The shortest step the time-domain model takes [s]: a craft whose fastest time constant is
+/// shorter (a fan curve of −1 m³/s per Pa, a lag of nanoseconds) is stiff beyond an explicit
+/// integrator, and a run would take 10⁶ steps per simulated second or more.
+pub const MIN_STEP_S: f64 = 1e-6;
+
+/// The linear rates of `plant` at rest in calm water: the largest |λ| and the largest Re λ of
+/// the eigenvalues of its Jacobian ∂ẏ/∂y [1/s], by central differences of
+/// [`Plant::derivative`]. |λ| is the fastest rate any state has (acoustic ω_N, the fan's and the
+/// bag's relaxation, a controller lag); Re λ > 0 is a mean state that is itself unstable.
+pub fn linear_rates(plant: &Plant) -> (f64, f64) {
+    let y0 = plant.rest();
+    let n = y0.len();
+    let w = vec![0.0; plant.n_drive(0)];
+    let mut jac = nalgebra::DMatrix::<f64>::zeros(n, n);
+    let (mut up, mut down) = (vec![0.0; n], vec![0.0; n]);
+    let mut y = y0.clone();
+    for i in 0..n {
+        let h = 1e-7 * y0[i].abs().max(1e-3);
+        y[i] = y0[i] + h;
+        plant.derivative(&y, &w, &mut up);
+        y[i] = y0[i] - h;
+        plant.derivative(&y, &w, &mut down);
+        y[i] = y0[i];
+        for r in 0..n {
+            jac[(r, i)] = (up[r] - down[r]) / (2.0 * h);
+        }
+    }
+    if jac.iter().any(|v| !v.is_finite()) {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    let eig = jac.complex_eigenvalues();
+    let fastest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let largest_re = eig.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+    (fastest, largest_re)
+}
+
+/// The largest step [s]: 1/ω_N of the highest acoustic mode, 1/|λ| of the fastest linear rate
+/// of the craft ([`linear_rates`]: a steep fan, a fast lag), and at most 5 ms. At |hλ| ≤ 1 RK4
+/// is well inside its stability region (|hλ| < 2.78 on the real axis) and accurate.
 pub fn max_step(plant: &Plant) -> f64 {
     let w = plant.consts.omega_j.last().copied().unwrap_or(0.0);
+    let mut h: f64 = 5e-3;
     if w > 0.0 {
-        (1.0 / w).min(5e-3)
-    } else {
-        5e-3
+        h = h.min(1.0 / w);
     }
+    let (fastest, _) = linear_rates(plant);
+    if fastest > 0.0 {
+        h = h.min(1.0 / fastest);
+    }
+    h
+}
+
+/// [`max_step`], or an error naming the time constant when it is below [`MIN_STEP_S`] (the
+/// integration would fail or take forever, whether the craft is stable or not).
+pub fn checked_step(plant: &Plant) -> Result<f64, ModelError> {
+    let h = max_step(plant);
+    if h >= MIN_STEP_S {
+        return Ok(h);
+    }
+    let (fastest, re) = linear_rates(plant);
+    let state = if re < 0.0 {
+        format!("every linear root is stable (largest Re s = {re:.3e} 1/s)")
+    } else {
+        format!("a linear root has Re s = {re:.3e} 1/s")
+    };
+    Err(ModelError::Unsupported(format!(
+        "failed: step: the craft's fastest time constant is {:.3e} s (|s| = {fastest:.3e} 1/s; a steep fan curve or a fast lag), below the {MIN_STEP_S:e} s the time-domain model steps; {state}; use the frequency-domain model (simulate without --time-domain, roots)",
+        1.0 / fastest
+    )))
 }
 
 /// The step for outputs every `1/fs` s: the output interval divided into the fewest equal
@@ -144,13 +205,20 @@ impl<'a> Integrator<'a> {
             return Ok(());
         };
         let limit = max_step(self.plant);
+        let (_, re) = linear_rates(self.plant);
         let hint = if self.dt > limit * (1.0 + 1e-9) {
             format!(
-                "the step {:.3e} s is longer than 1/ω of the highest acoustic mode ({limit:.3e} s): leave --dt-s out or lower it",
+                "the step {:.3e} s is longer than the fastest time constant of the craft ({limit:.3e} s: the highest acoustic mode, the fan, a lag): leave --dt-s out or lower it",
                 self.dt
             )
+        } else if re < 0.0 {
+            format!(
+                "every linear root of the mean state is stable (largest Re s = {re:.3e} 1/s), so the waves or the motions went beyond the model (the integration failed, not the craft's stability)"
+            )
         } else {
-            "the craft is unstable at this condition or the waves are beyond the model".into()
+            format!(
+                "the craft is unstable at this condition (a linear root of the mean state has Re s = {re:.3e} 1/s)"
+            )
         };
         let when = if self.t < 0.0 {
             " (in the warm-up before the record starts at 0 s)"

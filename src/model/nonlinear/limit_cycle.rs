@@ -3,9 +3,9 @@
 //! frequency and the initial growth rate.
 
 use super::forcing::Calm;
-use super::integrate::{max_step, step_for_rate, Integrator};
+use super::integrate::{checked_step, linear_rates, step_for_rate, Integrator};
 use super::plant::{Plant, HEAVE, MU};
-use crate::model::Output;
+use crate::model::{ModelError, Output};
 
 /// How a released perturbation ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -21,7 +21,8 @@ pub enum Outcome {
     /// chaotic oscillation; an outcome the three of the issue did not name).
     Irregular,
     /// Still growing at the end, settled far from the mean state (mean pressure off by more
-    /// than 5 % of p0), or the integration blew up.
+    /// than 5 % of p0), or blown up from a mean state with an unstable linear root (a blow-up
+    /// from a stable one is the integrator's failure, an error, not this outcome).
     Diverges,
 }
 
@@ -59,8 +60,18 @@ const FS: f64 = 100.0;
 /// Releases the mean state perturbed by `mu0` (uniform pressure, dimensionless) in calm water
 /// and integrates `duration_s` (≥ 40 s; longer, up to five times, while the oscillation still
 /// grows), watching the pressure at cushion position `x_ref`.
-pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun {
-    let (dt, per) = step_for_rate(FS, max_step(plant));
+///
+/// # Errors
+/// `failed: step` ([`ModelError::Unsupported`]) when the craft is too stiff for the
+/// integrator ([`checked_step`]) or the integration blew up although every linear root of the
+/// mean state is stable: the integrator failed, so no outcome can be told.
+pub fn free_run(
+    plant: &Plant,
+    x_ref: f64,
+    mu0: f64,
+    duration_s: f64,
+) -> Result<FreeRun, ModelError> {
+    let (dt, per) = step_for_rate(FS, checked_step(plant)?);
     let mut y = plant.rest();
     y[MU] += mu0;
     let mut it = Integrator::new(plant, y, 0.0, dt, &[]);
@@ -120,14 +131,23 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
         .min(all.len());
     let pts: Vec<(f64, f64)> = all[..small].iter().map(|(t, r)| (*t, r.ln())).collect();
     let growth_per_s = slope(&pts);
+    if blew_up {
+        let (_, re) = linear_rates(plant);
+        if re < 0.0 {
+            return Err(ModelError::Unsupported(format!(
+                "failed: step: the integration blew up at t = {:.2} s (step {dt:.3e} s) although every linear root of the mean state is stable (largest Re s = {re:.3e} 1/s)",
+                it.time()
+            )));
+        }
+    }
     if blew_up || p.len() < 2 * last {
-        return FreeRun {
+        return Ok(FreeRun {
             outcome: Outcome::Diverges,
             amplitude_pa: None,
             amplitude_heave_m: None,
             freq_hz: None,
             growth_per_s,
-        };
+        });
     }
     let (a_prev, a_last) = (
         rms_of(&p[p.len() - 2 * last..p.len() - last]),
@@ -151,13 +171,13 @@ pub fn free_run(plant: &Plant, x_ref: f64, mu0: f64, duration_s: f64) -> FreeRun
     };
     let freq = peak_frequency(tail, FS);
     let cycle = outcome == Outcome::LimitCycle;
-    FreeRun {
+    Ok(FreeRun {
         outcome,
         amplitude_pa: cycle.then_some(a_last),
         amplitude_heave_m: cycle.then(|| rms_of(&h[h.len() - last..])),
         freq_hz: cycle.then_some(freq),
         growth_per_s,
-    }
+    })
 }
 
 /// rms about the mean.

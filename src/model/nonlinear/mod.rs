@@ -67,5 +67,5 @@ pub mod plant;
 pub mod radiation;
 
 pub use forcing::{Calm, Drive, Sines};
-pub use integrate::{max_step, step_for_rate, Integrator};
+pub use integrate::{checked_step, linear_rates, max_step, step_for_rate, Integrator, MIN_STEP_S};
 pub use plant::Plant;
