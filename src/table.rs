@@ -145,11 +145,15 @@ pub fn rows(
     rows_with(spectra, pairs, fmax_hz, &TableOptions::default())
 }
 
-/// The unit a channel of quantity `q` is written in under `units`, with its SI factor.
-fn output_unit(q: crate::units::Quantity, units: &[crate::units::Unit]) -> (String, f64) {
-    match units.iter().find(|u| u.quantity() == q) {
-        Some(u) => (u.symbol().to_string(), u.to_si_factor()),
-        None => (q.si_symbol().to_string(), 1.0),
+/// The unit channel `c` is written in under `units`, with its SI factor (a unit cobble does not
+/// convert stays as logged).
+fn output_unit(c: &crate::spectral::ChannelId, units: &[crate::units::Unit]) -> (String, f64) {
+    let q = c.quantity;
+    match units.iter().find(|u| u.is_known() && u.quantity() == q) {
+        Some(u) if q != crate::units::Quantity::Dimensionless => {
+            (u.symbol().to_string(), u.to_si_factor())
+        }
+        _ => (c.unit.clone(), 1.0),
     }
 }
 
@@ -173,8 +177,8 @@ pub fn rows_with(
         let s = spectra.cross(x, y).expect("pair estimated");
         let g = spectra.coherence(x, y).expect("pair estimated");
         let (cx, cy) = (&spectra.channels[x], &spectra.channels[y]);
-        let (ux, fx) = output_unit(cx.quantity, &opts.units);
-        let (uy, fy) = output_unit(cy.quantity, &opts.units);
+        let (ux, fx) = output_unit(cx, &opts.units);
+        let (uy, fy) = output_unit(cy, &opts.units);
         let unit = crate::units::pair_unit(&ux, &uy, density);
         let scale = 1.0 / (fx * fy);
         let mut unwrapped = 0.0f64;

@@ -180,9 +180,14 @@ impl Channel {
         }
     }
 
-    /// The SI unit symbol of the samples.
-    pub fn unit(&self) -> &'static str {
-        self.quantity.si_symbol()
+    /// The unit symbol of the samples: SI, or the log's own spelling for a unit cobble does
+    /// not convert ([`Unit::Given`], samples kept as logged).
+    pub fn unit(&self) -> &str {
+        if self.source_unit.is_known() {
+            self.quantity.si_symbol()
+        } else {
+            self.source_unit.symbol()
+        }
     }
 }
 

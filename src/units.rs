@@ -93,11 +93,68 @@ pub enum Unit {
     S,
     /// Dimensionless (a ratio, a count).
     One,
+    /// Bar, 10⁵ Pa.
+    Bar,
+    /// Pound-force per square inch, 6894.757 Pa.
+    Psi,
+    /// Inch of water column (conventional, 25.4 mm × 9.80665 Pa/mm), 249.089 Pa.
+    InH2O,
+    /// Foot per second squared, 0.3048 m/s².
+    FtPerS2,
+    /// Centimetre, 0.01 m.
+    Cm,
+    /// Millisecond, 0.001 s.
+    Ms,
+    /// A unit cobble does not convert (`kn`, `rpm`, `V`, `degC`, `%`), carried as the log spells
+    /// it: the samples stay in it, its quantity is [`Quantity::Dimensionless`], its factor 1.
+    Given(GivenUnit),
+}
+
+/// The spelling of a unit cobble does not convert: at most [`GivenUnit::MAX_LEN`] bytes of
+/// printable text, held inline so that [`Unit`] stays `Copy`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct GivenUnit {
+    len: u8,
+    bytes: [u8; GivenUnit::MAX_LEN],
+}
+
+impl GivenUnit {
+    /// The longest spelling carried, in bytes (a unit longer than this is refused as unknown).
+    pub const MAX_LEN: usize = 16;
+
+    /// `text` as a given unit: `None` when it is empty, longer than [`Self::MAX_LEN`] bytes or
+    /// holds a control character, a bracket, a comma or a quote (characters that would break
+    /// the header `name [unit]` cobble writes it back into).
+    pub fn new(text: &str) -> Option<GivenUnit> {
+        let t = text.trim();
+        let ok = |c: char| !c.is_control() && !matches!(c, '[' | ']' | ',' | '"' | '\\');
+        if t.is_empty() || t.len() > Self::MAX_LEN || !t.chars().all(ok) {
+            return None;
+        }
+        let mut bytes = [0u8; Self::MAX_LEN];
+        bytes[..t.len()].copy_from_slice(t.as_bytes());
+        Some(GivenUnit {
+            len: t.len() as u8,
+            bytes,
+        })
+    }
+
+    /// The spelling as the log gave it (trimmed).
+    pub fn as_str(&self) -> &str {
+        // Built from a `&str` cut at its own end, so always UTF-8.
+        std::str::from_utf8(&self.bytes[..self.len as usize]).unwrap_or("")
+    }
+}
+
+impl fmt::Debug for GivenUnit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?}", self.as_str())
+    }
 }
 
 impl Unit {
     /// Every accepted unit, for error messages.
-    pub const ALL: [Unit; 12] = [
+    pub const ALL: [Unit; 18] = [
         Unit::Pa,
         Unit::KPa,
         Unit::MBar,
@@ -110,11 +167,17 @@ impl Unit {
         Unit::Deg,
         Unit::S,
         Unit::One,
+        Unit::Bar,
+        Unit::Psi,
+        Unit::InH2O,
+        Unit::FtPerS2,
+        Unit::Cm,
+        Unit::Ms,
     ];
 
     /// Parses a unit as written in a header bracket or a metadata record. Case-insensitive for
     /// the pressure-of-water units (`mmWc`, `mmH2O`), exact otherwise; `m/s2`, `m/s^2`, `m/s²`
-    /// are all m/s². Returns `None` for anything else.
+    /// are all m/s². Returns `None` for anything else (see [`Unit::parse_or_given`]).
     pub fn parse(text: &str) -> Option<Unit> {
         let t = text.trim();
         let lower = t.to_ascii_lowercase();
@@ -131,19 +194,43 @@ impl Unit {
             "deg" | "°" | "degree" | "degrees" => Unit::Deg,
             "s" => Unit::S,
             "1" | "-" | "" => Unit::One,
+            "bar" => Unit::Bar,
+            "psi" => Unit::Psi,
+            "inh2o" | "in h2o" | "inwc" | "in wc" => Unit::InH2O,
+            "ft/s^2" | "ft/s2" | "ft/s²" | "ft s^-2" => Unit::FtPerS2,
+            "cm" => Unit::Cm,
+            "ms" => Unit::Ms,
             _ => return None,
         })
+    }
+
+    /// [`Unit::parse`], or the text carried as a [`Unit::Given`] unit when cobble does not
+    /// convert it (`kn`, `rpm`). `None` only for text that cannot be a unit's spelling (see
+    /// [`GivenUnit::new`]).
+    pub fn parse_or_given(text: &str) -> Option<Unit> {
+        Unit::parse(text).or_else(|| GivenUnit::new(text).map(Unit::Given))
+    }
+
+    /// Whether cobble converts this unit to SI (false for [`Unit::Given`]).
+    pub fn is_known(self) -> bool {
+        !matches!(self, Unit::Given(_))
     }
 
     /// The quantity this unit measures.
     pub fn quantity(self) -> Quantity {
         match self {
-            Unit::Pa | Unit::KPa | Unit::MBar | Unit::MmWc => Quantity::Pressure,
-            Unit::MPerS2 | Unit::G => Quantity::Acceleration,
-            Unit::M | Unit::Mm => Quantity::Length,
+            Unit::Pa
+            | Unit::KPa
+            | Unit::MBar
+            | Unit::MmWc
+            | Unit::Bar
+            | Unit::Psi
+            | Unit::InH2O => Quantity::Pressure,
+            Unit::MPerS2 | Unit::G | Unit::FtPerS2 => Quantity::Acceleration,
+            Unit::M | Unit::Mm | Unit::Cm => Quantity::Length,
             Unit::Rad | Unit::Deg => Quantity::Angle,
-            Unit::S => Quantity::Time,
-            Unit::One => Quantity::Dimensionless,
+            Unit::S | Unit::Ms => Quantity::Time,
+            Unit::One | Unit::Given(_) => Quantity::Dimensionless,
         }
     }
 
@@ -162,11 +249,19 @@ impl Unit {
             Unit::Deg => std::f64::consts::PI / 180.0,
             Unit::S => 1.0,
             Unit::One => 1.0,
+            Unit::Bar => 1e5,
+            // 1 lbf/in² = 0.45359237 kg × 9.80665 m/s² / (0.0254 m)², exact by definition.
+            Unit::Psi => 0.453_592_37 * STANDARD_GRAVITY / (0.0254 * 0.0254),
+            Unit::InH2O => 25.4 * PA_PER_MMWC,
+            Unit::FtPerS2 => 0.3048,
+            Unit::Cm => 0.01,
+            Unit::Ms => 1e-3,
+            Unit::Given(_) => 1.0,
         }
     }
 
-    /// The canonical spelling, as cobble writes it.
-    pub fn symbol(self) -> &'static str {
+    /// The canonical spelling, as cobble writes it (a given unit: as the log spelled it).
+    pub fn symbol(&self) -> &str {
         match self {
             Unit::Pa => "Pa",
             Unit::KPa => "kPa",
@@ -180,6 +275,13 @@ impl Unit {
             Unit::Deg => "deg",
             Unit::S => "s",
             Unit::One => "1",
+            Unit::Bar => "bar",
+            Unit::Psi => "psi",
+            Unit::InH2O => "inH2O",
+            Unit::FtPerS2 => "ft/s^2",
+            Unit::Cm => "cm",
+            Unit::Ms => "ms",
+            Unit::Given(g) => g.as_str(),
         }
     }
 
@@ -273,6 +375,29 @@ mod tests {
         assert!((Unit::parse("deg").unwrap().to_si_factor() - 0.017453292519943295).abs() < 1e-18);
         assert_eq!(Unit::parse("m/s²"), Some(Unit::MPerS2));
         assert_eq!(Unit::parse("furlong"), None);
+        // psi and inH2O against their definitions (NIST SP 811: 6.894757 kPa, 249.0889 Pa)
+        assert!((Unit::Psi.to_si_factor() - 6894.757293168).abs() < 1e-6);
+        assert!((Unit::InH2O.to_si_factor() - 249.088_91).abs() < 1e-5);
+        assert_eq!(Unit::parse("BAR").unwrap().to_si_factor(), 1e5);
+        assert_eq!(Unit::parse("ft/s2").unwrap().to_si_factor(), 0.3048);
+    }
+
+    #[test]
+    fn units_cobble_does_not_convert_are_carried_as_given() {
+        let kn = Unit::parse_or_given(" kn ").unwrap();
+        assert!(!kn.is_known());
+        assert_eq!(kn.symbol(), "kn");
+        assert_eq!(kn.quantity(), Quantity::Dimensionless);
+        assert_eq!(kn.to_si_factor(), 1.0);
+        assert_eq!(Unit::parse_or_given("kPa"), Some(Unit::KPa));
+        assert_eq!(Unit::parse_or_given("%").unwrap().symbol(), "%");
+        assert_eq!(Unit::parse_or_given("degC").unwrap().symbol(), "degC");
+        // not a unit's spelling: too long, a control character, a bracket
+        assert_eq!(Unit::parse_or_given(&"x".repeat(17)), None);
+        assert_eq!(Unit::parse_or_given("k\u{1b}n"), None);
+        assert_eq!(Unit::parse_or_given("a]b"), None);
+        // 16 bytes of multi-byte text are kept whole
+        assert_eq!(Unit::parse_or_given("°C/ms²µ").unwrap().symbol(), "°C/ms²µ");
     }
 
     #[test]

@@ -118,10 +118,7 @@ fn welch_pairs<'py>(
     let (freqs, values, segments) = py
         .detach(|| {
             let ids = (0..rows.len())
-                .map(|i| ChannelId {
-                    name: format!("x{i}"),
-                    quantity: cobble::units::Quantity::Dimensionless,
-                })
+                .map(|i| ChannelId::new(format!("x{i}"), cobble::units::Quantity::Dimensionless))
                 .collect();
             let mut w = Welch::new(cfg, ids, &Pairs::Some(pairs.clone()))?;
             w.push(&rows)?;

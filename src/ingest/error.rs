@@ -134,6 +134,32 @@ pub enum IngestError {
         /// The unit text.
         unit: String,
     },
+    /// A channel the model has a role for (by its name) in a unit cobble does not convert.
+    #[error("{}: channel '{channel}': unit '{unit}' is not one cobble converts, and the name makes it a {quantity}; expected {accepted} (or leave it out with --exclude, or --rename it)", path.display())]
+    UnconvertedUnit {
+        /// The file.
+        path: PathBuf,
+        /// The channel.
+        channel: String,
+        /// The unit text.
+        unit: String,
+        /// The quantity the name implies, in words.
+        quantity: &'static str,
+        /// The units accepted for it.
+        accepted: String,
+    },
+    /// Two sources disagree on a channel's position.
+    #[error("{}: channel '{channel}': the log gives position x_m = {in_log} m, the manifest {in_manifest} m; make them agree", path.display())]
+    PositionConflict {
+        /// The file.
+        path: PathBuf,
+        /// The channel.
+        channel: String,
+        /// Position in the log [m].
+        in_log: f64,
+        /// Position in the manifest [m].
+        in_manifest: f64,
+    },
     /// Two sources disagree on a channel's unit.
     #[error("{}: channel '{channel}': the log says unit {in_log}, the manifest says {in_manifest}; make them agree", path.display())]
     UnitConflict {

@@ -271,7 +271,7 @@ impl Manifest {
             }
             for (ch, c) in t.channels.iter().chain(&m.defaults.channels) {
                 if let Some(u) = &c.unit {
-                    Unit::parse(u).ok_or_else(|| {
+                    Unit::parse_or_given(u).ok_or_else(|| {
                         bad(format!(
                             "trial '{}', channel '{ch}': unknown unit '{u}'; expected one of {}",
                             t.name,
@@ -342,7 +342,7 @@ impl Manifest {
         let mut channels = BTreeMap::new();
         for (name, c) in self.defaults.channels.iter().chain(&entry.channels) {
             let info: &mut ChannelInfo = channels.entry(name.clone()).or_default();
-            if let Some(u) = c.unit.as_deref().and_then(Unit::parse) {
+            if let Some(u) = c.unit.as_deref().and_then(Unit::parse_or_given) {
                 info.unit = Some(u);
             }
             if c.x_m.is_some() {
@@ -436,9 +436,9 @@ x_m = -12.0
     fn unknown_keys_and_units_are_errors() {
         let e = parse("[[trial]]\nname='a'\npath='a.csv'\nspeed=4\n").unwrap_err();
         assert!(e.to_string().contains("unknown field `speed`"), "{e}");
-        let e = parse("[[trial]]\nname='a'\npath='a.csv'\n[trial.channels.p_aft]\nunit='psi'\n")
+        let e = parse("[[trial]]\nname='a'\npath='a.csv'\n[trial.channels.p_aft]\nunit='[kPa]'\n")
             .unwrap_err();
-        assert!(e.to_string().contains("unknown unit 'psi'"), "{e}");
+        assert!(e.to_string().contains("unknown unit '[kPa]'"), "{e}");
         let e = parse("[[trial]]\nname='a'\npath='a.csv'\n[[trial]]\nname='a'\npath='b.csv'\n")
             .unwrap_err();
         assert!(e.to_string().contains("appears twice"), "{e}");

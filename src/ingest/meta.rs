@@ -179,11 +179,12 @@ pub fn parse_pairs<'a>(
             }
             _ => match key.rsplit_once('.') {
                 Some((ch, "unit")) => {
-                    let unit = Unit::parse(value).ok_or_else(|| IngestError::UnknownUnit {
-                        path: path.to_path_buf(),
-                        channel: ch.into(),
-                        unit: crate::text::quote_input(value),
-                    })?;
+                    let unit =
+                        Unit::parse_or_given(value).ok_or_else(|| IngestError::UnknownUnit {
+                            path: path.to_path_buf(),
+                            channel: ch.into(),
+                            unit: crate::text::quote_input(value),
+                        })?;
                     out.channels.entry(ch.into()).or_default().unit = Some(unit);
                 }
                 Some((ch, "x_m")) => {
@@ -274,7 +275,7 @@ mod tests {
         assert!(parse_pairs(p, [("p0", "470 m/s^2")]).is_err());
         assert!(parse_pairs(p, [("seal_type", "fingers")]).is_err());
         assert!(matches!(
-            parse_pairs(p, [("p_aft.unit", "psi")]),
+            parse_pairs(p, [("p_aft.unit", "k[Pa]")]),
             Err(IngestError::UnknownUnit { .. })
         ));
     }

@@ -186,9 +186,13 @@ pub fn write_trial(
     out.finish()
 }
 
-/// Every channel in its SI unit.
+/// Every channel in its SI unit (a unit cobble does not convert stays as logged).
 pub fn si_units(c: &crate::trial::Channel) -> crate::units::Unit {
-    c.quantity.si_unit()
+    if c.source_unit.is_known() {
+        c.quantity.si_unit()
+    } else {
+        c.source_unit
+    }
 }
 
 /// Pressures in mmWc, as the thesis plots them; everything else SI.

@@ -132,9 +132,12 @@ pub fn split_header(cell: &str) -> (String, Option<String>) {
     }
 }
 
-/// Resolves a header unit text for `channel`, as an [`IngestError::UnknownUnit`] if unknown.
+/// Resolves a header unit text for `channel`: a unit cobble converts, or one it carries as given
+/// ([`Unit::parse_or_given`]); an [`IngestError::UnknownUnit`] only for text that cannot be a
+/// unit. Whether the channel may be in a unit cobble does not convert is decided in
+/// [`resolve`], which knows the channel's role.
 pub fn parse_unit(path: &std::path::Path, channel: &str, text: &str) -> Result<Unit, IngestError> {
-    Unit::parse(text).ok_or_else(|| IngestError::UnknownUnit {
+    Unit::parse_or_given(text).ok_or_else(|| IngestError::UnknownUnit {
         path: path.to_path_buf(),
         channel: channel.to_string(),
         unit: crate::text::quote_input(text),
@@ -267,6 +270,7 @@ pub fn resolve(
         }
     }
     let empty = ChannelInfo::default();
+    let mut notes = notes.to_vec();
     let mut channels = Vec::with_capacity(heads.len());
     let mut factors = Vec::with_capacity(heads.len());
     for (name, header_unit) in heads {
@@ -297,12 +301,45 @@ pub fn resolve(
             .or(from_manifest.unit)
             .or_else(|| default_unit_for(name))
             .unwrap_or(Unit::One);
+        // A channel whose name gives it a role in the model (p_*, acc_*, wave, panel_angle)
+        // must be in a unit cobble converts; any other channel may carry its own (kn, rpm).
+        if let Some(implied) = default_unit_for(name) {
+            let want = implied.quantity();
+            if !unit.is_known() {
+                return Err(IngestError::UnconvertedUnit {
+                    path: path_buf(),
+                    channel: name.clone(),
+                    unit: crate::text::quote_input(unit.symbol()),
+                    quantity: quantity_word(want),
+                    accepted: units_of(want),
+                });
+            }
+            if unit.quantity() != want && unit.quantity() != Quantity::Dimensionless {
+                notes.push(format!(
+                    "channel '{name}' is in {unit}, {} {}, though its name says {}",
+                    article(unit.quantity()),
+                    quantity_word(unit.quantity()),
+                    quantity_word(want)
+                ));
+            }
+        }
         let quantity: Quantity = unit.quantity();
         let prefilter = from_manifest
             .prefilter
             .or(options.prefilter)
             .or(from_file.prefilter)
             .or(parsed.prefilter);
+        if let (Some(a), Some(b)) = (from_file.x_m, from_manifest.x_m) {
+            // the same sensor written to 1 mm in one place and to more digits in the other
+            if !(a.is_finite() && b.is_finite() && (a - b).abs() <= 1e-3) {
+                return Err(IngestError::PositionConflict {
+                    path: path_buf(),
+                    channel: name.clone(),
+                    in_log: a,
+                    in_manifest: b,
+                });
+            }
+        }
         let x_m = from_manifest.x_m.or(from_file.x_m);
         if let Some(x) = x_m.filter(|x| !x.is_finite()) {
             return Err(IngestError::BadMetadata {
@@ -350,6 +387,35 @@ pub fn resolve(
         metadata,
         given_fs_hz: options.fs_hz.or(parsed.fs_hz),
     })
+}
+
+/// A quantity in words, for messages.
+fn quantity_word(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Pressure => "pressure",
+        Quantity::Acceleration => "acceleration",
+        Quantity::Length => "length",
+        Quantity::Angle => "angle",
+        Quantity::Time => "time",
+        Quantity::Dimensionless => "dimensionless",
+    }
+}
+
+fn article(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Acceleration | Quantity::Angle => "an",
+        _ => "a",
+    }
+}
+
+/// The units cobble converts for quantity `q`, comma-separated.
+fn units_of(q: Quantity) -> String {
+    Unit::ALL
+        .iter()
+        .filter(|u| u.quantity() == q)
+        .map(|u| u.symbol())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The time base from what the file states (`stated`: its time column's or its waveform

@@ -219,13 +219,35 @@ fn phase_step(range: (f64, f64)) -> f64 {
     }
 }
 
-/// Spectrum display: pressures in (mmWc)², accelerations in (m/s²)².
-fn display(q: Quantity) -> (f64, &'static str) {
-    match q {
-        Quantity::Pressure => (1.0 / (PA_PER_MMWC * PA_PER_MMWC), "(mmWc)²/Hz"),
-        Quantity::Acceleration => (1.0, "(m/s²)²/Hz"),
-        _ => (1.0, "unit²/Hz"),
+/// How a channel is shown in a spectrum: pressures in mmWc (as the thesis plots them),
+/// accelerations in m/s², other converted quantities in SI, a unit cobble does not convert as
+/// logged. The factor from the channel's samples to the shown unit, and the unit.
+fn shown(c: &crate::trial::Channel) -> (f64, String) {
+    match c.quantity {
+        Quantity::Pressure => (1.0 / PA_PER_MMWC, "mmWc".into()),
+        Quantity::Acceleration => (1.0, "m/s²".into()),
+        _ => (1.0, c.unit().to_string()),
     }
+}
+
+/// The display factor and unit of S_xy of channels `x` and `y` (`(mmWc)²/Hz`,
+/// `mmWc·(m/s²)/Hz`, `(kn)²/Hz`; a dimensionless channel contributes nothing).
+fn display(x: &crate::trial::Channel, y: &crate::trial::Channel) -> (f64, String) {
+    let ((fx, ux), (fy, uy)) = (shown(x), shown(y));
+    let paren = |u: &str| {
+        if u.contains('/') {
+            format!("({u})")
+        } else {
+            u.to_string()
+        }
+    };
+    let unit = match (ux.as_str(), uy.as_str()) {
+        ("1", "1") => "1/Hz".to_string(),
+        ("1", u) | (u, "1") => format!("{}/Hz", paren(u)),
+        (a, b) if a == b => format!("({a})²/Hz"),
+        (a, b) => format!("{}·{}/Hz", paren(a), paren(b)),
+    };
+    (fx * fy, unit)
 }
 
 /// The chart of a catalogue entry.
@@ -283,7 +305,8 @@ pub fn kind_chart(
     match kind {
         Kind::Psd(ch) => {
             let i = ts.idx(ch)?;
-            let (scale, unit) = display(ts.trial.channels[i].quantity);
+            let c_i = &ts.trial.channels[i];
+            let (scale, unit) = display(c_i, c_i);
             let y: Vec<f64> = s.auto(i)[..n].iter().map(|v| v * scale).collect();
             c.y_desc = format!("S {ch} [{unit}]");
             c.y_range = (
@@ -308,7 +331,7 @@ pub fn kind_chart(
         }
         Kind::Cross(x, y) => {
             let (ix, iy) = (ts.idx(x)?, ts.idx(y)?);
-            let (scale, unit) = display(ts.trial.channels[ix].quantity);
+            let (scale, unit) = display(&ts.trial.channels[ix], &ts.trial.channels[iy]);
             let v = s.cross(ix, iy).expect("all pairs");
             let mag: Vec<f64> = v[..n].iter().map(|z| z.norm() * scale).collect();
             let phase = smoothed_phase(&v, n);
@@ -356,7 +379,8 @@ pub fn kind_chart(
         }
         Kind::PsdPairPhase(a, b) => {
             let (ia, ib) = (ts.idx(a)?, ts.idx(b)?);
-            let (scale, unit) = display(ts.trial.channels[ia].quantity);
+            let c_a = &ts.trial.channels[ia];
+            let (scale, unit) = display(c_a, c_a);
             let ya: Vec<f64> = s.auto(ia)[..n].iter().map(|v| v * scale).collect();
             let yb: Vec<f64> = s.auto(ib)[..n].iter().map(|v| v * scale).collect();
             let v = s.cross(ia, ib).expect("all pairs");
@@ -407,4 +431,36 @@ pub fn is_synthetic(e: &crate::ingest::ManifestEntry) -> bool {
         || e.notes
             .as_deref()
             .is_some_and(|n| n.to_ascii_lowercase().contains("synthetic"))
+}
+
+#[cfg(test)]
+mod display_tests {
+    use super::*;
+    use crate::trial::Channel;
+    use crate::units::Unit;
+
+    fn ch(unit: Unit) -> Channel {
+        Channel {
+            name: "c".into(),
+            quantity: unit.quantity(),
+            source_unit: unit,
+            samples: Vec::new(),
+            x_m: None,
+            prefilter: None,
+        }
+    }
+
+    #[test]
+    fn cross_spectra_name_both_channels_units() {
+        let (p, a) = (ch(Unit::Pa), ch(Unit::G));
+        let (f, u) = display(&p, &p);
+        assert_eq!(u, "(mmWc)²/Hz");
+        assert!((f - 1.0 / (PA_PER_MMWC * PA_PER_MMWC)).abs() < 1e-18);
+        let (f, u) = display(&p, &a);
+        assert_eq!(u, "mmWc·(m/s²)/Hz");
+        assert!((f - 1.0 / PA_PER_MMWC).abs() < 1e-15);
+        let kn = ch(Unit::parse_or_given("kn").unwrap());
+        assert_eq!(display(&kn, &kn).1, "(kn)²/Hz");
+        assert_eq!(display(&ch(Unit::One), &a).1, "(m/s²)/Hz");
+    }
 }

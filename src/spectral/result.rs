@@ -13,9 +13,21 @@ pub struct ChannelId {
     pub name: String,
     /// Physical quantity (SI unit of the samples).
     pub quantity: Quantity,
+    /// The unit of the samples: the quantity's SI symbol, or the log's spelling of a unit
+    /// cobble does not convert (`kn`, `rpm`).
+    pub unit: String,
 }
 
 impl ChannelId {
+    /// A channel of `quantity`, its samples in the quantity's SI unit.
+    pub fn new(name: impl Into<String>, quantity: Quantity) -> ChannelId {
+        ChannelId {
+            name: name.into(),
+            quantity,
+            unit: quantity.si_symbol().to_string(),
+        }
+    }
+
     /// The ids of a trial's channels, in order (its samples are not looked at: a streamed
     /// record's head will do).
     pub fn of_trial(trial: &crate::trial::Trial) -> Vec<ChannelId> {
@@ -25,6 +37,7 @@ impl ChannelId {
             .map(|c| ChannelId {
                 name: c.name.clone(),
                 quantity: c.quantity,
+                unit: c.unit().to_string(),
             })
             .collect()
     }
@@ -177,9 +190,9 @@ impl CrossSpectra {
 
     /// The unit of pair (x, y)'s values, e.g. `Pa^2/Hz`.
     pub fn unit(&self, x: usize, y: usize) -> String {
-        crate::units::spectrum_unit(
-            self.channels[x].quantity,
-            self.channels[y].quantity,
+        crate::units::pair_unit(
+            &self.channels[x].unit,
+            &self.channels[y].unit,
             self.config.scaling == super::Scaling::Density,
         )
     }

@@ -122,6 +122,62 @@ fn csv_delimiters_comments_and_units() {
     assert!((t.fs_hz - 2.0).abs() < 1e-12);
 }
 
+/// A DAQ log carries channels cobble has no conversion for (GPS speed in knots, fan rpm, a
+/// temperature): they are read as given, their spectra in their own units; common pressure and
+/// acceleration units convert; a pressure channel logged in g is read with a note.
+#[test]
+fn units_cobble_does_not_convert_are_carried_as_given() {
+    let t = csv(
+        "time_s,p_aft [psi],acc_bow [ft/s^2],gps_speed [kn],fan_rpm [rpm],oil [degC],p_mid [g]\n\
+                 0,1,1,40.5,1500,60,0.1\n0.01,2,2,40.6,1510,60,0.2\n0.02,1,1,40.4,1490,60,0.1\n",
+    )
+    .unwrap();
+    let psi = 4.448_221_615_260_5 / (0.0254f64 * 0.0254); // lbf/in^2 from the pound-force
+    assert!((t.channel("p_aft").unwrap().samples[1] - 2.0 * psi).abs() < 1e-6);
+    assert!((t.channel("acc_bow").unwrap().samples[0] - 0.3048).abs() < 1e-15);
+    let gps = t.channel("gps_speed").unwrap();
+    assert_eq!(gps.samples, vec![40.5, 40.6, 40.4], "kept as logged");
+    assert_eq!((gps.unit(), gps.source_unit.symbol()), ("kn", "kn"));
+    assert_eq!(t.channel("fan_rpm").unwrap().unit(), "rpm");
+    let note = &t.metadata.extra["ingest_note"];
+    assert!(
+        note.contains("channel 'p_mid' is in g, an acceleration, though its name says pressure"),
+        "{note}"
+    );
+    // the spectra of a given-unit channel are in its own unit
+    let ids = cobble::spectral::ChannelId::of_trial(&t);
+    assert_eq!(ids[2].unit, "kn");
+    assert_eq!(
+        cobble::units::pair_unit(&ids[2].unit, &ids[3].unit, true),
+        "kn*rpm/Hz"
+    );
+    // written back and read again, the given units survive
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("back.csv");
+    write_trial(&t, &out, &cobble::ingest::si_units).unwrap();
+    let back = read_trial(&out, &IngestOptions::default()).unwrap();
+    assert_eq!(back.channel("gps_speed").unwrap().unit(), "kn");
+    assert_eq!(back.channel("gps_speed").unwrap().samples, gps.samples);
+}
+
+/// A sensor position the log gives and the manifest contradicts is refused, like a unit.
+#[test]
+fn a_position_the_manifest_contradicts_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("log.csv");
+    std::fs::write(&p, "# x_m: p_aft=-12\ntime_s,p_aft\n0,1\n0.01,2\n").unwrap();
+    let mut o = IngestOptions::default();
+    o.channels.entry("p_aft".into()).or_default().x_m = Some(-11.0);
+    let e = read_trial(&p, &o).unwrap_err().to_string();
+    assert!(e.contains("log.csv") && e.contains("'p_aft'"), "{e}");
+    assert!(e.contains("x_m = -12 m, the manifest -11 m"), "{e}");
+    o.channels.get_mut("p_aft").unwrap().x_m = Some(-12.0004);
+    assert_eq!(
+        read_trial(&p, &o).unwrap().channel("p_aft").unwrap().x_m,
+        Some(-12.0004)
+    );
+}
+
 #[test]
 fn every_csv_error_names_file_location_and_channel() {
     let cases: Vec<(&str, &str, Vec<&str>)> = vec![
@@ -172,9 +228,20 @@ fn every_csv_error_names_file_location_and_channel() {
             vec!["line 5", "gap of 2 samples"],
         ),
         (
-            "time_s,p_aft [psi]\n0,1\n0.01,1\n",
-            "unknown unit",
-            vec!["'p_aft'", "unknown unit 'psi'", "mmWc"],
+            "time_s,p_aft [kn]\n0,1\n0.01,1\n",
+            "a modelled channel in a unit cobble does not convert",
+            vec![
+                "'p_aft'",
+                "unit 'kn' is not one cobble converts",
+                "pressure",
+                "psi",
+                "--exclude",
+            ],
+        ),
+        (
+            "time_s,p_aft [a very long unit text]\n0,1\n0.01,1\n",
+            "text that cannot be a unit",
+            vec!["'p_aft'", "unknown unit 'a very long unit text'"],
         ),
         (
             "time_s,p_aft\n0,1\n0.01,1,7\n",

@@ -187,10 +187,7 @@ fn streaming_in_any_chunk_size_equals_one_shot() {
     let mut g = Gauss::new(9);
     let chans: Vec<Vec<f64>> = (0..3).map(|_| g.vec(7_001)).collect();
     let ids: Vec<ChannelId> = (0..3)
-        .map(|i| ChannelId {
-            name: format!("c{i}"),
-            quantity: Quantity::Pressure,
-        })
+        .map(|i| ChannelId::new(format!("c{i}"), Quantity::Pressure))
         .collect();
     for average in [Average::Mean, Average::Median] {
         let mut cfg = WelchConfig::new(100.0);
