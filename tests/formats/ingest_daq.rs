@@ -176,11 +176,12 @@ fn an_mdf4_channel_group_is_chosen_by_its_acquisition_name() {
         ..Default::default()
     };
     // sorted: one group per data group; the housekeeping group's battery is in volts, a unit
-    // cobble does not convert: refused by name, as in every format
-    let e = read_trial(&data("daq/asammdf_sorted.mf4"), &options("Housekeeping"))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("'battery'") && e.contains("'V'"), "{e}");
+    // cobble does not convert: carried as asammdf wrote it, in every format
+    let hk = read_trial(&data("daq/asammdf_sorted.mf4"), &options("Housekeeping")).unwrap();
+    assert_eq!(hk.channel_names(), ["fan_speed", "battery"]);
+    let battery = hk.channel("battery").unwrap();
+    assert_eq!(battery.unit(), "V");
+    assert!(battery.samples.iter().all(|&v| v == 24.0));
     // unsorted: the other group's records, picked out by record id, every tenth sample
     let hk = read_trial(&data("daq/mdf_unsorted.mf4"), &options("Housekeeping")).unwrap();
     let counts = &hk.channel("fan_counts").unwrap().samples;
