@@ -421,15 +421,37 @@ class FitResult:
         return f"FitResult({state}, {self.values}, chi2/dof {self.chi2_per_dof})"
 
 
+def _run_options(fs=None, group=None, gaps=None, exclude=None, rename=None, nperseg=None,
+                 segment_s=None, noverlap=None, window=None) -> dict:
+    """The read and estimator options as the native module takes them (every key present)."""
+    return dict(
+        fs=None if fs is None else float(fs),
+        group=None if group is None else str(group),
+        gaps=None if gaps is None else str(gaps),
+        exclude=None if exclude is None else [str(e) for e in exclude],
+        rename=None if rename is None else {str(k): str(v) for k, v in dict(rename).items()},
+        nperseg=None if nperseg is None else int(nperseg),
+        segment_s=None if segment_s is None else float(segment_s),
+        noverlap=None if noverlap is None else int(noverlap),
+        window=None if window is None else _window_name(window),
+    )
+
+
 def fit(trials, craft, out, free: Optional[Sequence[str]] = None, objective: str = "rtf",
         band=(0.5, 12.0), starts: int = 3, speed_kn: Optional[float] = None,
         hs: Optional[float] = None, tp: Optional[float] = None, sea: str = "estimate",
-        validate: Sequence = ()) -> FitResult:
+        validate: Sequence = (), *, fs: Optional[float] = None, group: Optional[str] = None,
+        gaps: Optional[str] = None, exclude=None, rename=None, nperseg: Optional[int] = None,
+        segment_s: Optional[float] = None, noverlap: Optional[int] = None,
+        window=None) -> FitResult:
     """Calibrates the craft model to trials, as ``cobble fit`` (same defaults): ``trials`` a
     log path or manifest entry or a list of them (a joint fit), ``craft`` a craft file path or a
     :class:`Craft`, ``out`` the output folder (fitted.toml, fit.json, figures), ``free`` the key
-    paths to fit (default: those of the craft's seal type). A fit whose verdict is not ``ok``
-    still returns; check ``result.ok``."""
+    paths to fit (default: those of the craft's seal type). The logs are read as
+    :func:`read_trial` reads them (``fs``, ``group``, ``gaps``, ``exclude``, ``rename``), and
+    their spectra estimated with ``nperseg`` or ``segment_s`` (seconds), ``noverlap`` and
+    ``window`` (default: Hann, 512 samples, half overlap), as the CLI's flags. A fit whose
+    verdict is not ``ok`` still returns; check ``result.ok``."""
     import os
     import tempfile
 
@@ -447,7 +469,9 @@ def fit(trials, craft, out, free: Optional[Sequence[str]] = None, objective: str
         text, fitted = _cobble.fit([str(t) for t in trials], craft_path, str(out),
                                    list(free or []), objective, (float(band[0]), float(band[1])),
                                    int(starts), speed_kn, hs, tp, sea,
-                                   [str(v) for v in validate])
+                                   [str(v) for v in validate],
+                                   _run_options(fs, group, gaps, exclude, rename, nperseg,
+                                                segment_s, noverlap, window))
     finally:
         if tmp is not None:
             os.unlink(tmp.name)
@@ -464,14 +488,22 @@ def report(
     free: Optional[Sequence[str]] = None,
     shard: Optional[str] = None,
     trials: Optional[Sequence[int]] = None,
+    exclude=None,
+    rename=None,
+    nperseg: Optional[int] = None,
+    segment_s: Optional[float] = None,
+    noverlap: Optional[int] = None,
+    window=None,
 ) -> dict:
     """``cobble report``: every trial of the manifest analysed into the folder ``out``
     (index.html, summary.csv/parquet, the ``summary/`` dataset partitioned by craft,
     report.json, pages); ``fit`` calibrates each trial with a craft file (``craft`` for every
     trial and ``free`` as the CLI's ``--craft`` and ``--free``). ``shard="K/N"`` or ``trials``
     (0-based manifest indices) make a partial report of those trials only, to be joined by
-    :func:`merge_reports`. Returns ``trials``, ``failed`` and ``unreliable`` (lists of (name,
-    reason)); a failed trial does not stop the batch."""
+    :func:`merge_reports`. ``exclude`` and ``rename`` apply to every trial after the
+    manifest's own, and ``nperseg`` or ``segment_s``, ``noverlap`` and ``window`` choose the
+    estimator of every spectrum, as the CLI's flags. Returns ``trials``, ``failed`` and
+    ``unreliable`` (lists of (name, reason)); a failed trial does not stop the batch."""
     n, failed, unreliable = _cobble.report(
         str(manifest),
         str(out),
@@ -481,6 +513,9 @@ def report(
         None if free is None else [str(f) for f in free],
         None if shard is None else str(shard),
         None if trials is None else [int(i) for i in trials],
+        False,
+        _run_options(exclude=exclude, rename=rename, nperseg=nperseg, segment_s=segment_s,
+                     noverlap=noverlap, window=window),
     )
     return _report_result(n, failed, unreliable, out)
 

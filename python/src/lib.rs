@@ -75,6 +75,60 @@ impl Estimator {
     }
 }
 
+/// How `fit` and `report` read the logs and estimate their spectra, as the CLI's read and
+/// estimator flags (a dict with every one of these keys, `None` for the CLI's default; the
+/// Python layer builds it).
+#[derive(FromPyObject, Default)]
+#[pyo3(from_item_all)]
+struct RunOptions {
+    fs: Option<f64>,
+    group: Option<String>,
+    gaps: Option<String>,
+    exclude: Option<Vec<String>>,
+    rename: Option<std::collections::BTreeMap<String, String>>,
+    nperseg: Option<usize>,
+    segment_s: Option<f64>,
+    noverlap: Option<usize>,
+    window: Option<String>,
+}
+
+impl RunOptions {
+    /// `--fs`, `--group`, `--gaps`, `--exclude`, `--rename`.
+    fn read_as(&self) -> PyResult<cobble::ingest::ReadAs> {
+        Ok(cobble::ingest::ReadAs {
+            fs_hz: self.fs,
+            group: self.group.clone(),
+            gaps: match &self.gaps {
+                None => Default::default(),
+                Some(g) => g.parse().map_err(|e| bad("gaps", e))?,
+            },
+            select: cobble::ingest::Selection {
+                keep: Vec::new(),
+                exclude: self.exclude.clone().unwrap_or_default(),
+                rename: self
+                    .rename
+                    .clone()
+                    .unwrap_or_default()
+                    .into_iter()
+                    .collect(),
+            },
+        })
+    }
+
+    /// `--nperseg` or `--segment-s`, `--noverlap`, `--window`.
+    fn segmenting(&self) -> PyResult<cobble::spectral::Segmenting> {
+        Ok(cobble::spectral::Segmenting {
+            nperseg: self.nperseg,
+            segment_s: self.segment_s,
+            noverlap: self.noverlap,
+            window: match &self.window {
+                None => None,
+                Some(w) => Some(w.parse().map_err(|e| bad("window", e))?),
+            },
+        })
+    }
+}
+
 /// Welch estimates of the rows of `x` (shape (signals, samples)) for the row pairs `pairs`
 /// (a, b): conj(X_a)·X_b averaged over segments, as scipy.signal.csd. Returns the frequencies
 /// [Hz], the estimates (pairs × bins) and the number of segments.
@@ -382,7 +436,7 @@ fn craft_modes(
 /// path of `fitted.toml`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (trials, craft, out, free, objective, band, starts, speed_kn, hs, tp, sea, validate))]
+#[pyo3(signature = (trials, craft, out, free, objective, band, starts, speed_kn, hs, tp, sea, validate, options=None))]
 fn fit(
     py: Python<'_>,
     trials: Vec<String>,
@@ -397,7 +451,9 @@ fn fit(
     tp: Option<f64>,
     sea: &str,
     validate: Vec<String>,
+    options: Option<RunOptions>,
 ) -> PyResult<(String, String)> {
+    let options = options.unwrap_or_default();
     let opts = cobble::app::fit::FitOptions {
         trials: trials
             .iter()
@@ -421,7 +477,8 @@ fn fit(
             .map(|t| cobble::ingest::TrialRef::parse(t))
             .collect(),
         out,
-        read: Default::default(),
+        read: options.read_as()?,
+        estimator: options.segmenting()?,
     };
     py.detach(move || {
         let done = cobble::app::fit::run(&opts)?;
@@ -437,7 +494,7 @@ fn fit(
 /// make a partial report of those trials, for [`merge_reports`]; `quiet`: no progress lines on
 /// stderr. Returns the number of trials, the failed ones and the unreliable fits (name, reason).
 #[pyfunction]
-#[pyo3(signature = (manifest, out, fit, jobs, craft=None, free=None, shard=None, trials=None, quiet=false))]
+#[pyo3(signature = (manifest, out, fit, jobs, craft=None, free=None, shard=None, trials=None, quiet=false, options=None))]
 #[allow(clippy::too_many_arguments)]
 fn report(
     py: Python<'_>,
@@ -450,7 +507,15 @@ fn report(
     shard: Option<String>,
     trials: Option<Vec<usize>>,
     quiet: bool,
+    options: Option<RunOptions>,
 ) -> PyResult<ReportSummary> {
+    let options = options.unwrap_or_default();
+    if options.fs.is_some() || options.group.is_some() || options.gaps.is_some() {
+        return Err(bad(
+            "report",
+            "fs, group and gaps are per trial: give them in the manifest's entries or [defaults]",
+        ));
+    }
     use cobble::app::report::Share;
     let share = match (shard, trials) {
         (Some(_), Some(_)) => {
@@ -479,7 +544,8 @@ fn report(
         jobs,
         share,
         quiet,
-        select: Default::default(),
+        select: options.read_as()?.select,
+        estimator: options.segmenting()?,
     };
     py.detach(move || cobble::app::report::run(&opts))
         .map(|o| (o.trials, o.failed, o.unreliable))

@@ -238,6 +238,32 @@ def test_a_fit_and_a_report_from_python(tmp_path):
         cobble.fit(os.path.join(DATA, "daq", "bad_tag.tdms"), BAG, tmp_path / "fit3")
 
 
+def test_fit_and_report_take_the_clis_read_and_estimator_options(tmp_path):
+    import json
+
+    r = cobble.fit(MANIFEST + "#cal_bag_03", BAG, tmp_path / "fit", free=["bag.dvc_dpc"],
+                   starts=1, exclude=["acc_stern"], rename={"acc_cg": "imu_z"},
+                   segment_s=10, window="hamming")
+    written = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    welch = written["estimators"][0][1]
+    assert (welch["nperseg"], welch["window"]) == (1000, "Hamming")
+    assert "acc_stern" not in written["channels"] and "acc_cg" not in written["channels"]
+    # the renamed channel is one the model has no output for: left out, with a note
+    assert ["cal_bag_03", ["imu_z"]] in written["left_out"]
+    assert r.ok, r.verdict
+    with pytest.raises(cobble.InputError, match="nperseg"):
+        cobble.fit(MANIFEST + "#cal_bag_03", BAG, tmp_path / "fit2", nperseg=1, starts=1)
+    with pytest.raises(cobble.InputError, match="per trial"):
+        cobble._cobble.report(MANIFEST, str(tmp_path / "r"), False, 1, None, None, None, [0],
+                              True, dict(fs=100.0, group=None, gaps=None, exclude=None,
+                                         rename=None, nperseg=None, segment_s=None,
+                                         noverlap=None, window=None))
+    out = cobble.report(MANIFEST, tmp_path / "report", jobs=1, trials=[1], segment_s=20)
+    assert out["failed"] == []
+    part = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert part["trials"][0]["welch"]["nperseg"] == 2000
+
+
 def test_a_trial_converts_to_polars_with_time_and_si_columns():
     pl = pytest.importorskip("polars")
     t = cobble.read_trial(MANIFEST + "#cal_bag_03")

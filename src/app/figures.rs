@@ -221,6 +221,11 @@ pub struct OverlayOptions {
     pub kind: OverlayKind,
     /// A logarithmic spectral axis.
     pub log: bool,
+    /// How the log is read (`--fs`, `--group`, `--gaps`, `--exclude`, `--rename`); channels the
+    /// model has no output for are left out beside these.
+    pub read: crate::ingest::ReadAs,
+    /// The estimator of the measured spectra (cobble's defaults unless asked).
+    pub estimator: crate::spectral::Segmenting,
     /// Output folder.
     pub out: PathBuf,
 }
@@ -295,12 +300,9 @@ pub fn draw_overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> 
     let mut folder = crate::output::OutputFolder::open(&opts.out, &inputs)?;
     // the log's channels the model has no output for are left out
     let model_craft = Craft::load(&opts.craft)?;
-    let (how, _) = super::condition::modelled_read(
-        &model_craft,
-        &opts.trial,
-        &crate::ingest::ReadAs::default(),
-    )?;
+    let (how, _) = super::condition::modelled_read(&model_craft, &opts.trial, &opts.read)?;
     let trial = opts.trial.load_as(&how)?;
+    let config = opts.estimator.config(trial.fs_hz)?;
     let name = trial
         .metadata
         .name
@@ -331,9 +333,9 @@ pub fn draw_overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> 
         ));
     }
     if opts.kind == OverlayKind::Rtf {
-        return rtf_overlay(opts, &trial, &name, &at, &mut folder);
+        return rtf_overlay(opts, &trial, &config, &name, &at, &mut folder);
     }
-    let measured = estimate(&trial, &WelchConfig::new(trial.fs_hz), &Pairs::AutoOnly)?;
+    let measured = estimate(&trial, &config, &Pairs::AutoOnly)?;
     let df = measured.config.df_hz();
     let n = measured
         .freqs_hz
@@ -393,6 +395,7 @@ pub fn draw_overlay(opts: &OverlayOptions) -> Result<Vec<OverlayFigure>, Error> 
 fn rtf_overlay(
     opts: &OverlayOptions,
     trial: &crate::trial::Trial,
+    config: &WelchConfig,
     name: &str,
     at: &[(String, Craft, Craft, String)],
     folder: &mut crate::output::OutputFolder,
@@ -414,11 +417,7 @@ fn rtf_overlay(
         .flat_map(|&y| file_names(&channels[y].name))
         .collect();
     folder.check(&names)?;
-    let spectra = estimate(
-        trial,
-        &WelchConfig::new(trial.fs_hz),
-        &Pairs::Some(pairs.clone()),
-    )?;
+    let spectra = estimate(trial, config, &Pairs::Some(pairs.clone()))?;
     let band = (0.5_f64.min(opts.x_max / 2.0), opts.x_max);
     let data = RtfData::new(&spectra, &pairs, band)?;
     let (_, idx) = BinGrid::new(&spectra, band);

@@ -12,9 +12,7 @@ use crate::fit::{
 };
 use crate::ingest::TrialRef;
 use crate::model::trial_condition::{Overrides, Source, Sourced, TrialCondition};
-use crate::spectral::{
-    BlockWelch, ChannelId, CrossSpectra, Pairs, SpectralError, Welch, WelchConfig,
-};
+use crate::spectral::{BlockWelch, ChannelId, CrossSpectra, Pairs, SpectralError, Welch};
 
 use super::craft_at_trial;
 use super::figures::{draw_overlay, OverlayFigure, OverlayKind, OverlayOptions};
@@ -68,6 +66,9 @@ pub struct FitOptions {
     /// How the logs are read (`--fs`, `--group`, `--gaps`, `--exclude`, `--rename`); channels
     /// the model has no output for are left out beside these, with a note.
     pub read: crate::ingest::ReadAs,
+    /// The estimator of the fitted spectra (`--nperseg` or `--segment-s`, `--noverlap`,
+    /// `--window`; cobble's defaults unless asked), at each trial's rate.
+    pub estimator: crate::spectral::Segmenting,
 }
 
 impl FitOptions {
@@ -111,6 +112,9 @@ struct FitReport<'a> {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     left_out: Vec<(String, Vec<String>)>,
     pairs: Vec<(String, String)>,
+    /// Each trial's Welch settings in force (`--nperseg` or `--segment-s`, `--noverlap`,
+    /// `--window` at its rate; cobble's defaults otherwise).
+    estimators: Vec<(String, crate::spectral::WelchConfig)>,
     #[serde(flatten)]
     result: &'a FitResult,
     /// Each trial's noise floor per channel: the craft file's, the data's bound, the one used.
@@ -137,6 +141,8 @@ struct Prepared {
     noise: Vec<NoiseFloor>,
     /// The log's channels the model has no output for, left out.
     left_out: Vec<String>,
+    /// The estimator of the trial's spectra, at its rate.
+    welch: crate::spectral::WelchConfig,
 }
 
 impl std::fmt::Display for FitOutcome {
@@ -311,7 +317,7 @@ fn prepare(
             pairs[k].0, pairs[k].1
         )));
     }
-    let config = WelchConfig::new(trial.fs_hz);
+    let config = opts.estimator.config(trial.fs_hz)?;
     let which = Pairs::Some(pair_idx.clone());
     if n < config.nperseg {
         return Err(SpectralError::ShortTrial {
@@ -411,6 +417,7 @@ fn prepare(
         condition,
         noise,
         left_out,
+        welch: config,
     })
 }
 
@@ -551,11 +558,13 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     let mut pairs = Vec::new();
     let mut floors = Vec::new();
     let mut left_out = Vec::new();
+    let mut estimators = Vec::new();
     for t in &opts.trials {
         let p = prepare(opts, &craft, t, &opts.conditions, true)?;
         if !p.left_out.is_empty() {
             left_out.push((p.fit.name.clone(), p.left_out.clone()));
         }
+        estimators.push((p.fit.name.clone(), p.welch.clone()));
         floors.push(TrialFloors {
             trial: p.fit.name.clone(),
             channels: p.noise,
@@ -642,6 +651,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         band_hz: opts.band,
         channels: trials[0].channels.iter().map(|c| c.name.clone()).collect(),
         left_out: left_out.clone(),
+        estimators,
         pairs,
         result: &result,
         noise_floors: floors,
@@ -663,6 +673,8 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             x_max: opts.band.1,
             kind,
             log: false,
+            read: opts.read.clone(),
+            estimator: opts.estimator.clone(),
             out: opts.out.clone(),
         })
     };

@@ -49,6 +49,38 @@ impl ReadFlags {
     }
 }
 
+/// The estimator of a command that estimates a trial's spectra on its way (report, fit,
+/// figures overlay): the same flags as `spectra`'s, cobble's defaults (Hann, 512 samples, half
+/// overlap) for what is not given.
+#[derive(Debug, Args, Clone, Default)]
+pub struct EstimatorFlags {
+    /// Samples per segment (default 512).
+    #[arg(long, value_name = "SAMPLES")]
+    pub nperseg: Option<usize>,
+    /// Segment length in seconds instead of --nperseg, rounded to whole samples at each trial's
+    /// rate (the bin spacing is 1/SECONDS).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "nperseg", value_parser = parse_positive)]
+    pub segment_s: Option<f64>,
+    /// Overlap between segments (default: nperseg/2).
+    #[arg(long, value_name = "SAMPLES")]
+    pub noverlap: Option<usize>,
+    /// Window, scipy's names as for `spectra` (default hann).
+    #[arg(long, value_parser = parse_window)]
+    pub window: Option<Window>,
+}
+
+impl EstimatorFlags {
+    /// The library's estimator choice.
+    pub fn segmenting(self) -> cobble::spectral::Segmenting {
+        cobble::spectral::Segmenting {
+            nperseg: self.nperseg,
+            segment_s: self.segment_s,
+            noverlap: self.noverlap,
+            window: self.window,
+        }
+    }
+}
+
 /// Which channels to read and under which names.
 #[derive(Debug, Args, Clone, Default)]
 pub struct SelectFlags {
@@ -109,6 +141,9 @@ pub struct ModesArgs {
     pub read: ReadFlags,
 }
 
+// parsed once per run: the size of the overlay's variant (its read and estimator flags) is of no
+// consequence
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 pub enum FiguresCommand {
     /// Draw figures 2.3–2.28 (PNG and SVG) and a README with the thesis's statements checked.
@@ -152,6 +187,10 @@ pub enum FiguresCommand {
         /// A logarithmic spectral (magnitude) axis.
         #[arg(long)]
         log: bool,
+        #[command(flatten)]
+        read: ReadFlags,
+        #[command(flatten)]
+        estimator: EstimatorFlags,
         /// Output folder.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -349,11 +388,19 @@ pub struct ReportArgs {
     #[arg(long, value_name = "K/N", conflicts_with = "merge")]
     pub shard: Option<cobble::app::report::Shard>,
     /// Merge the partial reports (made by --shard) in these folders into one report.
-    #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["manifest", "craft", "fit"])]
+    #[arg(
+        long,
+        value_name = "DIR",
+        num_args = 1..,
+        conflicts_with_all = ["manifest", "craft", "fit", "nperseg", "segment_s", "noverlap", "window"]
+    )]
     pub merge: Option<Vec<PathBuf>>,
     /// Channels every trial leaves out and renames (after the manifest's own).
     #[command(flatten)]
     pub select: SelectFlags,
+    /// The estimator of every trial's spectra, its figures, resonances and fit.
+    #[command(flatten)]
+    pub estimator: EstimatorFlags,
 }
 
 #[derive(Debug, Args)]
@@ -404,6 +451,8 @@ pub struct FitArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub read: ReadFlags,
+    #[command(flatten)]
+    pub estimator: EstimatorFlags,
 }
 
 /// The long help of `fit --free`: the sensible free parameters of each seal type

@@ -137,6 +137,8 @@ pub fn figures(f: FiguresCommand) -> Result<ExitCode, Error> {
             condition,
             kind,
             log,
+            read,
+            estimator,
             out,
         } => {
             let o = app::figures::overlay(&app::figures::OverlayOptions {
@@ -148,6 +150,8 @@ pub fn figures(f: FiguresCommand) -> Result<ExitCode, Error> {
                 kind,
                 log,
                 x_max: fmax,
+                read: read.read_as(),
+                estimator: estimator.segmenting(),
                 out,
             })?;
             Ok(shown(&o))
@@ -184,6 +188,7 @@ pub fn fit(a: FitArgs) -> Result<ExitCode, Error> {
         validate: a.validate.iter().map(|t| TrialRef::parse(t)).collect(),
         out: a.out.clone(),
         read: a.read.read_as(),
+        estimator: a.estimator.segmenting(),
     })?;
     Ok(shown(&done))
 }
@@ -212,6 +217,7 @@ pub fn report(a: ReportArgs) -> Result<ExitCode, Error> {
                 .map_or(app::report::Share::All, app::report::Share::Shard),
             quiet: false,
             select: a.select.selection(),
+            estimator: a.estimator.segmenting(),
         })?,
         (None, None) => {
             return Err(Error::Usage(

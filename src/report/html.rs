@@ -93,19 +93,39 @@ fn head(title: &str) -> String {
     )
 }
 
+/// The estimator of a report in words: what was asked, the rest cobble's defaults.
+fn estimator_words(e: &crate::spectral::Segmenting) -> String {
+    let d = crate::spectral::WelchConfig::new(1.0);
+    let asked = e.asked();
+    let segment = match (e.nperseg, e.segment_s) {
+        (_, Some(t)) => format!("segments of {} s", crate::units::short(t)),
+        (Some(n), None) => format!("nperseg {n}"),
+        (None, None) => format!("nperseg {}", d.nperseg),
+    };
+    let overlap = e
+        .noverlap
+        .map_or("50 % overlap".to_string(), |n| format!("overlap {n}"));
+    let window = e.window.unwrap_or(d.window);
+    if asked.is_empty() {
+        format!("{segment} ({window}, {overlap}; cobble's defaults)")
+    } else {
+        format!("{segment} ({window}, {overlap}; asked: {asked})")
+    }
+}
+
 fn provenance_card(p: &Provenance, extra: &[(String, String)]) -> String {
     let mut s = String::from("<h2>Provenance</h2><div class=\"card\">");
     let _ = write!(
         s,
         "cobble {} · commit {} · manifest <code>{}</code> SHA-256 <code>{}</code><br>command: <code>{}</code><br>\
-settings: Welch nperseg {} (Hann, 50 % overlap, constant detrend, density), resonances searched {}–{} Hz, \
+settings: Welch {} (constant detrend, density), resonances searched {}–{} Hz, \
 jobs {}, fit {}{}",
         esc(&p.cobble_version),
         esc(p.git_commit.as_deref().unwrap_or("unknown")),
         esc(&p.manifest.path),
         p.manifest.sha256,
         esc(&p.settings.command),
-        p.settings.nperseg,
+        esc(&estimator_words(&p.settings.estimator)),
         p.settings.resonance_band_hz.0,
         p.settings.resonance_band_hz.1,
         p.settings.jobs,
@@ -611,10 +631,16 @@ W from the ISO 2631-1 analog transfer functions. MSDV = a_w(Wf)·√T for the tr
         s.push('\n');
     }
     if let Some(w) = &t.welch {
+        let asked = p.settings.estimator.asked();
         let _ = writeln!(
             s,
-            "<h2>Estimator</h2><div class=\"card\">{}</div>",
-            esc(&w.to_string())
+            "<h2>Estimator</h2><div class=\"card\">{}{}</div>",
+            esc(&w.to_string()),
+            if asked.is_empty() {
+                " (cobble's defaults)".to_string()
+            } else {
+                format!(" (as asked: <code>{}</code>)", esc(&asked))
+            }
         );
     }
     let mut extra = Vec::new();

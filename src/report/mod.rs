@@ -207,8 +207,11 @@ pub struct Settings {
     pub free: Option<Vec<String>>,
     /// Craft file forced for every trial, if any.
     pub craft: Option<String>,
-    /// Welch settings (nperseg; the rest are scipy's defaults).
-    pub nperseg: usize,
+    /// The estimator asked for (`--nperseg` or `--segment-s`, `--noverlap`, `--window`); what
+    /// is not asked is cobble's default (Hann, 512 samples, half overlap, constant detrend,
+    /// density). Each trial's settings in force are its record's `welch`.
+    #[serde(default)]
+    pub estimator: crate::spectral::Segmenting,
     /// Band of the resonance search [Hz].
     pub resonance_band_hz: (f64, f64),
     /// Fit band [Hz].
@@ -226,7 +229,7 @@ impl Settings {
         self.fit == other.fit
             && self.free == other.free
             && self.craft == other.craft
-            && self.nperseg == other.nperseg
+            && self.estimator == other.estimator
             && self.resonance_band_hz == other.resonance_band_hz
             && self.fit_band_hz == other.fit_band_hz
     }

@@ -179,6 +179,78 @@ impl WelchConfig {
     }
 }
 
+/// The estimator a command is asked for beside cobble's defaults (`--nperseg` or
+/// `--segment-s`, `--noverlap`, `--window`), the same on every command that estimates spectra
+/// of a trial (`report`, `fit`, `figures overlay`): resolved at each trial's own rate by
+/// [`Segmenting::config`], so one `--segment-s 20` gives 0.05 Hz bins at 100 Hz and at 200 Hz.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Segmenting {
+    /// Samples per segment (default 512).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nperseg: Option<usize>,
+    /// Segment length [s] instead of `nperseg`, rounded to whole samples at the trial's rate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segment_s: Option<f64>,
+    /// Samples shared by consecutive segments (default nperseg / 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noverlap: Option<usize>,
+    /// Segment window (default Hann).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<Window>,
+}
+
+impl Segmenting {
+    /// Whether nothing is asked beyond the defaults.
+    pub fn is_default(&self) -> bool {
+        *self == Segmenting::default()
+    }
+
+    /// The Welch settings at `fs_hz` [Hz]: cobble's defaults ([`WelchConfig::new`]) with what
+    /// is asked, validated ([`WelchConfig::validate`]).
+    pub fn config(&self, fs_hz: f64) -> Result<WelchConfig, SpectralError> {
+        if let (Some(_), Some(_)) = (self.nperseg, self.segment_s) {
+            return Err(SpectralError::Config {
+                detail: "give --nperseg or --segment-s, not both".into(),
+            });
+        }
+        if let Some(t) = self.segment_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(SpectralError::Config {
+                detail: format!("--segment-s {t} must be a positive duration in s"),
+            });
+        }
+        let mut c = WelchConfig::new(fs_hz);
+        if let Some(n) = self.nperseg {
+            c.nperseg = n;
+        }
+        let c = WelchConfig {
+            noverlap: self.noverlap,
+            window: self.window.unwrap_or(c.window),
+            ..c.at_rate(fs_hz, self.segment_s)
+        };
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// What was asked, as the options would be written (`--segment-s 20 --window hamming`);
+    /// empty for the defaults. Shown beside the settings in force on cards and pages.
+    pub fn asked(&self) -> String {
+        let mut v = Vec::new();
+        if let Some(n) = self.nperseg {
+            v.push(format!("--nperseg {n}"));
+        }
+        if let Some(t) = self.segment_s {
+            v.push(format!("--segment-s {}", crate::units::short(t)));
+        }
+        if let Some(n) = self.noverlap {
+            v.push(format!("--noverlap {n}"));
+        }
+        if let Some(w) = self.window {
+            v.push(format!("--window {w}"));
+        }
+        v.join(" ")
+    }
+}
+
 /// [`WelchConfig::card`]: "Welch: hann window, nperseg 512, overlap 256, nfft 512, df 0.1953
 /// Hz, 36 averages (edof 65), detrend constant, fs 100 Hz".
 #[derive(Debug, Clone, Copy)]

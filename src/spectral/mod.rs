@@ -26,7 +26,7 @@ mod window;
 
 pub use blocks::{estimate_blocks, BlockWelch};
 pub use ci::{chi2_interval_factors, coherence_significance, welch_edof};
-pub use config::{Average, Card, Scaling, WelchConfig};
+pub use config::{Average, Card, Scaling, Segmenting, WelchConfig};
 pub use detrend::Detrend;
 pub use result::{ChannelId, CrossSpectra};
 pub use welch::{median_bias, pair_list, Pairs, Welch};

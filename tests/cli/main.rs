@@ -6,7 +6,13 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+// the TDMS builder of the hostile-structure tests, for logs laid out as a DAQ writes them
+#[path = "../formats/builders.rs"]
+#[allow(dead_code)]
+mod builders;
+
 mod commands;
+mod read_options;
 mod readme_commands;
 mod report;
 mod report_browser;

@@ -103,6 +103,7 @@ pub fn fit(dir: &Path, logs: &[PathBuf], start: &Craft, s: &Setup) -> FitResult 
         validate: Vec::new(),
         out,
         read: Default::default(),
+        estimator: Default::default(),
     })
     .unwrap();
     assert!(done.files().iter().all(|f| f.is_file()));

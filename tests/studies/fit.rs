@@ -297,6 +297,7 @@ fn a_free_spreading_is_not_a_free_sea() {
         validate: vec![],
         out: Default::default(),
         read: Default::default(),
+        estimator: Default::default(),
     };
     assert!(!options(&["seals.stern.mean_gap", "sea.spreading_s"]).frees_sea());
     assert!(options(&["sea.hs"]).frees_sea());

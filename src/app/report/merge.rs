@@ -139,6 +139,7 @@ pub fn merge(opts: &MergeOptions) -> Result<ReportOutcome, Error> {
             quiet: true,
             // the parts' channel selection beyond the manifest's is not recorded
             select: Default::default(),
+            estimator: s.estimator.clone(),
         };
         pool(s.jobs)?.install(|| loo::leave_one_out(&manifest, &mut trials, &ropts));
     }

@@ -24,7 +24,6 @@ use crate::report::analysis::RESONANCE_BAND_HZ;
 use crate::report::{
     html, page_name, summary, InputFile, Provenance, Report, Settings, TrialRecord,
 };
-use crate::spectral::WelchConfig;
 
 use super::Error;
 use progress::Progress;
@@ -54,6 +53,9 @@ pub struct ReportOptions {
     /// Channels every trial leaves out and renames, after the manifest's `exclude` and
     /// `rename` (`--exclude`, `--rename`).
     pub select: crate::ingest::Selection,
+    /// The estimator of every trial's spectra, figures, resonances and fit (`--nperseg` or
+    /// `--segment-s`, `--noverlap`, `--window`), at each trial's rate.
+    pub estimator: crate::spectral::Segmenting,
 }
 
 /// How a report run went.
@@ -137,7 +139,7 @@ pub fn run(opts: &ReportOptions) -> Result<ReportOutcome, Error> {
         fit: opts.fit,
         free: opts.free.clone(),
         craft: opts.craft.as_ref().map(|c| c.display().to_string()),
-        nperseg: WelchConfig::new(100.0).nperseg,
+        estimator: opts.estimator.clone(),
         resonance_band_hz: RESONANCE_BAND_HZ,
         fit_band_hz: FIT_BAND_HZ,
         share: opts.share.label(&manifest),

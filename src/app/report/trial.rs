@@ -11,7 +11,6 @@ use crate::plot::catalogue::Kind;
 use crate::plot::chapter2::{kind_chart, TrialSpectra};
 use crate::report::analysis::Analyser;
 use crate::report::{page_name, Figure, FitSummary, InputFile, TrialRecord};
-use crate::spectral::WelchConfig;
 
 use super::{ReportOptions, FIGURE_FMAX_HZ, FIT_BAND_HZ};
 use crate::app::fit::FitOptions;
@@ -57,7 +56,7 @@ fn fill(
     rec.fs_hz = Some(trial.fs_hz);
     rec.duration_s = Some(n as f64 / trial.fs_hz);
     rec.n_samples = Some(n);
-    let cfg = WelchConfig::new(trial.fs_hz);
+    let cfg = opts.estimator.config(trial.fs_hz)?;
     let mut analyser = Analyser::new(&trial, n, moments, &cfg)?;
     crate::app::second_pass(
         TrialStream::open(&log, &options)?,
@@ -207,6 +206,7 @@ pub(super) fn fit_options(
             select: opts.select.clone(),
             ..Default::default()
         },
+        estimator: opts.estimator.clone(),
     })
 }
 
