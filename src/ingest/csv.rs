@@ -11,6 +11,7 @@ use std::path::Path;
 use super::error::{IngestError, Location};
 use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
 use super::table::{bad_name, is_time_name, parse_unit, split_header, time_factor, RowLocations};
+use super::timestamp::Stamp;
 
 /// The first line that is neither blank nor a `#` comment (the header), however many comment
 /// lines come first; `None` for a file of comments only.
@@ -33,6 +34,38 @@ fn first_content_line(path: &Path) -> Result<Option<String>, IngestError> {
             return Ok(Some(t.to_string()));
         }
     }
+}
+
+/// The cells of the first data row after the header (comments and blank lines skipped), read
+/// by a reader of its own so that the block reader is not moved; `None` when there is none or
+/// it cannot be read (the block reader then says why).
+fn first_data_row(path: &Path, delimiter: u8) -> Result<Option<Vec<String>>, IngestError> {
+    let file = File::open(path).map_err(|e| IngestError::io(path, e))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .delimiter(delimiter)
+        .trim(csv::Trim::All)
+        .from_reader(BufReader::with_capacity(1 << 16, file));
+    let mut record = csv::ByteRecord::new();
+    let mut header_seen = false;
+    while let Ok(true) = reader.read_byte_record(&mut record) {
+        let first = record.get(0).unwrap_or(b"");
+        if first.starts_with(b"#") || (record.len() == 1 && first.is_empty()) {
+            continue;
+        }
+        if !header_seen {
+            header_seen = true;
+            continue;
+        }
+        return Ok(Some(
+            record
+                .iter()
+                .map(|c| String::from_utf8_lossy(c).into_owned())
+                .collect(),
+        ));
+    }
+    Ok(None)
 }
 
 /// Picks the delimiter from the first non-comment line of `head`.
@@ -67,6 +100,14 @@ pub struct CsvBlocks {
     names: Vec<String>,
     time_scale: f64,
     has_time: bool,
+    /// The time column holds dates and times (ISO 8601), not numbers: its first row's, once
+    /// read (`Some(None)` before).
+    stamps: Option<Option<Stamp>>,
+    /// The time column's name, for messages.
+    time_name: String,
+    /// Whether the first row's date and time becomes the metadata `start_time` (not when the
+    /// header's metadata gives one).
+    emit_start: bool,
     late: Vec<(String, String)>,
     rows_read: usize,
     /// The lines of the rows of the block being read.
@@ -185,6 +226,48 @@ pub fn open(path: &Path) -> Result<(RawHead, CsvBlocks), IngestError> {
             fields.push(Field::Channel(heads.len()));
             heads.push((name, unit));
         }
+        // a time column of dates and times, or pandas' unnamed DatetimeIndex: seconds after
+        // the first row, whose time is kept as `start_time`
+        let mut stamps = None;
+        let index_first = matches!(fields.first(), Some(Field::Skip));
+        if time_idx.is_some() || index_first {
+            let row = first_data_row(path, delimiter)?.unwrap_or_default();
+            let cell = |i: usize| row.get(i).map(String::as_str).unwrap_or("");
+            match time_idx {
+                Some(t) if cell(t).parse::<f64>().is_err() && Stamp::parse(cell(t)).is_some() => {
+                    if split_header(&cells[t]).1.is_some() {
+                        return Err(IngestError::BadHeader {
+                            path: path.to_path_buf(),
+                            location: Location::Line(line),
+                            detail: format!(
+                                "time column '{}' holds dates and times but its header gives a unit; leave the brackets out",
+                                split_header(&cells[t]).0
+                            ),
+                        });
+                    }
+                    time_scale = 1.0;
+                    stamps = Some(None);
+                }
+                None if Stamp::parse(cell(0)).is_some() => {
+                    fields[0] = Field::Time;
+                    time_idx = Some(0);
+                    time_scale = 1.0;
+                    stamps = Some(None);
+                    notes.retain(|n| !n.starts_with("the unnamed first column"));
+                    notes.push(
+                        "the unnamed first column (a table's date-and-time index) is the time"
+                            .to_string(),
+                    );
+                }
+                _ => {}
+            }
+        }
+        let time_name = match time_idx {
+            Some(0) if cells[0].trim().is_empty() => "index".to_string(),
+            Some(t) => split_header(&cells[t]).0,
+            None => String::new(),
+        };
+        let emit_start = !pairs.iter().any(|(k, _)| k == "start_time");
         let head = RawHead {
             path: path.to_path_buf(),
             heads: heads.clone(),
@@ -202,6 +285,9 @@ pub fn open(path: &Path) -> Result<(RawHead, CsvBlocks), IngestError> {
             names: heads.into_iter().map(|h| h.0).collect(),
             time_scale,
             has_time: time_idx.is_some(),
+            stamps,
+            time_name,
+            emit_start,
             late: Vec::new(),
             rows_read: 0,
             last_lines: Vec::new(),
@@ -277,6 +363,27 @@ impl BlockSource for CsvBlocks {
                     Field::Channel(c) => self.names[c].clone(),
                     _ => "time".to_string(),
                 };
+                if field == Field::Time {
+                    if let Some(first) = &mut self.stamps {
+                        let text = std::str::from_utf8(cell).unwrap_or("");
+                        let Some(stamp) = Stamp::parse(text) else {
+                            return Err(IngestError::BadTimestamp {
+                                path,
+                                location: Location::Line(line),
+                                column: self.time_name.clone(),
+                                found: crate::text::quote_input(text),
+                            });
+                        };
+                        let t0 = *first.get_or_insert_with(|| {
+                            if self.emit_start {
+                                self.late.push(("start_time".into(), stamp.iso()));
+                            }
+                            stamp
+                        });
+                        time.push(stamp.seconds_after(t0));
+                        continue;
+                    }
+                }
                 let v = std::str::from_utf8(cell)
                     .ok()
                     .and_then(|s| s.parse::<f64>().ok())

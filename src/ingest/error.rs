@@ -60,12 +60,24 @@ pub enum IngestError {
         detail: String,
     },
     /// No time column and no `--fs`.
-    #[error("{}: no time column (expected one named time_s, t or time) among: {columns}; give --fs HZ for a log without one", path.display())]
+    #[error("{}: no time column (expected one named time_s, t, time, timestamp or datetime, or a first column of dates and times) among: {columns}; give --fs HZ for a log without one", path.display())]
     NoTimeColumn {
         /// The file.
         path: PathBuf,
         /// Columns present.
         columns: String,
+    },
+    /// A cell of a date-and-time column that is not one.
+    #[error("{}: {location}, time column '{column}': expected a date and time as the first row's (ISO 8601, e.g. 2026-06-12 10:15:00.010), found '{found}'", path.display())]
+    BadTimestamp {
+        /// The file.
+        path: PathBuf,
+        /// The line.
+        location: Location,
+        /// The column's name.
+        column: String,
+        /// The text found.
+        found: String,
     },
     /// A cell that is not a number.
     #[error("{}: {location}, channel '{channel}': expected a number, found '{found}'", path.display())]

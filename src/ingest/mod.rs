@@ -23,6 +23,7 @@ pub mod stream;
 mod table;
 mod tdms;
 mod timebase;
+pub mod timestamp;
 
 pub use error::{IngestError, Location};
 pub use manifest::{Manifest, ManifestEntry};

@@ -14,6 +14,7 @@ use std::path::Path;
 use super::error::{IngestError, Location};
 use super::stream::{BlockSource, RawBlock, RawHead, BLOCK_ROWS};
 use super::table::{bad_name, is_time_name, parse_unit, split_header, time_factor, RowLocations};
+use super::timestamp::Stamp;
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> IngestError {
     IngestError::Parquet {
@@ -81,6 +82,74 @@ fn extend_f64(
     Ok(())
 }
 
+/// The nanoseconds per count of an Arrow timestamp unit.
+fn ns_per(unit: &arrow_schema::TimeUnit) -> i64 {
+    match unit {
+        arrow_schema::TimeUnit::Second => 1_000_000_000,
+        arrow_schema::TimeUnit::Millisecond => 1_000_000,
+        arrow_schema::TimeUnit::Microsecond => 1_000,
+        arrow_schema::TimeUnit::Nanosecond => 1,
+    }
+}
+
+/// Appends the seconds after `first` (set from the first value) of a timestamp column
+/// (pandas' `DatetimeIndex`, any unit, with or without a zone).
+fn extend_stamps(
+    path: &Path,
+    name: &str,
+    array: &ArrayRef,
+    offset: usize,
+    first: &mut Option<Stamp>,
+    out: &mut Vec<f64>,
+) -> Result<(), IngestError> {
+    if let Some(i) = (0..array.len()).find(|&i| array.is_null(i)) {
+        return Err(IngestError::MissingValue {
+            path: path.to_path_buf(),
+            location: Location::Sample(offset + i),
+            channel: name.into(),
+        });
+    }
+    let DataType::Timestamp(unit, zone) = array.data_type() else {
+        return Err(IngestError::NotNumeric {
+            path: path.to_path_buf(),
+            channel: name.into(),
+            found: array.data_type().to_string(),
+        });
+    };
+    let per = ns_per(unit);
+    let values: &[i64] = match unit {
+        arrow_schema::TimeUnit::Second => {
+            array.as_primitive::<types::TimestampSecondType>().values()
+        }
+        arrow_schema::TimeUnit::Millisecond => array
+            .as_primitive::<types::TimestampMillisecondType>()
+            .values(),
+        arrow_schema::TimeUnit::Microsecond => array
+            .as_primitive::<types::TimestampMicrosecondType>()
+            .values(),
+        arrow_schema::TimeUnit::Nanosecond => array
+            .as_primitive::<types::TimestampNanosecondType>()
+            .values(),
+    };
+    for (i, &v) in values.iter().enumerate() {
+        let Some(ns) = v.checked_mul(per) else {
+            return Err(IngestError::BadNumber {
+                path: path.to_path_buf(),
+                location: Location::Sample(offset + i),
+                channel: name.into(),
+                found: format!("{v} {unit:?} since 1970, beyond the years 1677-2262"),
+            });
+        };
+        let stamp = Stamp {
+            ns,
+            zoned: zone.is_some(),
+        };
+        let t0 = *first.get_or_insert(stamp);
+        out.push(stamp.seconds_after(t0));
+    }
+    Ok(())
+}
+
 /// Checks the column chunks' byte ranges the footer claims (offsets and sizes not negative, and
 /// inside the file) before any is read: the parquet crate asserts them and would panic on a
 /// corrupt footer (found by fuzzing, fuzz/run.sh).
@@ -120,6 +189,12 @@ pub struct ParquetBlocks {
     target: Vec<Option<usize>>,
     time_idx: Option<usize>,
     time_scale: f64,
+    /// The time column is a timestamp column: its first value, once read.
+    stamps: Option<Option<Stamp>>,
+    /// The first timestamp as ISO 8601, for `start_time`.
+    start: Option<String>,
+    /// Whether the file's metadata gives `start_time`.
+    has_start: bool,
     names: Vec<String>,
     offset: usize,
     /// Rows the file claims, bounded by what its bytes could hold (a reservation hint).
@@ -167,14 +242,49 @@ fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> 
                 .collect()
         })
         .unwrap_or_default();
+    let has_start = pairs.iter().any(|(k, _)| k == "start_time");
     let schema = builder.schema().clone();
     let mut time_idx = None;
     let mut time_scale = 1.0;
     let mut heads = Vec::new();
     let mut target: Vec<Option<usize>> = Vec::new();
+    let mut notes = Vec::new();
+    // pandas' DatetimeIndex: a timestamp column named as the index (`time`, or
+    // `__index_level_0__` when unnamed); the first timestamp column of a time name wins
+    let is_stamp = |f: &arrow_schema::Field| matches!(f.data_type(), DataType::Timestamp(..));
+    let stamp_time = schema
+        .fields()
+        .iter()
+        .position(|f| is_stamp(f) && is_time_name(&split_header(f.name()).0))
+        .or_else(|| {
+            let named_time = schema
+                .fields()
+                .iter()
+                .any(|f| is_time_name(&split_header(f.name()).0));
+            (!named_time)
+                .then(|| {
+                    schema
+                        .fields()
+                        .iter()
+                        .position(|f| is_stamp(f) && f.name().starts_with("__index_level"))
+                })
+                .flatten()
+        });
     for (i, field) in schema.fields().iter().enumerate() {
         let (name, unit) = split_header(field.name());
+        if Some(i) == stamp_time {
+            time_idx = Some(i);
+            target.push(None);
+            continue;
+        }
         if name.starts_with("__index_level") {
+            target.push(None);
+            continue;
+        }
+        if is_stamp(field) {
+            notes.push(format!(
+                "column '{name}' of dates and times is not the time column; left out"
+            ));
             target.push(None);
             continue;
         }
@@ -185,7 +295,7 @@ fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> 
                 detail: format!("column {} {why}", i + 1),
             });
         }
-        if is_time_name(&name) {
+        if is_time_name(&name) && stamp_time.is_none() {
             if let Some(t) = time_idx {
                 return Err(IngestError::AmbiguousTime {
                     path: path.to_path_buf(),
@@ -195,7 +305,7 @@ fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> 
             }
         }
         let unit = unit.or_else(|| field.metadata().get("unit").cloned());
-        if time_idx.is_none() && is_time_name(&name) {
+        if time_idx.is_none() && stamp_time.is_none() && is_time_name(&name) {
             time_scale =
                 time_factor(&name, unit.as_deref()).map_err(|detail| IngestError::BadHeader {
                     path: path.to_path_buf(),
@@ -220,7 +330,7 @@ fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> 
         has_time: time_idx.is_some(),
         time_base: None,
         pairs,
-        notes: Vec::new(),
+        notes,
     };
     Ok((
         head,
@@ -230,6 +340,9 @@ fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> 
             target,
             time_idx,
             time_scale,
+            stamps: stamp_time.map(|_| None),
+            start: None,
+            has_start,
             names: heads.into_iter().map(|h| h.0).collect(),
             offset: 0,
             n_rows,
@@ -261,12 +374,21 @@ impl ParquetBlocks {
                 (Some(c), _) => {
                     extend_f64(&path, &self.names[c], array, self.offset, &mut columns[c])?
                 }
-                (None, true) => {
-                    extend_f64(&path, "time", array, self.offset, &mut time)?;
-                    if self.time_scale != 1.0 {
-                        time.iter_mut().for_each(|t| *t *= self.time_scale);
+                (None, true) => match &mut self.stamps {
+                    Some(first) => {
+                        let had = first.is_some();
+                        extend_stamps(&path, "time", array, self.offset, first, &mut time)?;
+                        if let (false, Some(s)) = (had, first) {
+                            self.start = Some(s.iso());
+                        }
                     }
-                }
+                    None => {
+                        extend_f64(&path, "time", array, self.offset, &mut time)?;
+                        if self.time_scale != 1.0 {
+                            time.iter_mut().for_each(|t| *t *= self.time_scale);
+                        }
+                    }
+                },
                 (None, false) => {}
             }
         }
@@ -291,5 +413,22 @@ impl BlockSource for ParquetBlocks {
 
     fn rows_hint(&self) -> Option<usize> {
         Some(self.n_rows)
+    }
+
+    /// The first timestamp as `start_time`, unless the file's metadata gives one.
+    fn late_pairs(&mut self) -> Vec<(String, String)> {
+        match self.start.take() {
+            Some(s) if !self.has_start => vec![("start_time".into(), s)],
+            _ => Vec::new(),
+        }
+    }
+
+    /// Columns left out are not decoded (their values are never checked).
+    fn leave_out(&mut self, columns: &[usize]) {
+        for t in &mut self.target {
+            if t.is_some_and(|c| columns.contains(&c)) {
+                *t = None;
+            }
+        }
     }
 }

@@ -71,9 +71,10 @@ pub struct RawTable {
 }
 
 /// Names accepted for the time column (any letter case), in order of preference.
-pub const TIME_COLUMNS: [&str; 3] = ["time_s", "t", "time"];
+pub const TIME_COLUMNS: [&str; 5] = ["time_s", "t", "time", "timestamp", "datetime"];
 
-/// Whether a header name is a time column name (`time_s`, `t`, `time`, any letter case).
+/// Whether a header name is a time column name (`time_s`, `t`, `time`, `timestamp`,
+/// `datetime`, any letter case).
 pub fn is_time_name(name: &str) -> bool {
     TIME_COLUMNS.iter().any(|t| t.eq_ignore_ascii_case(name))
 }

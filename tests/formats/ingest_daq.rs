@@ -296,3 +296,102 @@ fn long_logs_stream_block_by_block_with_every_sample() {
         }
     }
 }
+
+/// Logs as pandas writes them (tests/fixtures/generate_pandas.py): a DatetimeIndex is the time,
+/// whether `to_csv` wrote it as text or `to_parquet` as timestamps with or without a zone, its
+/// first row kept as `start_time`; a RangeIndex is row numbers, left out; the motion, GPS and
+/// fan channels beside the usual seven are read in their units.
+#[test]
+fn pandas_frames_with_a_datetime_index_read_as_the_daq_log() {
+    let reference = reference();
+    let check = |t: &Trial, what: &str| {
+        assert_eq!(t.n_samples(), reference.n_samples(), "{what}");
+        assert!(
+            (t.fs_hz - 200.0).abs() < 1e-9 * 200.0,
+            "{what}: {}",
+            t.fs_hz
+        );
+        for c in &reference.channels {
+            assert_eq!(
+                t.channel(&c.name).unwrap().samples,
+                c.samples,
+                "{what}: {}",
+                c.name
+            );
+        }
+        let pitch = t.channel("pitch").unwrap();
+        assert_eq!(pitch.source_unit.symbol(), "deg");
+        let peak = pitch.samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            (peak - 0.4f64.to_radians()).abs() < 1e-3 * 0.4f64.to_radians(),
+            "{what}: {peak}"
+        );
+        assert_eq!(t.channel("gps_speed").unwrap().unit(), "kn");
+        assert_eq!(t.channel("fan_rpm").unwrap().unit(), "rpm");
+        assert_eq!(t.channel("heave").unwrap().unit(), "m");
+    };
+    for (name, zone) in [
+        ("pandas_datetime.csv", ""),
+        ("pandas_datetime_utc.parquet", "Z"),
+        ("pandas_datetime_naive.parquet", ""),
+    ] {
+        let t = read(name).unwrap();
+        check(&t, name);
+        assert_eq!(t.t0_s, 0.0, "{name}");
+        assert_eq!(
+            t.metadata.extra["start_time"],
+            format!("1992-06-12T10:15:00.250000{zone}"),
+            "{name}"
+        );
+    }
+    // the row numbers of a RangeIndex are not time: the rate is given, as for any log without
+    let path = data("daq/pandas_range_index.csv");
+    let e = read_trial(&path, &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no time column") && e.contains("--fs"), "{e}");
+    let t = read_trial(
+        &path,
+        &IngestOptions {
+            fs_hz: Some(200.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    check(&t, "range index");
+    assert!(t.metadata.extra["ingest_note"].contains("unnamed first column"));
+}
+
+/// A date-and-time column that stops being one names the line and what was found; a bracketed
+/// unit on it is refused.
+#[test]
+fn a_bad_timestamp_names_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("log.csv");
+    let rows = |bad: &str| {
+        format!("timestamp,p_aft\n2026-06-12 10:15:00.00,1\n2026-06-12 10:15:00.01,2\n{bad},3\n")
+    };
+    std::fs::write(&p, rows("2026-06-12 10:15:00.02")).unwrap();
+    let t = read_trial(&p, &IngestOptions::default()).unwrap();
+    assert!((t.fs_hz - 100.0).abs() < 1e-9);
+    std::fs::write(&p, rows("0.02")).unwrap();
+    let e = read_trial(&p, &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 4") && e.contains("'timestamp'") && e.contains("'0.02'"),
+        "{e}"
+    );
+    std::fs::write(
+        &p,
+        "time [s],p_aft\n2026-06-12 10:15:00.00,1\n2026-06-12 10:15:00.01,2\n",
+    )
+    .unwrap();
+    let e = read_trial(&p, &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("holds dates and times") && e.contains("unit"),
+        "{e}"
+    );
+}

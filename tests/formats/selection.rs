@@ -165,3 +165,61 @@ fn manifest_defaults_take_every_trial_key_under_the_log_and_the_entry() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("[defaults]: speed_kn = -3"), "{err}");
 }
+
+/// A Parquet log's channel left out is never decoded: a text status column pyarrow wrote beside
+/// the numbers stops the read until it is excluded.
+#[test]
+fn a_parquet_column_left_out_is_not_decoded() {
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray};
+    use std::sync::Arc;
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("log.parquet");
+    let n = 64;
+    let cols: Vec<(&str, ArrayRef)> = vec![
+        (
+            "time_s",
+            Arc::new(Float64Array::from_iter_values(
+                (0..n).map(|i| i as f64 * 0.01),
+            )),
+        ),
+        (
+            "p_aft",
+            Arc::new(Float64Array::from_iter_values(
+                (0..n).map(|i| (i % 7) as f64),
+            )),
+        ),
+        (
+            "gps_status",
+            Arc::new(StringArray::from_iter_values((0..n).map(|i| {
+                if i == 5 {
+                    "FIX?"
+                } else {
+                    "1"
+                }
+            }))),
+        ),
+    ];
+    let batch = RecordBatch::try_from_iter(cols).unwrap();
+    let mut w = parquet::arrow::ArrowWriter::try_new(
+        std::fs::File::create(&p).unwrap(),
+        batch.schema(),
+        None,
+    )
+    .unwrap();
+    w.write(&batch).unwrap();
+    w.close().unwrap();
+    let e = cobble::ingest::read_trial(&p, &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gps_status"), "{e}");
+    let options = cobble::ingest::IngestOptions {
+        select: cobble::ingest::Selection {
+            exclude: vec!["gps_status".into()],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let t = cobble::ingest::read_trial(&p, &options).unwrap();
+    assert_eq!(t.channel_names(), ["p_aft"]);
+    assert_eq!(t.n_samples(), n);
+}
