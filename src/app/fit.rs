@@ -115,6 +115,9 @@ struct FitReport<'a> {
     /// Each trial's Welch settings in force (`--nperseg` or `--segment-s`, `--noverlap`,
     /// `--window` at its rate; cobble's defaults otherwise).
     estimators: Vec<(String, crate::spectral::WelchConfig)>,
+    /// The craft file's weight check, when it fails ([`crate::craft::weight`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    weight_warning: Option<String>,
     #[serde(flatten)]
     result: &'a FitResult,
     /// Each trial's noise floor per channel: the craft file's, the data's bound, the one used.
@@ -151,6 +154,9 @@ impl std::fmt::Display for FitOutcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         use crate::text::escape_controls as esc;
         let r = &self.result;
+        if let Some(w) = &self.weight_warning {
+            writeln!(f, "cobble: warning: {}", esc(w))?;
+        }
         for (name, c) in &self.conditions {
             writeln!(f, "condition of {}: {c}", esc(name))?;
         }
@@ -467,6 +473,8 @@ pub struct FitOutcome {
     pub validation: Vec<(Prediction, OverlayFigure)>,
     /// Per trial, the log's channels the model has no output for, left out of the fit.
     pub left_out: Vec<(String, Vec<String>)>,
+    /// The craft file's weight check ([`crate::craft::weight`]), when it fails.
+    pub weight_warning: Option<String>,
 }
 
 impl super::Outcome for FitOutcome {
@@ -642,6 +650,9 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     crate::atomic::write_atomic(&toml_path, |w| {
         std::io::Write::write_all(w, (header + &fitted.to_toml()).as_bytes())
     })?;
+    let weight_warning = crate::craft::weight::WeightBalance::of(&craft)
+        .warning()
+        .map(|w| format!("{}: {w}", opts.craft.display()));
     let report = FitReport {
         trials: trials.iter().map(|t| t.name.clone()).collect(),
         conditions: conditions.clone(),
@@ -652,6 +663,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
         channels: trials[0].channels.iter().map(|c| c.name.clone()).collect(),
         left_out: left_out.clone(),
         estimators,
+        weight_warning: weight_warning.clone(),
         pairs,
         result: &result,
         noise_floors: floors,
@@ -709,6 +721,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
             .zip(conditions)
             .collect(),
         left_out,
+        weight_warning,
     })
 }
 

@@ -75,10 +75,15 @@ pub struct SimulateOutcome {
     pub rows: usize,
     /// The table.
     pub out: PathBuf,
+    /// The craft file's weight check ([`crate::craft::weight`]), when it fails.
+    pub weight_warning: Option<String>,
 }
 
 impl std::fmt::Display for SimulateOutcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(w) = &self.weight_warning {
+            writeln!(f, "cobble: warning: {w}")?;
+        }
         writeln!(
             f,
             "wrote {} rows to {}; describing functions converged in {} iterations (sigma stern {:.4} m, bow {:.4} m)",
@@ -112,6 +117,7 @@ pub fn run(opts: &SimulateOptions) -> Result<SimulateOutcome, Error> {
                 lin,
                 rows: rows.len(),
                 out: opts.out.clone(),
+                weight_warning: weight_warning(&opts.craft),
             });
         }
         Simulated::Spectra(rows) => rows,
@@ -131,7 +137,16 @@ pub fn run(opts: &SimulateOptions) -> Result<SimulateOutcome, Error> {
         lin,
         rows: rows.len(),
         out: opts.out.clone(),
+        weight_warning: weight_warning(&opts.craft),
     })
+}
+
+/// The weight check of the craft file at `path` ([`crate::craft::weight`]), when it fails.
+fn weight_warning(path: &std::path::Path) -> Option<String> {
+    let craft = Craft::load(path).ok()?;
+    crate::craft::weight::WeightBalance::of(&craft)
+        .warning()
+        .map(|w| format!("{}: {w}", path.display()))
 }
 
 /// What a simulation gives: the transfer functions (`--rao`) or the spectra of every channel
@@ -389,6 +404,9 @@ pub struct ModesOutcome {
     pub roots: Vec<Root>,
     /// The real roots [1/s] ([`real_roots`]).
     pub real_roots_per_s: Vec<f64>,
+    /// The craft file's weight check ([`crate::craft::weight`]), when it fails: for stderr,
+    /// beside the table on stdout.
+    pub weight_warning: Option<String>,
 }
 
 impl std::fmt::Display for ModesOutcome {
@@ -469,5 +487,6 @@ pub fn modes(
         text: s,
         roots,
         real_roots_per_s: real,
+        weight_warning: weight_warning(craft_path),
     })
 }

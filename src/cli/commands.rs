@@ -288,6 +288,9 @@ pub fn modes(a: ModesArgs) -> Result<ExitCode, Error> {
     }
     let craft = craft.expect("clap requires --craft without --trial");
     let o = app::simulate::modes(&craft, &condition.into_args(), fmax)?;
+    if let Some(w) = &o.weight_warning {
+        let _ = writeln!(std::io::stderr(), "cobble: warning: {w}");
+    }
     if json {
         print_json(&o.roots)?;
         return Ok(ExitCode::from(app::Outcome::exit_code(&o)));

@@ -11,6 +11,7 @@ mod check;
 pub mod fan_curve;
 mod paths;
 mod setter;
+pub mod weight;
 
 pub use check::MAX_N_MODES;
 pub use paths::{get_number, is_integer, numeric_leaves, set_number, with_values};

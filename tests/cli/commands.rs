@@ -764,3 +764,33 @@ fn rcs_optimise_verdicts_and_keys() {
     );
     assert!(!dir.path().join("key/rcs.toml").exists());
 }
+
+/// A craft file whose mass its cushion and sidehulls cannot carry is still modelled, with a
+/// warning that names the forces and the draft that would balance them; the reference craft
+/// (4.8 % short, within 10 %) gets none.
+#[test]
+fn modes_warns_of_a_craft_whose_weight_nothing_carries() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = common::repo("trials/crafts/ses35_bag.toml");
+    let text = std::fs::read_to_string(&bag).unwrap();
+    let heavy = dir.path().join("heavy.toml");
+    std::fs::write(&heavy, text.replace("mass = 140000.0 ", "mass = 190000.0 ")).unwrap();
+    let run = |craft: &std::path::Path| {
+        let a = common::cobble()
+            .arg("modes")
+            .arg("--craft")
+            .arg(craft)
+            .assert()
+            .success();
+        String::from_utf8_lossy(&a.get_output().stderr).to_string()
+    };
+    let warned = run(&heavy);
+    assert!(
+        warned.contains("warning: ")
+            && warned.contains("heavy.toml")
+            && warned.contains("weight 1864 kN is more than cushion lift 1032 kN")
+            && warned.contains("balances it is 2.36 m"),
+        "{warned}"
+    );
+    assert!(!run(&bag).contains("warning"));
+}
