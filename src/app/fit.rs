@@ -146,6 +146,8 @@ struct Prepared {
     left_out: Vec<String>,
     /// The estimator of the trial's spectra, at its rate.
     welch: crate::spectral::WelchConfig,
+    /// A self-excited oscillation in its spectra, if any.
+    line: Option<crate::spectral::lines::SelfExcitedLine>,
 }
 
 impl std::fmt::Display for FitOutcome {
@@ -361,6 +363,7 @@ fn prepare(
         Ok(())
     })?;
     let spectra = welch.finish()?;
+    let line = self_excited(&spectra, opts.band);
     let measured = |s: &CrossSpectra| -> Result<Measured, FitError> {
         Ok(match opts.objective {
             Objective::Rtf => Measured::Rtf(RtfData::new(s, &pair_idx, opts.band)?),
@@ -424,7 +427,26 @@ fn prepare(
         noise,
         left_out,
         welch: config,
+        line,
     })
+}
+
+/// The self-excited line ([`crate::spectral::lines`]) in the aft (else the first) pressure's
+/// auto-spectrum, checked against the fore (else another) pressure, within `band`.
+fn self_excited(
+    s: &CrossSpectra,
+    band: (f64, f64),
+) -> Option<crate::spectral::lines::SelfExcitedLine> {
+    let pressures: Vec<usize> = (0..s.channels.len())
+        .filter(|&i| s.channels[i].name.starts_with("p_"))
+        .collect();
+    let by_name = |n: &str| pressures.iter().copied().find(|&i| s.channels[i].name == n);
+    let x = by_name("p_aft").or(pressures.first().copied())?;
+    let y = by_name("p_fwd")
+        .filter(|&y| y != x)
+        .or(pressures.iter().copied().find(|&i| i != x))
+        .unwrap_or(x);
+    crate::spectral::lines::self_excited_line(s, x, y, band)
 }
 
 /// Start vectors: the trial-condition craft values first, then points spread over the bounds.
@@ -567,12 +589,16 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     let mut floors = Vec::new();
     let mut left_out = Vec::new();
     let mut estimators = Vec::new();
+    let mut lines = Vec::new();
     for t in &opts.trials {
         let p = prepare(opts, &craft, t, &opts.conditions, true)?;
         if !p.left_out.is_empty() {
             left_out.push((p.fit.name.clone(), p.left_out.clone()));
         }
         estimators.push((p.fit.name.clone(), p.welch.clone()));
+        if let Some(l) = &p.line {
+            lines.push((p.fit.name.clone(), l.clone()));
+        }
         floors.push(TrialFloors {
             trial: p.fit.name.clone(),
             channels: p.noise,
@@ -584,11 +610,15 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     }
     let free = expand_joint(&free0, trials.len());
     let starts = starts(&free, &trials, opts.starts);
-    let (result, seas) = if sea_data.iter().any(Option::is_some) {
+    let (mut result, seas) = if sea_data.iter().any(Option::is_some) {
         fit_with_sea(&trials, &sea_data, &free, &starts, 3)?
     } else {
         (fit(&trials, &free, &starts, 3)?, vec![None; trials.len()])
     };
+    // a fit that failed on a trial with a limit cycle says so: its cause, not more modes
+    for (name, line) in lines {
+        result.verdict.note_self_excited(&name, line);
+    }
     for (c, s) in conditions.iter_mut().zip(&seas) {
         if let Some(s) = s {
             c.hs_m = Sourced {

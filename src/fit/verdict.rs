@@ -70,6 +70,15 @@ pub enum Concern {
         /// What to do about it.
         advice: String,
     },
+    /// The trial's spectra show a self-excited oscillation (a line far above its neighbourhood
+    /// with a coherent second harmonic, [`crate::spectral::lines`]): a limit cycle, which no
+    /// linear model describes, whatever its parameters or modes.
+    SelfExcited {
+        /// The trial.
+        trial: String,
+        /// The line as found.
+        line: crate::spectral::lines::SelfExcitedLine,
+    },
     /// The data determine a combination of the parameters, not each.
     Correlated {
         /// Parameter (display name).
@@ -112,6 +121,19 @@ impl fmt::Display for Concern {
                 "the model is too simple for these data (chi2/dof {chi2_per_dof:.2} with {key} = \
                  {from} and {chi2_per_dof_refined:.2} with {to}: {advice})"
             ),
+            Concern::SelfExcited { trial, line } => write!(
+                f,
+                "{trial} holds a self-excited oscillation: {} shows a line at {:.3} Hz, {:.0}x its \
+                 neighbourhood, with its harmonic at {:.3} Hz (coherence {:.2} and {:.2} across \
+                 the cushion); a limit cycle, which the linear model cannot describe: see \
+                 `cobble limit-cycles` and the time-domain model (`simulate --time-domain`)",
+                line.channel,
+                line.f_hz,
+                line.line_ratio,
+                line.harmonic_hz,
+                line.coherence.0,
+                line.coherence.1
+            ),
             Concern::NotIdentifiable { parameter } => {
                 write!(f, "{parameter} not identifiable from these data")
             }
@@ -135,6 +157,34 @@ impl Verdict {
     /// No concern.
     pub fn is_ok(&self) -> bool {
         self.concerns.is_empty()
+    }
+
+    /// Adds what a fit that failed met in trial `trial`'s spectra: a self-excited `line`. The
+    /// advice of a "too simple" concern changes with it, since more modes or a richer sea do
+    /// not describe a limit cycle. A verdict that is `ok` is left as it is.
+    pub fn note_self_excited(
+        &mut self,
+        trial: &str,
+        line: crate::spectral::lines::SelfExcitedLine,
+    ) {
+        if self.is_ok() {
+            return;
+        }
+        for c in &mut self.concerns {
+            if let Concern::TooSimple { advice, .. } = c {
+                *advice =
+                    "no richer linear model is the cure: the data hold a limit cycle, the first reason"
+                        .into();
+            }
+        }
+        // the cause first: the other concerns follow from it
+        self.concerns.insert(
+            0,
+            Concern::SelfExcited {
+                trial: trial.to_string(),
+                line,
+            },
+        );
     }
 
     /// The reasons as one line each.

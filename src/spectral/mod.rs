@@ -19,6 +19,7 @@ mod blocks;
 mod ci;
 mod config;
 mod detrend;
+pub mod lines;
 mod result;
 pub mod stats;
 mod welch;

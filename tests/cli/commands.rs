@@ -794,3 +794,42 @@ fn modes_warns_of_a_craft_whose_weight_nothing_carries() {
     );
     assert!(!run(&bag).contains("warning"));
 }
+
+/// A fit that fails on a zero-speed trial says why: its spectra hold a limit cycle (a line with
+/// a coherent harmonic), so the advice points at `limit-cycles` and the time-domain model, not
+/// at more modes.
+#[test]
+fn a_fit_to_a_limit_cycle_points_at_the_time_domain_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fit");
+    let a = common::cobble()
+        .arg("fit")
+        .arg(common::repo("trials/trials.toml").display().to_string() + "#bag_0kn_calm")
+        .arg("--craft")
+        .arg(common::repo("trials/crafts/ses35_bag.toml"))
+        .args(["--starts", "1", "--out"])
+        .arg(&out)
+        .assert()
+        .code(4);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+    assert!(
+        err.contains("bag_0kn_calm holds a self-excited oscillation"),
+        "{err}"
+    );
+    assert!(
+        err.contains("cobble limit-cycles") && err.contains("--time-domain"),
+        "{err}"
+    );
+    assert!(!err.contains("fit with more modes"), "{err}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    let first = &j["verdict"]["concerns"][0];
+    assert_eq!(first["kind"], "self_excited");
+    let f = first["line"]["f_hz"].as_f64().unwrap();
+    let h = first["line"]["harmonic_hz"].as_f64().unwrap();
+    // the bundled trial's flutter: 1.73 Hz, its harmonic at twice that, within 1.5 bins
+    assert!(
+        (f - 1.73).abs() < 0.2 && (h - 2.0 * f).abs() < 0.3,
+        "{first}"
+    );
+}

@@ -662,6 +662,12 @@ fn a_model_with_too_few_modes_says_so_and_its_intervals_carry_the_truncation() {
         .unwrap()
         .iter()
         .any(|c| c["kind"] == "too_simple" && c["key"] == "cushion.n_modes"));
+    // a wave-driven trial's misfit is not taken for a limit cycle
+    assert!(!j["verdict"]["concerns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c["kind"] == "self_excited"));
     let (lo, hi) = interval(&j, "bag.dvc_dpc", "ci95");
     assert!(!(lo..=hi).contains(&7.109e-4), "{lo}…{hi}");
     for (key, t) in BAG_TRUTHS {
