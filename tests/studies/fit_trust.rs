@@ -79,7 +79,7 @@ fn a_limit_cycle_fitted_with_the_linear_model_is_unreliable_in_the_report() {
         .assert()
         .success()
         .stderr(predicate::str::contains(
-            "cobble: trial panel_0kn_calm: fit unreliable: gross misfit",
+            "cobble: trial panel_0kn_calm: fit unreliable: panel_0kn_calm holds a self-excited oscillation",
         ));
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let status = |trial: &str| -> String {
@@ -90,9 +90,20 @@ fn a_limit_cycle_fitted_with_the_linear_model_is_unreliable_in_the_report() {
         line.split(',').nth(1).unwrap().to_string()
     };
     assert_eq!(status("cal_panel_03"), "ok");
+    // the cause first (its limit cycle), then the misfit it makes
+    let limit_cycle = status("panel_0kn_calm");
     assert!(
-        status("panel_0kn_calm").starts_with("fit unreliable: gross misfit"),
+        limit_cycle
+            .starts_with("\"fit unreliable: panel_0kn_calm holds a self-excited oscillation"),
         "{csv}"
+    );
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("panel_0kn_calm,"))
+        .unwrap();
+    assert!(
+        row.contains("gross misfit") && row.contains("cobble limit-cycles"),
+        "{row}"
     );
     let page = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(page.contains("class=\"t unreliable\""));
