@@ -281,7 +281,7 @@ impl std::fmt::Display for Card<'_> {
         if c.scaling != Scaling::Density {
             write!(f, ", {} scaling", c.scaling)?;
         }
-        write!(f, ", fs {} Hz", c.fs_hz)
+        write!(f, ", fs {} Hz", crate::units::short(c.fs_hz))
     }
 }
 
