@@ -680,9 +680,7 @@ pub fn run(opts: &FitOptions) -> Result<FitOutcome, Error> {
     crate::atomic::write_atomic(&toml_path, |w| {
         std::io::Write::write_all(w, (header + &fitted.to_toml()).as_bytes())
     })?;
-    let weight_warning = crate::craft::weight::WeightBalance::of(&craft)
-        .warning()
-        .map(|w| format!("{}: {w}", opts.craft.display()));
+    let weight_warning = super::weight_warning(&craft, &opts.craft);
     let report = FitReport {
         trials: trials.iter().map(|t| t.name.clone()).collect(),
         conditions: conditions.clone(),

@@ -174,6 +174,14 @@ impl Error {
     }
 }
 
+/// The weight check of a craft as loaded from the file at `path` ([`crate::craft::weight`]),
+/// when it fails: one line naming the file, for the terminal and `fit.json`.
+pub fn weight_warning(craft: &crate::craft::Craft, path: &std::path::Path) -> Option<String> {
+    crate::craft::weight::WeightBalance::of(craft)
+        .warning()
+        .map(|w| format!("{}: {w}", path.display()))
+}
+
 /// The half-power band of the encounter wave spectrum (≥ 50 % of its peak) at the trial's speed
 /// and sea, where the sea's own spectral shape can pass for a resonance,
 /// when its metadata give both (Tp from its `tp_s`, else from the craft file's sea); none for

@@ -108,7 +108,9 @@ pub fn run(opts: &SimulateOptions) -> Result<SimulateOutcome, Error> {
         crate::table::EXTENSIONS
     };
     crate::output::check_file(&opts.out, extensions, &inputs)?;
-    let craft = apply_sets(&Craft::load(&opts.craft)?, &opts.set)?;
+    let file_craft = Craft::load(&opts.craft)?;
+    let weight_warning = super::weight_warning(&file_craft, &opts.craft);
+    let craft = apply_sets(&file_craft, &opts.set)?;
     let (model, lin, out) = simulate(&craft, opts)?;
     let rows = match out {
         Simulated::Rao(rows) => {
@@ -117,7 +119,7 @@ pub fn run(opts: &SimulateOptions) -> Result<SimulateOutcome, Error> {
                 lin,
                 rows: rows.len(),
                 out: opts.out.clone(),
-                weight_warning: weight_warning(&opts.craft),
+                weight_warning,
             });
         }
         Simulated::Spectra(rows) => rows,
@@ -137,16 +139,8 @@ pub fn run(opts: &SimulateOptions) -> Result<SimulateOutcome, Error> {
         lin,
         rows: rows.len(),
         out: opts.out.clone(),
-        weight_warning: weight_warning(&opts.craft),
+        weight_warning,
     })
-}
-
-/// The weight check of the craft file at `path` ([`crate::craft::weight`]), when it fails.
-fn weight_warning(path: &std::path::Path) -> Option<String> {
-    let craft = Craft::load(path).ok()?;
-    crate::craft::weight::WeightBalance::of(&craft)
-        .warning()
-        .map(|w| format!("{}: {w}", path.display()))
 }
 
 /// What a simulation gives: the transfer functions (`--rao`) or the spectra of every channel
@@ -487,6 +481,6 @@ pub fn modes(
         text: s,
         roots,
         real_roots_per_s: real,
-        weight_warning: weight_warning(craft_path),
+        weight_warning: super::weight_warning(&craft, craft_path),
     })
 }

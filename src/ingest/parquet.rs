@@ -23,6 +23,18 @@ fn corrupt(path: &Path, e: impl std::fmt::Display) -> IngestError {
     }
 }
 
+/// A null in `array` (whose first row is sample `offset`) as a missing value of `name`.
+fn no_nulls(path: &Path, name: &str, array: &ArrayRef, offset: usize) -> Result<(), IngestError> {
+    match (0..array.len()).find(|&i| array.is_null(i)) {
+        Some(i) => Err(IngestError::MissingValue {
+            path: path.to_path_buf(),
+            location: Location::Sample(offset + i),
+            channel: name.into(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Appends the values of `array` to `out` as f64, rejecting nulls and non-finite values.
 fn extend_f64(
     path: &Path,
@@ -31,13 +43,7 @@ fn extend_f64(
     offset: usize,
     out: &mut Vec<f64>,
 ) -> Result<(), IngestError> {
-    if let Some(i) = (0..array.len()).find(|&i| array.is_null(i)) {
-        return Err(IngestError::MissingValue {
-            path: path.to_path_buf(),
-            location: Location::Sample(offset + i),
-            channel: name.into(),
-        });
-    }
+    no_nulls(path, name, array, offset)?;
     let start = out.len();
     macro_rules! ext {
         ($t:ty) => {
@@ -102,13 +108,7 @@ fn extend_stamps(
     first: &mut Option<Stamp>,
     out: &mut Vec<f64>,
 ) -> Result<(), IngestError> {
-    if let Some(i) = (0..array.len()).find(|&i| array.is_null(i)) {
-        return Err(IngestError::MissingValue {
-            path: path.to_path_buf(),
-            location: Location::Sample(offset + i),
-            channel: name.into(),
-        });
-    }
+    no_nulls(path, name, array, offset)?;
     let DataType::Timestamp(unit, zone) = array.data_type() else {
         return Err(IngestError::NotNumeric {
             path: path.to_path_buf(),
@@ -191,9 +191,7 @@ pub struct ParquetBlocks {
     time_scale: f64,
     /// The time column is a timestamp column: its first value, once read.
     stamps: Option<Option<Stamp>>,
-    /// The first timestamp as ISO 8601, for `start_time`.
-    start: Option<String>,
-    /// Whether the file's metadata gives `start_time`.
+    /// Whether `start_time` is given: by the file's metadata, or handed out already.
     has_start: bool,
     names: Vec<String>,
     offset: usize,
@@ -341,7 +339,6 @@ fn open_unguarded(path: &Path) -> Result<(RawHead, ParquetBlocks), IngestError> 
             time_idx,
             time_scale,
             stamps: stamp_time.map(|_| None),
-            start: None,
             has_start,
             names: heads.into_iter().map(|h| h.0).collect(),
             offset: 0,
@@ -376,11 +373,7 @@ impl ParquetBlocks {
                 }
                 (None, true) => match &mut self.stamps {
                     Some(first) => {
-                        let had = first.is_some();
-                        extend_stamps(&path, "time", array, self.offset, first, &mut time)?;
-                        if let (false, Some(s)) = (had, first) {
-                            self.start = Some(s.iso());
-                        }
+                        extend_stamps(&path, "time", array, self.offset, first, &mut time)?
                     }
                     None => {
                         extend_f64(&path, "time", array, self.offset, &mut time)?;
@@ -415,10 +408,13 @@ impl BlockSource for ParquetBlocks {
         Some(self.n_rows)
     }
 
-    /// The first timestamp as `start_time`, unless the file's metadata gives one.
+    /// The first timestamp as `start_time`, unless the file's metadata gives one (once).
     fn late_pairs(&mut self) -> Vec<(String, String)> {
-        match self.start.take() {
-            Some(s) if !self.has_start => vec![("start_time".into(), s)],
+        match self.stamps {
+            Some(Some(first)) if !self.has_start => {
+                self.has_start = true;
+                vec![("start_time".into(), first.iso())]
+            }
             _ => Vec::new(),
         }
     }
